@@ -1,0 +1,14 @@
+"""granular: the Jenkins & Berzi (2016) model of erosion and deposition under dense granular flows.
+
+Units: lengths in grain diameters d, velocities in (g d)^1/2, times in (d/g)^1/2, stresses in
+rho_s g d. Angles are in degrees at the public boundary (``Scene``).
+"""
+
+from . import closures
+from .model import STATUS, timescales
+from .parameters import Parameters
+from .scenes import EFFECTS, Scene
+from .simulate import simulate
+
+__all__ = ["EFFECTS", "STATUS", "Parameters", "Scene", "closures", "simulate", "timescales"]
+__version__ = "0.1.0"

@@ -1,0 +1,139 @@
+"""Material and geometric parameters of the model, with validation and broadcasting."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# Random close packing of identical spheres: the bed cannot be denser.
+RANDOM_CLOSE_PACKING = 0.64
+
+# (name, lower, lower_inclusive, upper, upper_inclusive, description)
+_RANGES = {
+    "e": (0.0, False, 1.0, False, "coefficient of normal restitution"),
+    "alpha": (0.0, False, np.inf, False, "yield stress ratio at the top of the bed"),
+    "nu": (0.0, False, RANDOM_CLOSE_PACKING, False, "solid volume fraction"),
+    "mu_w": (0.0, False, np.inf, False, "sidewall friction coefficient"),
+    "W": (0.0, False, np.inf, False, "sidewall spacing in grain diameters"),
+    "Z": (0.0, False, np.inf, False, "coordination number"),
+    "S": (0.0, False, np.inf, False, "grain shear modulus in rho_s g d"),
+    "psi": (0.0, True, 0.5, False, "Poisson's ratio of the grains"),
+    "c_hat": (0.0, False, np.inf, False, "material coefficient c-hat of Eq. (15)"),
+    "xi": (0.0, True, 1.0, True, "transverse contact stiffness (0 slip, 1 stick)"),
+}
+
+
+def _range_text(name: str) -> str:
+    lo, lo_inc, hi, hi_inc, _ = _RANGES[name]
+    left = f"{lo:g} {'<=' if lo_inc else '<'} {name}"
+    if np.isinf(hi):
+        return f"{left} < inf (finite)"
+    return f"{left} {'<=' if hi_inc else '<'} {hi:g}"
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Parameters of the Jenkins & Berzi (2016) model, defaults from Sec. III of the paper.
+
+    Every field may be a float or a numpy array; arrays broadcast against each other, so one
+    call of the model evaluates a whole ensemble. Units: lengths in grain diameters d,
+    stresses in rho_s g d (``S``), everything else dimensionless.
+
+    Fields: ``e`` restitution (0.6), ``alpha`` yield stress ratio (0.4), ``nu`` volume fraction
+    (0.6), ``mu_w`` sidewall friction (0.25), ``W`` sidewall spacing (19), ``Z`` coordination
+    number (5), ``S`` shear modulus (1e9), ``psi`` Poisson's ratio (0.2), ``c_hat`` (0.5),
+    ``xi`` contact stiffness, 0 perfect slip (paper) to 1 perfect stick.
+
+    Raises ValueError naming the parameter, the offending value and the allowed range.
+    """
+
+    e: float | np.ndarray = 0.6
+    alpha: float | np.ndarray = 0.4
+    nu: float | np.ndarray = 0.6
+    mu_w: float | np.ndarray = 0.25
+    W: float | np.ndarray = 19.0
+    Z: float | np.ndarray = 5.0
+    S: float | np.ndarray = 1.0e9
+    psi: float | np.ndarray = 0.2
+    c_hat: float | np.ndarray = 0.5
+    xi: float | np.ndarray = 0.0
+    _shape: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        arrays = {}
+        for name in _RANGES:
+            value = getattr(self, name)
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError) as err:
+                raise TypeError(f"Parameters: {name} must be a number or array of numbers, got {value!r}") from err
+            _check_range(name, arr)
+            arrays[name] = arr
+        try:
+            shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
+        except ValueError as err:
+            shapes = {k: a.shape for k, a in arrays.items() if a.shape}
+            raise ValueError(f"Parameters: array shapes do not broadcast: {shapes}") from err
+        for name, arr in arrays.items():
+            object.__setattr__(self, name, arr if arr.ndim else float(arr))
+        object.__setattr__(self, "_shape", shape)
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The parameter names, in order."""
+        return tuple(_RANGES)
+
+    @staticmethod
+    def description(name: str) -> str:
+        """A one-line description of a parameter and its allowed range."""
+        if name not in _RANGES:
+            raise KeyError(f"unknown parameter {name!r}; known: {', '.join(_RANGES)}")
+        return f"{_RANGES[name][4]} ({_range_text(name)})"
+
+    @staticmethod
+    def check(name: str, value) -> None:
+        """Raise ValueError if ``value`` is outside the allowed range of parameter ``name``."""
+        if name not in _RANGES:
+            raise KeyError(f"unknown parameter {name!r}; known: {', '.join(_RANGES)}")
+        _check_range(name, np.asarray(value, dtype=float))
+
+    @property
+    def shape(self) -> tuple:
+        """The broadcast shape of all fields (``()`` for a single parameter set)."""
+        return self._shape
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self._shape, dtype=int))
+
+    def replace(self, **changes) -> Parameters:
+        """A copy with some fields changed (validated again)."""
+        unknown = set(changes) - set(_RANGES)
+        if unknown:
+            raise TypeError(f"Parameters: unknown field(s) {sorted(unknown)}; known: {', '.join(_RANGES)}")
+        return dataclasses.replace(self, **changes)
+
+    def broadcast(self) -> dict[str, np.ndarray]:
+        """All fields as float arrays of the common shape (read-only views)."""
+        return {name: np.broadcast_to(np.asarray(getattr(self, name), float), self._shape) for name in _RANGES}
+
+    def as_dict(self) -> dict:
+        return {name: getattr(self, name) for name in _RANGES}
+
+
+def _check_range(name: str, arr: np.ndarray) -> None:
+    lo, lo_inc, hi, hi_inc, _ = _RANGES[name]
+    ok = np.isfinite(arr)
+    ok &= (arr >= lo) if lo_inc else (arr > lo)
+    if np.isfinite(hi):
+        ok &= (arr <= hi) if hi_inc else (arr < hi)
+    if not np.all(ok):
+        bad = np.flatnonzero(~ok.ravel())
+        first = arr.ravel()[bad[0]]
+        where = "" if arr.ndim == 0 else f" (first at flat index {bad[0]}, {bad.size} of {arr.size} bad)"
+        raise ValueError(
+            f"Parameters: {name} = {first!r}{where} is outside the allowed range {_range_text(name)}"
+            f" [{_RANGES[name][4]}]"
+        )
