@@ -37,8 +37,8 @@ FAIL_DOMAIN = 6
 FAIL_EFFECT = 7
 
 # parameter vector layout
-P_TAN1, P_COS1, P_ALPHA, P_MUW, P_W, P_NU, P_E, P_CHAT, P_Z, P_S, P_PSI, P_XI, P_ISEN = range(13)
-N_PAR = 13
+P_TAN1, P_COS1, P_ALPHA, P_MUW, P_W, P_NU, P_E, P_CHAT, P_Z, P_S, P_PSI, P_XI, P_ISEN, P_C = range(14)
+N_PAR = 14  # P_C: manifold_flux_coefficient at phi1, hoisted out of the right-hand side
 
 # The full model calls the flow arrested when its depth or its flux falls below this fraction of
 # the initial value: on the way down mu_b -> 0 makes G_b ~ mu_b^-9 blow up, and a layer a small
@@ -75,8 +75,7 @@ _P = np.array(
 @njit(cache=True)
 def manifold_flux(H, P):
     """Q(H): Eq. (14) solved for q at mu_b = alpha, slope phi1."""
-    a = P[P_ALPHA]
-    return cl.flux_at_stress_ratio(H, a, P[P_COS1], a, P[P_MUW], P[P_W], P[P_NU], P[P_E], P[P_CHAT])
+    return cl.manifold_flux(H, P[P_C], P[P_ALPHA], P[P_MUW] / P[P_W])
 
 
 @njit(cache=True)
@@ -104,9 +103,8 @@ def flux_source(H, friction, P):
 @njit(cache=True)
 def sliding_speed(H, P):
     """dH/dt that keeps mu_b = alpha: F(H) / Q'(H) (Eq. 33 in H)."""
-    a = P[P_ALPHA]
-    slope = cl.manifold_flux_slope(H, P[P_COS1], a, P[P_MUW], P[P_W], P[P_NU], P[P_E], P[P_CHAT])
-    return flux_source(H, a, P) / slope
+    slope = cl.manifold_flux_slope(H, P[P_C], P[P_ALPHA], P[P_MUW] / P[P_W])
+    return flux_source(H, P[P_ALPHA], P) / slope
 
 
 @njit(cache=True)
@@ -483,6 +481,20 @@ def erosion_branch(t, q_s, H_s, P):
 
 
 @njit(cache=True)
+def from_rest_start(t_h, P):
+    """(t, q, H) on the exact erosion branch from rest, at t_h or earlier while still mu_b > alpha.
+
+    Any such hand-over point lies on the exact solution, so the result does not depend on it.
+    """
+    for _ in range(200):
+        q, H = erosion_branch(t_h, 0.0, 0.0, P)
+        if q > manifold_flux(H, P):
+            return t_h, q, H
+        t_h *= 0.5
+    return t_h, q, H
+
+
+@njit(cache=True)
 def full_kernel(q0, H0, Pmat, t_end, rtol, q_inf, dq_target, allow_e, allow_d, arrest, handover, out, counts_out):
     """Full model for every sample (rows of Pmat); timescale outputs only.
 
@@ -498,8 +510,7 @@ def full_kernel(q0, H0, Pmat, t_end, rtol, q_inf, dq_target, allow_e, allow_d, a
         H_floor = ARREST_FLOOR * H0[i] if arrest[i] else 0.0
         q_floor = ARREST_FLOOR * q0[i] if arrest[i] else 0.0
         if H0[i] <= 0.0:
-            qh, Hh = erosion_branch(handover[i], 0.0, 0.0, P)
-            t0 = handover[i]
+            t0, qh, Hh = from_rest_start(handover[i], P)
             mode0 = MODE_E
             if not (qh > manifold_flux(Hh, P)):
                 out[i, 0] = FAIL_DOMAIN

@@ -25,8 +25,8 @@ NEWTON_MAXITER = 200
 
 
 @njit(cache=True)
-def manifold_depth(H_ref, q_ref, r, cos1, alpha, mu_w, W, nu, e, c_hat):
-    """x such that Q(H_ref + x) - q_ref = r on the manifold at slope phi1 (q_ref = Q(H_ref)).
+def manifold_depth(H_ref, q_ref, r, C, alpha, m):
+    """x such that Q(H_ref + x) - q_ref = r on the manifold (q_ref = Q(H_ref)); Q of closures.manifold_flux.
 
     Solving for the offset from a reference depth keeps small steps free of cancellation.
     Safeguarded Newton; returns (x, converged).
@@ -36,49 +36,40 @@ def manifold_depth(H_ref, q_ref, r, cos1, alpha, mu_w, W, nu, e, c_hat):
     lo = -H_ref
     # Grow an upper bracket; Q is increasing in H.
     hi = max(H_ref, 1.0)
-    while cl.flux_at_stress_ratio(H_ref + hi, alpha, cos1, alpha, mu_w, W, nu, e, c_hat) - q_ref < r:
+    while cl.manifold_flux(H_ref + hi, C, alpha, m) - q_ref < r:
         hi *= 2.0
         if hi > 1e300:
             return math.nan, False
-    slope = cl.manifold_flux_slope(H_ref, cos1, alpha, mu_w, W, nu, e, c_hat)
-    if slope > 0.0:
-        x = r / slope
-    else:
-        x = 0.5 * (lo + hi)
+    slope = cl.manifold_flux_slope(H_ref, C, alpha, m)
+    x = r / slope if slope > 0.0 else 0.5 * (lo + hi)
     if not (lo < x < hi):
         x = 0.5 * (lo + hi)
     for _ in range(NEWTON_MAXITER):
         H = H_ref + x
-        f = cl.flux_at_stress_ratio(H, alpha, cos1, alpha, mu_w, W, nu, e, c_hat) - q_ref - r
+        f = cl.manifold_flux(H, C, alpha, m) - q_ref - r
         if f > 0.0:
             hi = x
         else:
             lo = x
-        d = cl.manifold_flux_slope(H, cos1, alpha, mu_w, W, nu, e, c_hat)
+        d = cl.manifold_flux_slope(H, C, alpha, m)
         x_new = x - f / d if d > 0.0 else 0.5 * (lo + hi)
         if not (lo < x_new < hi):
             x_new = 0.5 * (lo + hi)
-        if abs(x_new - x) <= 4e-16 * max(abs(H_ref), abs(H_ref + x_new)) or hi - lo <= 4e-16 * max(
-            abs(H_ref), abs(hi + H_ref)
-        ):
+        tol = 4e-16 * max(abs(H_ref), abs(H_ref + x_new))
+        if abs(x_new - x) <= tol or hi - lo <= tol:
             return x_new, True
         x = x_new
     return x, False
 
 
 @njit(cache=True)
-def _g(H, cos1, alpha, mu_w, W, nu, e, c_hat):
-    """g(H) = Q'(H) / (nu cos phi1 (mu_w/W) H): dt = g dH / (H_inf - H) on the manifold."""
-    return cl.manifold_flux_slope(H, cos1, alpha, mu_w, W, nu, e, c_hat) / (nu * cos1 * mu_w / W * H)
-
-
-@njit(cache=True)
-def manifold_time(H_a, dHa, H_b, dHb, Hv, tau, nodes, weights, cos1, alpha, mu_w, W, nu, e, c_hat):
+def manifold_time(H_a, dHa, H_b, dHb, Hv, tau, nodes, weights, C, alpha, m, rate):
     """Time along the manifold from depth H_a to H_b, with Hv the (virtual) steady depth at phi1.
 
+    dt = g(H) dH / (Hv - H) with g = Q'(H) / (rate H), rate = nu cos(phi1) mu_w / W.
     dHa = Hv - H_a and dHb = Hv - H_b are passed separately so that small steps keep their
     digits. For Hv > 0 the log singularity is split off with tau = g(Hv); for Hv <= 0 (arrest)
-    the integrand is regular and tau is ignored.
+    the integrand is regular and tau is ignored. Gauss-Legendre in s = sqrt(H).
     """
     s_a = math.sqrt(H_a)
     s_b = math.sqrt(H_b)
@@ -90,11 +81,10 @@ def manifold_time(H_a, dHa, H_b, dHb, Hv, tau, nodes, weights, cos1, alpha, mu_w
         H = s * s
         # Hv - H = (Hv - H_a) - (s - s_a)(s + s_a) keeps its digits near Hv.
         dist = dHa - (s - s_a) * (s + s_a)
-        g = _g(H, cos1, alpha, mu_w, W, nu, e, c_hat)
+        g = cl.manifold_flux_slope(H, C, alpha, m) / (rate * H)
         if split:
-            total += weights[k] * (g - tau) / dist * 2.0 * s
-        else:
-            total += weights[k] * g / dist * 2.0 * s
+            g -= tau
+        total += weights[k] * g / dist * 2.0 * s
     total *= half
     if split:
         total += tau * math.log(dHa / dHb)
@@ -108,53 +98,42 @@ def reduced_kernel(tan0, cos0, tan1, cos1, alpha, mu_w, W, nu, e, c_hat, nodes, 
     out columns: 0 q0, 1 H0, 2 q_inf, 3 H_inf, 4 H_start (manifold depth at q0, phi1),
     5 tau_lin, 6 t_flow, 7 t_arrest, 8 converged (1.0/0.0).
     """
-    n = tan0.size
-    for i in range(n):
+    for i in range(tan0.size):
         a = alpha[i]
+        m = mu_w[i] / W[i]
+        rate = nu[i] * cos1[i] * m
         H0 = cl.steady_depth(tan0[i], a, mu_w[i], W[i])
         q0 = 0.0
         if H0 > 0.0:
             q0 = cl.initial_flux(tan0[i], cos0[i], a, mu_w[i], W[i], nu[i], e[i], c_hat[i])
         else:
             H0 = 0.0
+        C = cl.manifold_flux_coefficient(cos1[i], nu[i], e[i], c_hat[i])
         Hv = cl.steady_depth(tan1[i], a, mu_w[i], W[i])
-        ok = True
         if Hv > 0.0:
             H_ref = Hv
-            q_ref = cl.flux_at_stress_ratio(Hv, a, cos1[i], a, mu_w[i], W[i], nu[i], e[i], c_hat[i])
-            tau = _g(Hv, cos1[i], a, mu_w[i], W[i], nu[i], e[i], c_hat[i])
+            q_ref = cl.manifold_flux(Hv, C, a, m)
+            tau = cl.manifold_flux_slope(Hv, C, a, m) / (rate * Hv)
         else:
             H_ref = 0.0
             q_ref = 0.0
             tau = math.nan
         dq = q0 - q_ref
-        xs, c1 = manifold_depth(H_ref, q_ref, dq, cos1[i], a, mu_w[i], W[i], nu[i], e[i], c_hat[i])
-        xt, c2 = manifold_depth(H_ref, q_ref, dq / EULER, cos1[i], a, mu_w[i], W[i], nu[i], e[i], c_hat[i])
-        ok = c1 and c2
+        if q0 > 0.0:
+            xs, c1 = manifold_depth(H_ref, q_ref, dq, C, a, m)
+        else:
+            xs, c1 = -H_ref, True  # from rest: exactly H = 0
+        xt, c2 = manifold_depth(H_ref, q_ref, dq / EULER, C, a, m)
         H_s = H_ref + xs
         H_t = H_ref + xt
-        t_flow = manifold_time(
-            H_s,
-            Hv - H_s if Hv <= 0.0 else -xs,
-            H_t,
-            Hv - H_t if Hv <= 0.0 else -xt,
-            Hv,
-            tau,
-            nodes,
-            weights,
-            cos1[i],
-            a,
-            mu_w[i],
-            W[i],
-            nu[i],
-            e[i],
-            c_hat[i],
-        )
+        if Hv > 0.0:
+            dHs, dHt = -xs, -xt
+        else:
+            dHs, dHt = Hv - H_s, Hv - H_t
+        t_flow = manifold_time(H_s, dHs, H_t, dHt, Hv, tau, nodes, weights, C, a, m, rate)
         t_arrest = math.nan
         if Hv <= 0.0:
-            t_arrest = manifold_time(
-                H_s, Hv - H_s, 0.0, Hv, Hv, tau, nodes, weights, cos1[i], a, mu_w[i], W[i], nu[i], e[i], c_hat[i]
-            )
+            t_arrest = manifold_time(H_s, dHs, 0.0, Hv, Hv, tau, nodes, weights, C, a, m, rate)
         out[i, 0] = q0
         out[i, 1] = H0
         out[i, 2] = q_ref
@@ -163,7 +142,7 @@ def reduced_kernel(tan0, cos0, tan1, cos1, alpha, mu_w, W, nu, e, c_hat, nodes, 
         out[i, 5] = tau
         out[i, 6] = t_flow
         out[i, 7] = t_arrest
-        out[i, 8] = 1.0 if ok else 0.0
+        out[i, 8] = 1.0 if (c1 and c2) else 0.0
 
 
 def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:

@@ -133,18 +133,27 @@ def flux_at_stress_ratio(H, mu_b, cos_phi, alpha, mu_w, W, nu, e, c_hat):
 
 
 @register_jitable
-def manifold_flux_slope(H, cos_phi, alpha, mu_w, W, nu, e, c_hat):
-    """dq/dH along the slow manifold mu_b = alpha (Eq. 14 at mu_b = alpha), in (g d)^1/2.
+def manifold_flux(H, C, alpha, m):
+    """Q(H): Eq. (14) solved for q at mu_b = alpha, written with C = manifold_flux_coefficient (d (g d)^1/2).
 
-    With m = mu_w / W, q = C (alpha + 2mH/7) H^(5/2) (alpha + mH/2)^(9/2), so
-    dq/dH = q [ (2m/7)/(alpha + 2mH/7) + 5/(2H) + (9m/4)/(alpha + mH/2) ]; written without
-    the 1/H so that it is finite (zero) at H = 0.
+    Q = C (alpha + 2 m H / 7) H^(5/2) (alpha + m H / 2)^(9/2) with m = mu_w / W: the slow manifold
+    of Eq. (33). Same relation as flux_at_stress_ratio(H, alpha, ...), with the per-sample constant
+    C hoisted out (powers by sqrt, as this is the integrators' innermost expression).
     """
-    m = mu_w / W
-    C = manifold_flux_coefficient(cos_phi, nu, e, c_hat)
+    a2 = alpha + 0.5 * m * H
+    return C * (alpha + 2.0 / 7.0 * m * H) * H * H * np.sqrt(H) * a2**4 * np.sqrt(a2)
+
+
+@register_jitable
+def manifold_flux_slope(H, C, alpha, m):
+    """dQ/dH along the slow manifold mu_b = alpha, in (g d)^1/2 (see manifold_flux).
+
+    dQ/dH = C H^(3/2) (alpha + mH/2)^(7/2) [(2m/7) H a2 + (5/2) a1 a2 + (9m/4) H a1] with
+    a1 = alpha + 2mH/7, a2 = alpha + mH/2; finite (zero) at H = 0.
+    """
     a1 = alpha + 2.0 / 7.0 * m * H
     a2 = alpha + 0.5 * m * H
-    return C * H**1.5 * a2**3.5 * ((2.0 / 7.0 * m * H) * a2 + 2.5 * a1 * a2 + 2.25 * m * H * a1)
+    return C * H * np.sqrt(H) * a2**3 * np.sqrt(a2) * ((2.0 / 7.0 * m * H) * a2 + 2.5 * a1 * a2 + 2.25 * m * H * a1)
 
 
 @register_jitable

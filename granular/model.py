@@ -87,11 +87,13 @@ def _closed_form(a, scene: Scene, wave_speed: str) -> dict[str, np.ndarray]:
     H_inf = np.maximum(Hv, 0.0)
     rheo = (a["alpha"], a["mu_w"], a["W"], a["nu"], a["e"], a["c_hat"])
     q0 = np.where(H0 > 0.0, cl.initial_flux(a["tan0"], a["cos0"], *rheo), 0.0)
-    q_inf = np.where(H_inf > 0.0, cl.flux_at_stress_ratio(H_inf, a["alpha"], a["cos1"], *rheo), 0.0)
+    C = cl.manifold_flux_coefficient(a["cos1"], a["nu"], a["e"], a["c_hat"])
+    m = a["mu_w"] / a["W"]
+    q_inf = np.where(H_inf > 0.0, cl.manifold_flux(H_inf, C, a["alpha"], m), 0.0)
     out = {"q0": q0, "H0": H0, "q_inf": q_inf, "H_inf": H_inf}
     flowing = Hv > 0.0
     H_safe = np.where(flowing, Hv, 1.0)
-    tau = cl.manifold_flux_slope(H_safe, a["cos1"], *rheo) / (a["nu"] * a["cos1"] * a["mu_w"] / a["W"] * H_safe)
+    tau = cl.manifold_flux_slope(H_safe, C, a["alpha"], m) / (a["nu"] * a["cos1"] * m * H_safe)
     out["tau_lin"] = np.where(flowing, tau, np.nan)
     if scene.regime == "erosion":
         A_e = cl.erosion_coefficient(a["cos1"], a["Z"], a["S"], a["psi"], a["xi"])
@@ -154,6 +156,7 @@ def _parameter_matrix(a, wave_speed: str) -> np.ndarray:
     P[:, _full.P_PSI] = a["psi"]
     P[:, _full.P_XI] = a["xi"]
     P[:, _full.P_ISEN] = 1.0 if wave_speed == "isentropic" else 0.0
+    P[:, _full.P_C] = cl.manifold_flux_coefficient(a["cos1"], a["nu"], a["e"], a["c_hat"])
     return P
 
 

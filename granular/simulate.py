@@ -72,8 +72,8 @@ def simulate(
     dq_target = abs(float(red["q0"]) - q_inf) / math.e
     erosion = scene.regime == "erosion"
     arrest = red["H_inf"] <= 0.0
-    H_floor = _full.ARREST_FLOOR * red["H0"] if (arrest and fidelity == "full") else 0.0
-    q_floor = _full.ARREST_FLOOR * red["q0"] if (arrest and fidelity == "full") else 0.0
+    H_floor = _full.ARREST_FLOOR * red["H0"] if arrest else 0.0
+    q_floor = _full.ARREST_FLOOR * red["q0"] if arrest else 0.0
     t_int = t_out[-1]
     q = np.full(t_out.size, np.nan)
     H = np.full(t_out.size, np.nan)
@@ -81,8 +81,8 @@ def simulate(
     H0 = float(red["H0"])
     if fidelity == "full":
         if H0 <= 0.0:
-            t0 = FROM_REST_HANDOVER * float(_closed_form(a, scene, wave_speed)["t_e"][0])
-            q_s, H_s = _full.erosion_branch(t0, 0.0, 0.0, P)
+            t_h = FROM_REST_HANDOVER * float(_closed_form(a, scene, wave_speed)["t_e"][0])
+            t0, q_s, H_s = _full.from_rest_start(t_h, P)
             early = t_out < t0
             for j in np.flatnonzero(early):
                 q[j], H[j] = _full.erosion_branch(t_out[j], 0.0, 0.0, P)
@@ -101,23 +101,13 @@ def simulate(
             H_s = 1e-6 * float(red["H_inf"])
             x, w = _reduced.gauss_legendre(32)
             Hv = float(cl.steady_depth(a["tan1"][0], a["alpha"][0], a["mu_w"][0], a["W"][0]))
-            t0 = _reduced.manifold_time(
-                0.0,
-                Hv,
-                H_s,
-                Hv - H_s,
-                Hv,
-                float(red["tau_lin"]),
-                x,
-                w,
-                *(float(a[k][0]) for k in ("cos1", "alpha", "mu_w", "W", "nu", "e", "c_hat")),
-            )
+            t0 = _reduced.manifold_time(0.0, Hv, H_s, Hv - H_s, Hv, float(red["tau_lin"]), x, w, *_manifold_args(P))
             early = t_out < t0
             q[early] = 0.0
             H[early] = 0.0
             # inside the first stretch, H follows from inverting the same quadrature
             for j in np.flatnonzero(early & (t_out > 0)):
-                H[j] = _invert_manifold_time(t_out[j], H_s, t0, Hv, float(red["tau_lin"]), x, w, a)
+                H[j] = _invert_manifold_time(t_out[j], H_s, Hv, float(red["tau_lin"]), x, w, P)
                 q[j] = _full.manifold_flux(H[j], P)
         q_s = _full.manifold_flux(H_s, P)
         mode0 = _full.MODE_S
@@ -204,7 +194,6 @@ def simulate(
         effects=", ".join(scene.effects(fidelity, wave_speed)),
         rtol=float(rtol),
         t_flow=float(t_flow),
-        t_bed=float(t_bed) if fidelity == "full" else 0.0,
         q0=float(red["q0"]),
         q_inf=q_inf,
         H0=H0,
@@ -214,12 +203,22 @@ def simulate(
     )
     if scene.regime == "deposition":
         ds.attrs["wave_speed"] = wave_speed
+    if fidelity == "full":
+        ds.attrs["t_bed"] = float(t_bed)
+    if arrest:
+        ds.attrs["t_arrest"] = float(res[9])
     return ds
 
 
-def _invert_manifold_time(t, H_hi, t_hi, Hv, tau, x, w, a):
+def _manifold_args(P):
+    """(C, alpha, m, rate) of _reduced.manifold_time from a full-model parameter vector."""
+    m = P[_full.P_MUW] / P[_full.P_W]
+    return P[_full.P_C], P[_full.P_ALPHA], m, P[_full.P_NU] * P[_full.P_COS1] * m
+
+
+def _invert_manifold_time(t, H_hi, Hv, tau, x, w, P):
     """H in (0, H_hi) with manifold_time(0 -> H) = t, by bisection on the monotone quadrature."""
-    args = tuple(float(a[k][0]) for k in ("cos1", "alpha", "mu_w", "W", "nu", "e", "c_hat"))
+    args = _manifold_args(P)
     lo, hi = 0.0, H_hi
     for _ in range(200):
         mid = 0.5 * (lo + hi)
