@@ -515,7 +515,7 @@ def from_rest_curves(
         title="Fig. 4 of Jenkins & Berzi (2016): flux of a flow starting from rest (tan phi0 = alpha)",
         glass_bead_time_unit_s=GLASS_BEAD_TIME_UNIT,
     )
-    ds.attrs.update(_effects_attrs([f"{a:g}deg" for a in phi1], effects))
+    ds.attrs.update(_effects_attrs([f"phi1_{a:g}".replace(".", "p") for a in phi1], effects))
     return ds
 
 
