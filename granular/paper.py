@@ -619,6 +619,8 @@ def plot_flux(ds: xr.Dataset) -> Figure:
             color=c,
         )
     ax.set_xlim(t[0], t[-1])
+    span = float(ds.q_inf.max() - ds.q_inf.min())
+    ax.set_ylim(float(ds.q_inf.min()) - 0.08 * span, float(ds.q_inf.max()) + 0.08 * span)
     ax.set_xlabel("time t  [(d/g)$^{1/2}$]")
     ax.set_ylabel("particle flux q  [d (g d)$^{1/2}$]")
     ax.set_title("Fig. 2: flux after a step of slope (o: t_flow, ▽: within 1 % of q∞)", fontsize=10)
