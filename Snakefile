@@ -1,0 +1,22 @@
+# The granular workflow. `snakemake -c2` runs the default study (config/config.yaml);
+# `snakemake -c2 --configfile my_study.yaml` runs yours. Further targets live in their own
+# workflow/rules/*.smk files, each added here with a one-line include.
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+report: "workflow/report/workflow.rst"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/study.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        study_targets(),

@@ -1,0 +1,159 @@
+"""The one input/output module of granular: self-describing netCDF with provenance, written atomically.
+
+The model core knows nothing of files; everything that reaches the disk goes through here.
+
+* :func:`write_netcdf` writes an ``xarray.Dataset`` with zlib compression on every numeric
+  variable, checks that every data variable carries ``units`` and ``long_name``, adds provenance
+  global attributes and writes atomically: first to a temporary file in the target directory,
+  then ``os.replace`` onto the final name, so a failed or killed job never leaves a file that
+  looks finished.
+* :func:`read_netcdf` opens a file fully into memory and closes it (safe to overwrite afterwards).
+* :func:`provenance` builds the provenance attributes (creation time, package versions, and
+  whatever the caller adds: resolved config, seed, sampler, ...).
+
+Files open with ``xarray.open_dataset`` and with plain ``netCDF4.Dataset``. Booleans are stored
+as int8 (xarray restores them), nested attributes (dicts, lists of strings) as YAML text.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import tempfile
+from collections.abc import Mapping
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+import yaml
+
+#: Packages whose versions go into every file's ``package_versions`` attribute.
+VERSIONED_PACKAGES = ("granular", "numpy", "scipy", "numba", "SALib", "xarray", "netCDF4", "matplotlib", "snakemake")
+
+#: zlib level: 4 is within a few per cent of level 9 on these files at a fraction of the time.
+COMPRESSION_LEVEL = 4
+
+CONVENTIONS = "CF-1.10"
+
+
+def package_versions(packages=VERSIONED_PACKAGES) -> str:
+    """``"name version, name version, ..."`` of the installed packages (``absent`` if not installed)."""
+    out = []
+    for name in packages:
+        try:
+            out.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{name} absent")
+    return ", ".join(out)
+
+
+def provenance(config: Mapping | None = None, **attrs) -> dict:
+    """Provenance global attributes: ``created`` (UTC, ISO 8601), ``package_versions``, the resolved
+    ``config`` as YAML text (when given) and any further ``attrs`` (seed, sampler, N, ...)."""
+    out = {
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "package_versions": package_versions(),
+    }
+    if config is not None:
+        out["config"] = yaml.safe_dump(_plain(config), sort_keys=False)
+    out.update(attrs)
+    return out
+
+
+def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, compress: bool = True) -> Path:
+    """Write ``ds`` to ``path`` atomically, compressed, with ``provenance`` merged into its global attributes.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Every data variable must have ``units`` and ``long_name`` attributes (``units = "1"`` for
+        dimensionless numbers, flags and counts); a missing one raises ValueError naming the variable.
+    path : str or Path
+        Target file; its directory is created if needed.
+    provenance : mapping, optional
+        Extra global attributes (see :func:`provenance`); values that netCDF cannot store
+        natively (dicts, None, booleans, lists of strings) are converted to text.
+    compress : bool
+        zlib compression (level ``COMPRESSION_LEVEL``) on numeric variables.
+
+    Returns
+    -------
+    Path of the written file. Nothing exists at ``path`` until the file is complete.
+    """
+    path = Path(path)
+    missing = [
+        f"{name} lacks {key!r}" for name, var in ds.data_vars.items() for key in ("units", "long_name") if key not in var.attrs
+    ]
+    if missing:
+        raise ValueError(f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}")
+    out = ds.copy()
+    out.attrs = {**_netcdf_attrs(ds.attrs), **_netcdf_attrs(dict(provenance or {}))}
+    out.attrs.setdefault("Conventions", CONVENTIONS)
+    for name in list(out.variables):
+        out[name].attrs = _netcdf_attrs(out[name].attrs)
+    encoding = {}
+    for name, var in out.variables.items():
+        enc = {}
+        if compress and var.dtype.kind in "fiub" and var.ndim > 0:
+            enc.update(zlib=True, complevel=COMPRESSION_LEVEL)
+        if var.dtype.kind == "f" and name in out.data_vars:
+            enc["_FillValue"] = np.nan
+        if enc:
+            encoding[name] = enc
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_netcdf(path) -> xr.Dataset:
+    """Open a netCDF file written by :func:`write_netcdf` fully into memory (the file is closed on return)."""
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return ds.load()
+
+
+def config_from_attrs(ds: xr.Dataset) -> dict:
+    """The resolved config stored in a file's ``config`` attribute, as a dict."""
+    if "config" not in ds.attrs:
+        raise KeyError("this file has no 'config' provenance attribute")
+    return yaml.safe_load(ds.attrs["config"])
+
+
+def _plain(value):
+    """Numpy scalars and arrays, tuples and mappings as plain Python for YAML."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _netcdf_attrs(attrs: Mapping) -> dict:
+    """Attributes netCDF can store: numbers, strings and 1-D numeric arrays; the rest as text."""
+    out = {}
+    for key, value in attrs.items():
+        if isinstance(value, bool | np.bool_):
+            out[key] = np.int8(value)
+        elif value is None:
+            out[key] = "none"
+        elif isinstance(value, Mapping):
+            out[key] = yaml.safe_dump(_plain(value), sort_keys=False).strip()
+        elif isinstance(value, list | tuple):
+            if all(isinstance(v, int | float | np.number) and not isinstance(v, bool) for v in value) and value:
+                out[key] = np.asarray(value)
+            else:
+                out[key] = ", ".join(str(v) for v in value)
+        else:
+            out[key] = value
+    return out

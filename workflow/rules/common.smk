@@ -1,0 +1,36 @@
+# Config validation and helpers shared by the rules. Runs when the workflow is parsed, so a wrong
+# config fails before any job starts, with a message that names the key.
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
+
+from granular.study import ConfigError, resolve_config, shard_slice
+
+# granular's own checks first: their messages name the key in plain words; the schema then
+# guards the structure (and documents it) for tools that read schemas.
+try:
+    STUDY = resolve_config(config)
+except ConfigError as err:
+    raise WorkflowError(f"config: {err}") from None
+validate(config, "../schemas/config.schema.yaml", set_default=False)
+config.clear()
+config.update(STUDY)
+
+RESULTS = f"results/{STUDY['study']}"
+SCENES = list(STUDY["scenes"])
+SHARDS = [f"{i:03d}" for i in range(STUDY["shards"])]
+
+
+wildcard_constraints:
+    scene="|".join(SCENES),
+    shard=r"\d{3}",
+
+
+def study_targets():
+    """Everything the default target builds: per scene the netCDF files and figures, and the verdict."""
+    per_scene = ["samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"]
+    per_scene += [f"figures/{f}.png" for f in FIGURES]
+    files = [f"{RESULTS}/{scene}/{name}" for scene in SCENES for name in per_scene]
+    return files + [f"{RESULTS}/verdict.txt"]
+
+
+FIGURES = ["indices", "convergence", "ratio_distribution", "worst_ratio"]

@@ -1,0 +1,139 @@
+# The study (issue 3): config -> samples -> shards -> ensemble -> Sobol' indices and the separation
+# check -> figures and the verdict. Every arrow is a rule with a thin script in workflow/scripts/.
+
+
+rule sample:
+    output:
+        f"{RESULTS}/{{scene}}/samples.nc",
+    params:
+        config=STUDY,
+    log:
+        f"{RESULTS}/{{scene}}/logs/sample.log",
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/sample.py"
+
+
+rule evaluate_shard:
+    input:
+        f"{RESULTS}/{{scene}}/samples.nc",
+    output:
+        f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
+    params:
+        config=STUDY,
+    log:
+        f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
+    resources:
+        # full fidelity costs up to ~4 ms per sample; reduced ~1 us
+        mem_mb=2000,
+        runtime=60,
+    script:
+        "../scripts/evaluate.py"
+
+
+rule gather:
+    input:
+        samples=f"{RESULTS}/{{scene}}/samples.nc",
+        shards=expand(f"{RESULTS}/{{{{scene}}}}/shards/{{shard}}.nc", shard=SHARDS),
+    output:
+        f"{RESULTS}/{{scene}}/ensemble.nc",
+    params:
+        config=STUDY,
+    log:
+        f"{RESULTS}/{{scene}}/logs/gather.log",
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/gather.py"
+
+
+rule sobol:
+    input:
+        samples=f"{RESULTS}/{{scene}}/samples.nc",
+        ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+    output:
+        f"{RESULTS}/{{scene}}/sobol.nc",
+    params:
+        config=STUDY,
+    log:
+        f"{RESULTS}/{{scene}}/logs/sobol.log",
+    resources:
+        mem_mb=8000,
+        runtime=60,
+    script:
+        "../scripts/sobol.py"
+
+
+rule separation:
+    input:
+        samples=f"{RESULTS}/{{scene}}/samples.nc",
+        ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+    output:
+        f"{RESULTS}/{{scene}}/separation.nc",
+    params:
+        config=STUDY,
+    log:
+        f"{RESULTS}/{{scene}}/logs/separation.log",
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/separation.py"
+
+
+rule figures:
+    input:
+        samples=f"{RESULTS}/{{scene}}/samples.nc",
+        sobol=f"{RESULTS}/{{scene}}/sobol.nc",
+        separation=f"{RESULTS}/{{scene}}/separation.nc",
+    output:
+        indices=report(
+            f"{RESULTS}/{{scene}}/figures/indices.png",
+            caption="../report/indices.rst",
+            category="Sobol' indices",
+            subcategory="{scene}",
+        ),
+        convergence=report(
+            f"{RESULTS}/{{scene}}/figures/convergence.png",
+            caption="../report/convergence.rst",
+            category="Sobol' indices",
+            subcategory="{scene}",
+        ),
+        ratio_distribution=report(
+            f"{RESULTS}/{{scene}}/figures/ratio_distribution.png",
+            caption="../report/ratio_distribution.rst",
+            category="Separation of time scales",
+            subcategory="{scene}",
+        ),
+        worst_ratio=report(
+            f"{RESULTS}/{{scene}}/figures/worst_ratio.png",
+            caption="../report/worst_ratio.rst",
+            category="Separation of time scales",
+            subcategory="{scene}",
+        ),
+    log:
+        f"{RESULTS}/{{scene}}/logs/figures.log",
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/figures.py"
+
+
+rule verdict:
+    input:
+        expand(f"{RESULTS}/{{scene}}/separation.nc", scene=SCENES),
+    output:
+        report(f"{RESULTS}/verdict.txt", caption="../report/verdict.rst", category="Separation of time scales"),
+    params:
+        fail=STUDY["separation"]["fail"],
+    log:
+        f"{RESULTS}/logs/verdict.log",
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/verdict.py"

@@ -1,0 +1,16 @@
+"""Rule sample: the Sobol' design of one scene (config -> samples.nc)."""
+
+from granular import io, study
+
+
+def main(config: dict, scene: str, out_path: str, log=print) -> None:
+    cfg = study.resolve_config(config)
+    ds = study.sample(cfg)
+    ds.attrs["scene_name"] = scene
+    io.write_netcdf(ds, out_path, provenance=study.provenance(cfg, scene))
+    log(f"{scene}: {ds.sizes['sample']} samples ({cfg['N']} blocks of {ds.attrs['block_size']}) -> {out_path}")
+
+
+if "snakemake" in globals():
+    with open(snakemake.log[0], "w") as f:  # noqa: F821
+        main(snakemake.params.config, snakemake.wildcards.scene, snakemake.output[0], log=lambda s: print(s, file=f))  # noqa: F821
