@@ -37,8 +37,11 @@ FAIL_DOMAIN = 6
 FAIL_EFFECT = 7
 
 # parameter vector layout
-P_TAN1, P_COS1, P_ALPHA, P_MUW, P_W, P_NU, P_E, P_CHAT, P_Z, P_S, P_PSI, P_XI, P_ISEN, P_C = range(14)
-N_PAR = 14  # P_C: manifold_flux_coefficient at phi1, hoisted out of the right-hand side
+P_TAN1, P_COS1, P_ALPHA, P_MUW, P_W, P_NU, P_E, P_CHAT, P_Z, P_S, P_PSI, P_XI, P_ISEN, P_C, P_HREF, P_DHV = range(16)
+# P_C: manifold_flux_coefficient at phi1, hoisted out of the right-hand side; P_HREF: the final depth
+# H_inf the state is measured from; P_DHV = H_inf - H_v with H_v = W (tan phi1 - alpha) / mu_w
+# (zero unless the flow arrests, where H_inf = 0 > H_v).
+N_PAR = 16
 
 # The full model calls the flow arrested when its depth or its flux falls below this fraction of
 # the initial value: on the way down mu_b -> 0 makes G_b ~ mu_b^-9 blow up, and a layer a small
@@ -97,7 +100,21 @@ def erosion_speed(H, P):
 
 @njit(cache=True)
 def flux_source(H, friction, P):
-    return cl.momentum_source(H, P[P_TAN1], P[P_COS1], friction, P[P_MUW], P[P_W], P[P_NU])
+    """dq/dt of Eq. (23) at depth H with s_b = friction * nu H cos phi1, about the reference state.
+
+    Written with tan phi1 - alpha = (mu_w / W) H_v (Eq. A4) so that close to the final state the
+    bracket is -(mu_w/W)(H - H_v) - (friction - alpha) without cancellation.
+    """
+    dH_v = H - P[P_HREF] + P[P_DHV]
+    return cl.momentum_source_about_steady(H, dH_v, P[P_COS1], friction - P[P_ALPHA], P[P_MUW], P[P_W], P[P_NU])
+
+
+@njit(cache=True)
+def _flux_source_dev(y1, oH, friction, P):
+    # as flux_source, with the depth given as H = oH + y1; H - H_v keeps its digits when oH = H_inf
+    H = oH + y1
+    dH_v = y1 + (oH - P[P_HREF]) + P[P_DHV]
+    return cl.momentum_source_about_steady(H, dH_v, P[P_COS1], friction - P[P_ALPHA], P[P_MUW], P[P_W], P[P_NU])
 
 
 @njit(cache=True)
@@ -108,21 +125,36 @@ def sliding_speed(H, P):
 
 
 @njit(cache=True)
-def rhs(mode, q, H, P, counts):
-    """(dq/dt, dH/dt) in a mode; counts[mode + 1] tallies evaluations per mode."""
-    counts[mode + 1] += 1
-    if mode == MODE_E:
-        return flux_source(H, P[P_ALPHA], P), erosion_speed(H, P)
-    if mode == MODE_D:
-        m = mu_b(q, H, P)
-        return flux_source(H, m, P), -deposition_speed(H, m, P)
-    # sliding: q is slaved to H (q = Q(H)), only H is integrated
-    return 0.0, sliding_speed(H, P)
+def _sliding_speed_dev(y1, oH, P):
+    H = oH + y1
+    return _flux_source_dev(y1, oH, P[P_ALPHA], P) / cl.manifold_flux_slope(H, P[P_C], P[P_ALPHA], P[P_MUW] / P[P_W])
 
 
 @njit(cache=True)
-def event_values(mode, q, H, P, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, out):
-    """Event functions at a state; each fires when it falls to <= 0.
+def rhs(mode, y, P, org, counts):
+    """d/dt of y = (q - org[0], H - org[1]) in a mode; counts[mode + 1] tallies calls."""
+    counts[mode + 1] += 1
+    H = org[1] + y[1]
+    if mode == MODE_E:
+        return _flux_source_dev(y[1], org[1], P[P_ALPHA], P), erosion_speed(H, P)
+    if mode == MODE_D:
+        m = mu_b(org[0] + y[0], H, P)
+        return _flux_source_dev(y[1], org[1], m, P), -deposition_speed(H, m, P)
+    # sliding: q is slaved to H (q = Q(H)), only H is integrated
+    return 0.0, _sliding_speed_dev(y[1], org[1], P)
+
+
+@njit(cache=True)
+def _flux_dev(mode, y, P, org, q_inf):
+    """q - q_inf of a state (on the surface q = Q(H))."""
+    if mode == MODE_S:
+        return manifold_flux(org[1] + y[1], P) - q_inf
+    return (org[0] - q_inf) + y[0]
+
+
+@njit(cache=True)
+def event_values(mode, y, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, out):
+    """Event functions at a state y (relative to org); each fires when it falls to <= 0.
 
     out[0]: sliding, the bed cannot erode as fast as the manifold requires (exit to E);
             E and D, the state reaches the surface mu_b = alpha.
@@ -130,9 +162,12 @@ def event_values(mode, q, H, P, q_inf, dq_target, allow_e, allow_d, H_floor, q_f
     out[2]: the flux-relaxation test |q - q_inf| - dq_target (not terminal).
     out[3]: arrest, depth or flux down to its floor (floors are 0 unless the flow arrests).
     """
+    H = org[1] + y[1]
+    dq = _flux_dev(mode, y, P, org, q_inf)
+    q = manifold_flux(H, P) if mode == MODE_S else org[0] + y[0]
     out[1] = 1.0
     if mode == MODE_S:
-        v = sliding_speed(H, P)
+        v = _sliding_speed_dev(y[1], org[1], P)
         out[0] = (erosion_speed(H, P) - v) if allow_e else 1.0
         if allow_d:
             out[1] = v + deposition_speed(H, P[P_ALPHA], P)
@@ -140,248 +175,215 @@ def event_values(mode, q, H, P, q_inf, dq_target, allow_e, allow_d, H_floor, q_f
         out[0] = q - manifold_flux(H, P)
     else:
         out[0] = manifold_flux(H, P) - q
-    out[2] = abs(q - q_inf) - dq_target
+    out[2] = abs(dq) - dq_target
     out[3] = min(H - H_floor, q - q_floor) if mode != MODE_E else 1.0
 
 
 @njit(cache=True)
-def _dense(y_old, h, K, theta, ncomp, out):
-    for j in range(ncomp):
+def _dense(y_old, h, K, theta, out):
+    for j in range(2):
         acc = 0.0
         for k in range(7):
-            pk = _P[k, 0] * theta + _P[k, 1] * theta**2 + _P[k, 2] * theta**3 + _P[k, 3] * theta**4
-            acc += K[k, j] * pk
+            acc += K[k, j] * theta * (_P[k, 0] + theta * (_P[k, 1] + theta * (_P[k, 2] + theta * _P[k, 3])))
         out[j] = y_old[j] + h * acc
 
 
 @njit(cache=True)
-def _state_q(mode, y, P):
-    return manifold_flux(y[1], P) if mode == MODE_S else y[0]
+def _norm(v, scale, first):
+    s = 0.0
+    for j in range(first, 2):
+        s += (v[j] / scale[j]) ** 2
+    return math.sqrt(s / (2 - first))
 
 
 @njit(cache=True)
-def _norm(v, scale, ncomp, first):
-    s = 0.0
-    for j in range(first, ncomp):
-        s += (v[j] / scale[j]) ** 2
-    return math.sqrt(s / (ncomp - first))
+def _flux(mode, y, P, org):
+    return manifold_flux(org[1] + y[1], P) if mode == MODE_S else org[0] + y[0]
+
+
+@njit(cache=True)
+def _write(mode, y, P, org, j, q_out, H_out, mode_out):
+    q_out[j] = _flux(mode, y, P, org)
+    H_out[j] = org[1] + y[1]
+    mode_out[j] = mode
+
+
+@njit(cache=True)
+def _choose_origin(q, H, q_inf, H_inf, org, y):
+    """Measure each component from 0 or from its final value, whichever it is closer to.
+
+    Near the final state (small steps) the deviation keeps the digits; near zero (start from rest)
+    the value itself does. Relative error control then refers to the representation.
+    """
+    X0 = (q, H)
+    Xinf = (q_inf, H_inf)
+    for j in range(2):
+        o = Xinf[j] if abs(X0[j] - Xinf[j]) < abs(X0[j]) else 0.0
+        if o != org[j]:
+            y[j] = (org[j] + y[j]) - o
+            org[j] = o
+
+
+@njit(cache=True)
+def _initial_step(mode, y, K, P, org, atol, rtol, first, t_span, counts):
+    """Starting step size (Hairer, Norsett & Wanner, Sec. II.4), K[0] holding f(y)."""
+    scale = np.empty(2)
+    f = np.empty(2)
+    y1 = np.empty(2)
+    for j in range(2):
+        scale[j] = atol[j] + rtol * abs(y[j])
+        f[j] = K[0, j]
+    d0 = _norm(y, scale, first)
+    d1 = _norm(f, scale, first)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, t_span)
+    for j in range(2):
+        y1[j] = y[j] + h0 * K[0, j]
+    f1a, f1b = rhs(mode, y1, P, org, counts)
+    f[0] = (f1a - K[0, 0]) / h0
+    f[1] = (f1b - K[0, 1]) / h0
+    d2 = _norm(f, scale, first) * h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** 0.2
+    h = min(100.0 * h0, h1)
+    if not (h > 0.0) or not math.isfinite(h):
+        h = 1e-8
+    return h
 
 
 @njit(cache=True)
 def integrate(
-    q0,
-    H0,
-    t0,
-    mode0,
-    P,
-    t_end,
-    rtol,
-    q_inf,
-    dq_target,
-    allow_e,
-    allow_d,
-    H_floor,
-    q_floor,
-    stop_early,
-    t_out,
-    q_out,
-    H_out,
-    mode_out,
-    max_steps,
-):
+    q0, H0, t0, mode0, P, t_end, rtol, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, stop_early,
+    t_out, q_out, H_out, mode_out, max_steps,
+):  # fmt: skip
     """Integrate the switching system from (t0, q0, H0) in mode0 to t_end.
 
-    Returns (status, t_flow, t_bed, t_final, q_final, H_final, n_steps, n_switch, counts[3],
-    t_arrest). t_bed is the first time the state reaches the surface mu_b = alpha.
+    Each component is integrated as its deviation from an origin, 0 or its final value (q_inf, H_inf in
+    P), chosen at every mode change (_choose_origin): a step of 1e-6 deg keeps its digits in
+    q - q_inf, a start from rest in q itself. Output at t_out (filled in place). Returns (status, t_flow, t_bed, t_final, q_final,
+    H_final, n_steps, n_switch, counts[3], t_arrest); t_bed is the first time the state reaches the
+    surface mu_b = alpha.
     """
     counts = np.zeros(3, dtype=np.int64)
+    org = np.zeros(2)
     y = np.empty(2)
     y_new = np.empty(2)
     y_stage = np.empty(2)
+    y_tmp = np.empty(2)
     K = np.zeros((7, 2))
     scale = np.empty(2)
     err = np.empty(2)
+    atol = np.empty(2)
     ev_old = np.empty(4)
     ev_new = np.empty(4)
     ev_tmp = np.empty(4)
-    y_tmp = np.empty(2)
     mode = mode0
     t = t0
     y[0] = q0
     y[1] = H0
-    H_scale = max(H0, 1e-300)
-    q_scale = max(abs(q0), abs(q_inf), 1e-300)
-    atol_H = rtol * 1e-6 * max(H_scale, 1e-3)
-    atol_q = rtol * 1e-6 * q_scale
+    atol[0] = rtol * 1e-6 * max(abs(q0 - q_inf), 1e-300)
+    atol[1] = rtol * 1e-6 * max(abs(H0 - P[P_HREF]), 1e-300)
+    _choose_origin(q0, H0, q_inf, P[P_HREF], org, y)
     t_flow = math.nan
     t_bed = t0 if mode0 == MODE_S else math.nan
     t_arrest = math.nan
     n_steps = 0
     n_switch = 0
+    status = OK
     j_out = 0
     while j_out < t_out.size and t_out[j_out] <= t0:
-        q_out[j_out] = _state_q(mode, y, P)
-        H_out[j_out] = y[1]
-        mode_out[j_out] = mode
+        _write(mode, y, P, org, j_out, q_out, H_out, mode_out)
         j_out += 1
-    status = OK
-    flow_found = False
     h = 0.0
     h_next = 0.0
     need_init = True
     armed0 = False
     armed1 = False
-    q_now = _state_q(mode, y, P)
-    event_values(mode, q_now, y[1], P, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_old)
-    if ev_old[2] <= 0.0:
-        flow_found = True
+    event_values(mode, y, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_old)
+    flow_found = ev_old[2] <= 0.0
+    if flow_found:
         t_flow = t0
     while t < t_end:
         first = 1 if mode == MODE_S else 0
         if need_init:
-            K[0, 0], K[0, 1] = rhs(mode, y[0], y[1], P, counts)
-            scale[0] = atol_q + rtol * abs(y[0])
-            scale[1] = atol_H + rtol * abs(y[1])
-            d0 = _norm(y, scale, 2, first)
-            f0 = np.empty(2)
-            f0[0] = K[0, 0]
-            f0[1] = K[0, 1]
-            d1 = _norm(f0, scale, 2, first)
-            h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-            h0 = min(h0, t_end - t)
-            y_stage[0] = y[0] + h0 * K[0, 0]
-            y_stage[1] = y[1] + h0 * K[0, 1]
-            f1a, f1b = rhs(mode, y_stage[0], y_stage[1], P, counts)
-            f0[0] = (f1a - K[0, 0]) / h0
-            f0[1] = (f1b - K[0, 1]) / h0
-            d2 = _norm(f0, scale, 2, first) * h0
-            if d1 <= 1e-15 and d2 <= 1e-15:
-                h1 = max(1e-6, h0 * 1e-3)
-            else:
-                h1 = (0.01 / max(d1, d2)) ** 0.2
-            h = min(100.0 * h0, h1)
-            if not (h > 0.0) or not math.isfinite(h):
-                h = 1e-8
+            K[0, 0], K[0, 1] = rhs(mode, y, P, org, counts)
+            h = _initial_step(mode, y, K, P, org, atol, rtol, first, t_end - t, counts)
             need_init = False
             if ev_old[3] <= 0.0:
                 # entered a mode already at the arrest floor
                 t_arrest = t
-                return (OK, t_flow, t_bed, t, y[0], y[1], n_steps, n_switch, counts, t_arrest)
+                break
             armed0 = ev_old[0] > 0.0
             armed1 = ev_old[1] > 0.0
-        # one accepted step
+        # one accepted Dormand-Prince step
         accepted = False
         while not accepted:
             if n_steps >= max_steps:
-                return (FAIL_STEPS, t_flow, t_bed, t, _state_q(mode, y, P), y[1], n_steps, n_switch, counts, t_arrest)
+                status = FAIL_STEPS
+                break
             h = min(h, t_end - t)
             for s in range(1, 6):
-                y_stage[0] = y[0]
-                y_stage[1] = y[1]
-                for k in range(s):
-                    y_stage[0] += h * _A[s, k] * K[k, 0]
-                    y_stage[1] += h * _A[s, k] * K[k, 1]
-                K[s, 0], K[s, 1] = rhs(mode, y_stage[0], y_stage[1], P, counts)
-            y_new[0] = y[0]
-            y_new[1] = y[1]
-            for k in range(6):
-                y_new[0] += h * _B[k] * K[k, 0]
-                y_new[1] += h * _B[k] * K[k, 1]
-            K[6, 0], K[6, 1] = rhs(mode, y_new[0], y_new[1], P, counts)
+                for j in range(2):
+                    acc = y[j]
+                    for k in range(s):
+                        acc += h * _A[s, k] * K[k, j]
+                    y_stage[j] = acc
+                K[s, 0], K[s, 1] = rhs(mode, y_stage, P, org, counts)
+            for j in range(2):
+                acc = y[j]
+                for k in range(6):
+                    acc += h * _B[k] * K[k, j]
+                y_new[j] = acc
+            K[6, 0], K[6, 1] = rhs(mode, y_new, P, org, counts)
             n_steps += 1
             for j in range(2):
                 acc = 0.0
                 for k in range(7):
                     acc += _E[k] * K[k, j]
                 err[j] = h * acc
-            scale[0] = atol_q + rtol * max(abs(y[0]), abs(y_new[0]))
-            scale[1] = atol_H + rtol * max(abs(y[1]), abs(y_new[1]))
-            en = _norm(err, scale, 2, first)
+                scale[j] = atol[j] + rtol * max(abs(y[j]), abs(y_new[j]))
+            en = _norm(err, scale, first)
             finite = math.isfinite(en) and math.isfinite(y_new[0]) and math.isfinite(y_new[1])
-            if finite and y_new[1] > 0.0 and en <= 1.0:
+            inside = org[1] + y_new[1] > 0.0
+            if finite and inside and en <= 1.0:
                 accepted = True
-                fac = 10.0 if en == 0.0 else min(10.0, 0.9 * en**-0.2)
-                h_next = h * fac
+                h_next = h * (10.0 if en == 0.0 else min(10.0, 0.9 * en**-0.2))
             else:
-                fac = 0.2 if not finite or y_new[1] <= 0.0 else max(0.2, 0.9 * en**-0.2)
-                h *= fac
+                h *= 0.2 if not (finite and inside) else max(0.2, 0.9 * en**-0.2)
                 if h < 1e-15 * max(1.0, abs(t)):
-                    return (
-                        FAIL_DOMAIN,
-                        t_flow,
-                        t_bed,
-                        t,
-                        _state_q(mode, y, P),
-                        y[1],
-                        n_steps,
-                        n_switch,
-                        counts,
-                        t_arrest,
-                    )
-        # events on the accepted step
-        q_new = _state_q(mode, y_new, P)
-        event_values(mode, q_new, y_new[1], P, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_new)
+                    status = FAIL_DOMAIN
+                    break
+        if status != OK:
+            break
+        # events on the accepted step: the earliest terminal one ends it
+        event_values(mode, y_new, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_new)
         theta_hit = 2.0
         which = -1
         for k in (0, 1, 3):
             armed = armed0 if k == 0 else (armed1 if k == 1 else True)
             if armed and ev_new[k] <= 0.0:
-                th = _locate(
-                    y,
-                    h,
-                    K,
-                    mode,
-                    P,
-                    q_inf,
-                    dq_target,
-                    allow_e,
-                    allow_d,
-                    H_floor,
-                    q_floor,
-                    k,
-                    ev_old[k],
-                    ev_new[k],
-                    y_tmp,
-                    ev_tmp,
-                )
+                th = _locate(y, h, K, mode, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, k,
+                             ev_old[k], ev_new[k], y_tmp, ev_tmp)  # fmt: skip
                 if th < theta_hit:
                     theta_hit = th
                     which = k
         if not flow_found and ev_new[2] <= 0.0 and ev_old[2] > 0.0:
-            th = _locate(
-                y,
-                h,
-                K,
-                mode,
-                P,
-                q_inf,
-                dq_target,
-                allow_e,
-                allow_d,
-                H_floor,
-                q_floor,
-                2,
-                ev_old[2],
-                ev_new[2],
-                y_tmp,
-                ev_tmp,
-            )
+            th = _locate(y, h, K, mode, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, 2,
+                         ev_old[2], ev_new[2], y_tmp, ev_tmp)  # fmt: skip
             if th <= theta_hit:
                 t_flow = t + th * h
                 flow_found = True
         t_stop = t + h if which < 0 else t + theta_hit * h
-        # dense output to the requested times
         while j_out < t_out.size and t_out[j_out] <= t_stop:
-            _dense(y, h, K, (t_out[j_out] - t) / h, 2, y_tmp)
-            q_out[j_out] = _state_q(mode, y_tmp, P)
-            H_out[j_out] = y_tmp[1]
-            mode_out[j_out] = mode
+            _dense(y, h, K, (t_out[j_out] - t) / h, y_tmp)
+            _write(mode, y_tmp, P, org, j_out, q_out, H_out, mode_out)
             j_out += 1
         if which < 0:
             t = t + h
-            y[0] = y_new[0]
-            y[1] = y_new[1]
             for j in range(2):
+                y[j] = y_new[j]
                 K[0, j] = K[6, j]
             for k in range(4):
                 ev_old[k] = ev_new[k]
@@ -389,53 +391,47 @@ def integrate(
             armed1 = armed1 or ev_old[1] > 0.0
             h = h_next
         else:
-            _dense(y, h, K, theta_hit, 2, y_tmp)
+            _dense(y, h, K, theta_hit, y_tmp)
             t = t + theta_hit * h
-            q_ev = _state_q(mode, y_tmp, P)
-            H_ev = y_tmp[1]
             n_switch += 1
+            H_ev = org[1] + y_tmp[1]
+            y[0] = _flux(mode, y_tmp, P, org) - org[0]
+            y[1] = y_tmp[1]
             if which == 3:
                 t_arrest = t
-                return (OK, t_flow, t_bed, t, q_ev, H_ev, n_steps, n_switch, counts, t_arrest)
+                break
             if mode == MODE_S:
                 new_mode = MODE_E if which == 0 else MODE_D
-                y[0] = q_ev
             else:
                 # reached the surface: slide if the bed can hold it there, else cross
-                v = sliding_speed(H_ev, P)
-                if mode == MODE_E:
-                    if allow_d and v < -deposition_speed(H_ev, P[P_ALPHA], P):
-                        new_mode = MODE_D
-                    else:
-                        new_mode = MODE_S
-                else:
-                    if allow_e and v > erosion_speed(H_ev, P):
-                        new_mode = MODE_E
-                    else:
-                        new_mode = MODE_S
+                v = _sliding_speed_dev(y[1], org[1], P)
+                new_mode = MODE_S
+                if mode == MODE_E and allow_d and v < -deposition_speed(H_ev, P[P_ALPHA], P):
+                    new_mode = MODE_D
+                if mode == MODE_D and allow_e and v > erosion_speed(H_ev, P):
+                    new_mode = MODE_E
                 if new_mode == MODE_S and math.isnan(t_bed):
                     t_bed = t
-                y[0] = manifold_flux(H_ev, P) if new_mode == MODE_S else q_ev
             if (new_mode == MODE_E and not allow_e) or (new_mode == MODE_D and not allow_d):
-                return (FAIL_EFFECT, t_flow, t_bed, t, q_ev, H_ev, n_steps, n_switch, counts, t_arrest)
-            y[1] = H_ev
+                status = FAIL_EFFECT
+                break
             mode = new_mode
+            if mode == MODE_S:
+                y[0] = _flux(mode, y, P, org) - org[0]
+            _choose_origin(org[0] + y[0], org[1] + y[1], q_inf, P[P_HREF], org, y)
             need_init = True
-            event_values(
-                mode, _state_q(mode, y, P), y[1], P, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_old
-            )
+            event_values(mode, y, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_old)
         if stop_early and flow_found and mode == MODE_S and not math.isnan(t_bed) and H_floor <= 0.0:
             break
-    while j_out < t_out.size and t_out[j_out] <= t + 1e-12 * max(1.0, abs(t)):
-        q_out[j_out] = _state_q(mode, y, P)
-        H_out[j_out] = y[1]
-        mode_out[j_out] = mode
-        j_out += 1
-    return (status, t_flow, t_bed, t, _state_q(mode, y, P), y[1], n_steps, n_switch, counts, t_arrest)
+    if status == OK:
+        while j_out < t_out.size and t_out[j_out] <= t + 1e-12 * max(1.0, abs(t)):
+            _write(mode, y, P, org, j_out, q_out, H_out, mode_out)
+            j_out += 1
+    return (status, t_flow, t_bed, t, _flux(mode, y, P, org), org[1] + y[1], n_steps, n_switch, counts, t_arrest)
 
 
 @njit(cache=True)
-def _locate(y, h, K, mode, P, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, k, g_lo, g_hi, y_tmp, ev_tmp):
+def _locate(y, h, K, mode, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, k, g_lo, g_hi, y_tmp, ev_tmp):
     """theta in (0, 1] where event k crosses zero on the dense output (Illinois false position)."""
     a, b = 0.0, 1.0
     fa, fb = g_lo, g_hi
@@ -444,9 +440,8 @@ def _locate(y, h, K, mode, P, q_inf, dq_target, allow_e, allow_d, H_floor, q_flo
         th = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if not (a < th < b):
             th = 0.5 * (a + b)
-        _dense(y, h, K, th, 2, y_tmp)
-        q = _state_q(mode, y_tmp, P)
-        event_values(mode, q, y_tmp[1], P, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_tmp)
+        _dense(y, h, K, th, y_tmp)
+        event_values(mode, y_tmp, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_tmp)
         f = ev_tmp[k]
         if f > 0.0:
             a, fa = th, f
@@ -458,7 +453,7 @@ def _locate(y, h, K, mode, P, q_inf, dq_target, allow_e, allow_d, H_floor, q_flo
             if side == 1:
                 fa *= 0.5
             side = 1
-        if (b - a) * abs(h) <= 2e-16 * max(1.0, abs(h)) * 4.0:
+        if b - a <= 8e-16:
             break
     return b
 

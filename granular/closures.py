@@ -188,6 +188,17 @@ def momentum_source(H, tan_phi, cos_phi, friction, mu_w, W, nu):
     return nu * H * cos_phi * (tan_phi - friction - mu_w * H / W)
 
 
+@register_jitable
+def momentum_source_about_steady(H, dH_steady, cos_phi, friction_excess, mu_w, W, nu):
+    """Eq. (23) as momentum_source, written about the steady depth H_v = W (tan phi - alpha) / mu_w.
+
+    With tan phi - alpha = (mu_w / W) H_v (Eq. A4), dq/dt = nu H cos phi [-(mu_w/W) dH_steady
+    - friction_excess], where dH_steady = H - H_v and friction_excess = friction - alpha. Same
+    relation; no cancellation when H is close to H_v.
+    """
+    return nu * H * cos_phi * (-(mu_w / W) * dH_steady - friction_excess)
+
+
 # --------------------------------------------------------------------------- bed (erosion)
 
 

@@ -157,6 +157,9 @@ def _parameter_matrix(a, wave_speed: str) -> np.ndarray:
     P[:, _full.P_XI] = a["xi"]
     P[:, _full.P_ISEN] = 1.0 if wave_speed == "isentropic" else 0.0
     P[:, _full.P_C] = cl.manifold_flux_coefficient(a["cos1"], a["nu"], a["e"], a["c_hat"])
+    H_v = cl.steady_depth(a["tan1"], a["alpha"], a["mu_w"], a["W"])
+    P[:, _full.P_HREF] = np.maximum(H_v, 0.0)
+    P[:, _full.P_DHV] = P[:, _full.P_HREF] - H_v
     return P
 
 

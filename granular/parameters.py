@@ -131,7 +131,7 @@ def _check_range(name: str, arr: np.ndarray) -> None:
         ok &= (arr <= hi) if hi_inc else (arr < hi)
     if not np.all(ok):
         bad = np.flatnonzero(~ok.ravel())
-        first = arr.ravel()[bad[0]]
+        first = float(arr.ravel()[bad[0]])
         where = "" if arr.ndim == 0 else f" (first at flat index {bad[0]}, {bad.size} of {arr.size} bad)"
         raise ValueError(
             f"Parameters: {name} = {first!r}{where} is outside the allowed range {_range_text(name)}"
