@@ -44,9 +44,11 @@ def simulate(
     ``fidelity="full"`` integrates the switching bed-flow system (Eq. 23 with 19/20);
     ``"reduced"`` integrates Eq. (33) with the bed on the slow manifold, jumping there at t = 0+.
     Output at ``times`` (default ``n_out`` points on [0, t_end]). Variables: ``q`` flux,
-    ``H`` depth h - b, ``b`` bed position (b = 0 at t = 0, free surface fixed at h = H0),
+    ``H`` depth h - b, ``b`` bed position (b = 0 before the step, free surface fixed at h = H0),
     ``mu_b`` basal stress ratio Eq. (14), and ``mode`` (full: -1 deposition, 0 sliding on
     mu_b = alpha, 1 erosion). mu_b is undefined (NaN) only where H = 0 (t = 0 from rest).
+    At ``reduced`` fidelity the bed sits on the manifold from t = 0+, so the output at t = 0 is the
+    state just after that jump (b(0) = H0 - H*(q0), not 0); the full model starts from b = 0.
     """
     check_fidelity(fidelity)
     check_wave_speed(wave_speed)
