@@ -91,6 +91,11 @@ def _closed_form(a, scene: Scene, wave_speed: str) -> dict[str, np.ndarray]:
     m = a["mu_w"] / a["W"]
     q_inf = np.where(H_inf > 0.0, cl.manifold_flux(H_inf, C, a["alpha"], m), 0.0)
     out = {"q0": q0, "H0": H0, "q_inf": q_inf, "H_inf": H_inf}
+    # what the bed gains (deposition, the whole layer on arrest) or loses (erosion) by the end
+    if scene.regime == "erosion":
+        out["eroded_depth"] = H_inf - H0
+    else:
+        out["deposit"] = H0 - H_inf
     flowing = Hv > 0.0
     H_safe = np.where(flowing, Hv, 1.0)
     tau = cl.manifold_flux_slope(H_safe, C, a["alpha"], m) / (a["nu"] * a["cos1"] * m * H_safe)
@@ -215,6 +220,8 @@ _ATTRS = {
     "H0": ("flow depth before the step, h - b at t = 0", LENGTH_UNITS),
     "q_inf": ("final steady flux at phi1", FLUX_UNITS),
     "H_inf": ("final steady flow depth at phi1, Eq. (A4)", LENGTH_UNITS),
+    "eroded_depth": ("depth of bed eroded by the end, H_inf - H0", LENGTH_UNITS),
+    "deposit": ("thickness deposited on the bed by the end, H0 - H_inf (all of H0 on arrest)", LENGTH_UNITS),
     "t_e": ("erosion time scale, Eq. (28)", TIME_UNITS),
     "t_d": ("deposition time scale, Eq. (32)", TIME_UNITS),
     "A_e": ("erosion coefficient A_e, Eq. (26) derived from Eq. (19)", "(g d)^(1/2) d^(-1/6)"),

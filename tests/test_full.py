@@ -153,6 +153,7 @@ def test_arrest_reaches_zero_depth():
     assert traj.q.values[-1] == 0.0 and traj.H.values[-1] == 0.0
     assert np.all(np.diff(traj.q.values) <= 0)
     assert traj.b.values[-1] == pytest.approx(traj.attrs["H0"])  # the whole layer is deposited
+    assert full.deposit.item() == traj.attrs["H0"]
 
 
 def test_exit_from_the_surface_when_the_bed_cannot_keep_up():
