@@ -40,6 +40,7 @@ STATUS = {
     6: "full_model_left_its_domain",
     7: "full_model_needed_an_effect_the_scene_lacks",
     8: "reduced_model_root_not_converged",
+    9: "full_model_did_not_relax_before_t_end",
 }
 VALID_STATUS = (0, 1)
 
@@ -168,16 +169,10 @@ def _parameter_matrix(a, wave_speed: str) -> np.ndarray:
     return P
 
 
-def _wave_time(a, scene, wave_speed):
-    cf = _closed_form(a, scene, wave_speed)
-    return cf["t_e"] if scene.regime == "erosion" else cf["t_d"]
-
-
-def _full_eval(a, scene: Scene, wave_speed: str, rtol: float, red: dict) -> dict[str, np.ndarray]:
+def _full_eval(a, scene: Scene, wave_speed: str, rtol: float, red: dict, t_wave: np.ndarray) -> dict[str, np.ndarray]:
     n = a["e"].size
     P = _parameter_matrix(a, wave_speed)
     arrest = red["H_inf"] <= 0.0
-    t_wave = _wave_time(a, scene, wave_speed)
     t_red = np.where(arrest, red["t_arrest"], red["t_flow"])
     t_end = 50.0 * t_red + 100.0 * t_wave
     erosion = scene.regime == "erosion"
@@ -202,8 +197,10 @@ def _full_eval(a, scene: Scene, wave_speed: str, rtol: float, red: dict) -> dict
         out,
         counts,
     )
+    status = out[:, 0].astype(np.int8)
+    status[(status == 0) & np.isnan(out[:, 1])] = 9
     return {
-        "status": out[:, 0].astype(np.int8),
+        "status": status,
         "t_flow": out[:, 1],
         "t_bed": out[:, 2],
         "t_arrest": out[:, 8],
@@ -298,7 +295,8 @@ def timescales(
         if scene.regime == "deposition":
             values["t_arrest"] = red["t_arrest"]
         if fidelity == "full":
-            full = _full_eval(sub, scene, wave_speed, rtol, red)
+            t_wave = values["t_e"] if scene.regime == "erosion" else values["t_d"]
+            full = _full_eval(sub, scene, wave_speed, rtol, red, t_wave)
             code = full.pop("status")
             status[good[code != 0]] = code[code != 0]
             values.update(full)
