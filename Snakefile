@@ -1,12 +1,15 @@
 # The granular workflow. `snakemake -c2` runs the default study (config/config.yaml);
 # `snakemake -c2 --configfile my_study.yaml` runs yours. Further targets live in their own
 # workflow/rules/*.smk files, each added here with a one-line include.
+import os
+
 from snakemake.utils import min_version
 
 min_version("9.0")
 
 
-configfile: "config/config.yaml"
+# The default study, found next to this Snakefile whatever the working directory (-d).
+configfile: os.path.join(workflow.basedir, "config/config.yaml")
 
 
 report: "workflow/report/workflow.rst"

@@ -83,10 +83,15 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
     """
     path = Path(path)
     missing = [
-        f"{name} lacks {key!r}" for name, var in ds.data_vars.items() for key in ("units", "long_name") if key not in var.attrs
+        f"{name} lacks {key!r}"
+        for name, var in ds.data_vars.items()
+        for key in ("units", "long_name")
+        if key not in var.attrs
     ]
     if missing:
-        raise ValueError(f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}")
+        raise ValueError(
+            f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}"
+        )
     out = ds.copy()
     out.attrs = {**_netcdf_attrs(ds.attrs), **_netcdf_attrs(dict(provenance or {}))}
     out.attrs.setdefault("Conventions", CONVENTIONS)

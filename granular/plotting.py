@@ -64,7 +64,9 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
             if col == 0:
                 ax.set_ylabel(f"Sobol' index ({level} CI)")
     axes[0, 0].legend(fontsize=8, loc="upper left")
-    fig.suptitle(_title(sobol, "Sobol' indices") + "\nhatched: not distinguishable from zero (dummy noise floor)", fontsize=9)
+    fig.suptitle(
+        _title(sobol, "Sobol' indices") + "\nhatched: not distinguishable from zero (dummy noise floor)", fontsize=9
+    )
     return fig
 
 
@@ -144,7 +146,7 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
             ax.set_yscale("log")
             ax.set_xlabel(f"{p} [{samples[p].attrs.get('units', '1')}]")
             if col == 0:
-                ax.set_ylabel(("ratio" if not label else f"ratio ({label})"))
+                ax.set_ylabel("ratio" if not label else f"ratio ({label})")
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(_title(separation, "Worst ratio against each parameter"), fontsize=9)
     return fig

@@ -23,6 +23,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 import xarray as xr
+
 from . import closures
 from .model import TIME_UNITS, timescales
 from .parameters import Parameters
@@ -380,6 +381,21 @@ def transform(spec: Mapping, u: np.ndarray) -> np.ndarray:
     raise ConfigError(f"distribution {dist!r} cannot be sampled")
 
 
+def unit_design(names: list[str], N: int, *, second_order: bool = False, seed: int = 0) -> np.ndarray:
+    """The Saltelli design on the unit hypercube, (N (D + 2), D) or (N (2 D + 2), D), in SALib's block order.
+
+    SALib's scrambled Sobol' sequence seeded with ``seed``; N must be a power of two (ValueError otherwise).
+    """
+    from SALib.sample import sobol as sobol_sample
+
+    if not isinstance(N, int) or N < 1 or N & (N - 1):
+        raise ValueError(f"N = {N!r} is not a power of two (the Sobol' sequence needs one)")
+    prob = {"num_vars": len(names), "names": list(names), "bounds": [[0.0, 1.0]] * len(names)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any SALib warning (e.g. on balance properties) is a bug here
+        return sobol_sample.sample(prob, N, calc_second_order=second_order, scramble=True, seed=seed)
+
+
 def sample(cfg: Mapping) -> xr.Dataset:
     """The Sobol' design of a study as a Dataset with dim ``sample`` (N x block size rows).
 
@@ -389,27 +405,34 @@ def sample(cfg: Mapping) -> xr.Dataset:
     design is SALib's scrambled Sobol' sequence with the config seed; the same config gives the
     same bits.
     """
-    from SALib.sample import sobol as sobol_sample
-
     prob = problem(cfg)
     N = cfg["N"]
-    with warnings.catch_warnings():
-        # SALib warns when N is not a power of two; resolve_config has refused that already.
-        warnings.simplefilter("error")
-        U = sobol_sample.sample(prob, N, calc_second_order=cfg["second_order"], scramble=True, seed=cfg["seed"])
+    U = unit_design(prob["names"], N, second_order=cfg["second_order"], seed=cfg["seed"])
     n, step = U.shape[0], block_size(cfg)
     ds = xr.Dataset(coords={"sample": ("sample", np.arange(n), {"long_name": "sample index", "units": "1"})})
     for j, name in enumerate(prob["names"]):
         if name == DUMMY:
-            ds[name] = ("sample", U[:, j], {"long_name": "dummy parameter the model ignores (noise floor)", "units": "1"})
+            ds[name] = (
+                "sample",
+                U[:, j],
+                {"long_name": "dummy parameter the model ignores (noise floor)", "units": "1"},
+            )
             continue
         spec = cfg["parameters"][name]
         ds[name] = (
             "sample",
             transform(spec, U[:, j]),
-            {"long_name": Parameters.description(name), "units": _PARAM_UNITS.get(name, "1"), "distribution": _dist(spec)},
+            {
+                "long_name": Parameters.description(name),
+                "units": _PARAM_UNITS.get(name, "1"),
+                "distribution": _dist(spec),
+            },
         )
-    ds["block"] = ("sample", np.repeat(np.arange(N), step), {"long_name": "Sobol' base row (block) index", "units": "1"})
+    ds["block"] = (
+        "sample",
+        np.repeat(np.arange(N), step),
+        {"long_name": "Sobol' base row (block) index", "units": "1"},
+    )
     ds["column"] = (
         "sample",
         np.tile(np.arange(step), N).astype(np.int16),
@@ -540,7 +563,9 @@ def _effects(scene, cfg):
 
 
 def _take(params: Parameters, sl: slice) -> Parameters:
-    return Parameters(**{k: (v[sl] if isinstance(v, np.ndarray) and v.ndim else v) for k, v in params.as_dict().items()})
+    return Parameters(
+        **{k: (v[sl] if isinstance(v, np.ndarray) and v.ndim else v) for k, v in params.as_dict().items()}
+    )
 
 
 _KEEP = ("q0", "H0", "q_inf", "H_inf", "tau_lin", "t_flow", "t_e", "A_e", "t_d", "A_d", "t_arrest", "t_bed")
@@ -575,7 +600,9 @@ def _evaluate_chunk(cfg, scene, params, wave_speed, audit) -> xr.Dataset:
             ds["status"] = ("sample", status, ds["status"].attrs)
             ds["valid"] = ("sample", ds["valid"].values & np.isin(status, (0, 1)), ds["valid"].attrs)
             used[idx] = code["full"]
-        ds["t_bed"].attrs["long_name"] = "time for the bed to first reach mu_b = alpha (full model; NaN where it did not run)"
+        ds["t_bed"].attrs["long_name"] = (
+            "time for the bed to first reach mu_b = alpha (full model; NaN where it did not run)"
+        )
         ds["t_bed"].attrs["units"] = TIME_UNITS
     ds["fidelity_used"] = (
         "sample",
@@ -593,7 +620,9 @@ def _evaluate_chunk(cfg, scene, params, wave_speed, audit) -> xr.Dataset:
 
 
 def _take_idx(params: Parameters, idx: np.ndarray) -> Parameters:
-    return Parameters(**{k: (v[idx] if isinstance(v, np.ndarray) and v.ndim else v) for k, v in params.as_dict().items()})
+    return Parameters(
+        **{k: (v[idx] if isinstance(v, np.ndarray) and v.ndim else v) for k, v in params.as_dict().items()}
+    )
 
 
 def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
@@ -730,7 +759,7 @@ _BLOCK_TEXT = {
 
 def _sobol_1d(cfg, scene, ens) -> xr.Dataset:
     names = problem(cfg)["names"]
-    D, N, step = len(names), cfg["N"], block_size(cfg)
+    N, step = cfg["N"], block_size(cfg)
     outputs = scene_outputs(scene)
     keep = kept_blocks(ens, outputs, N, step)
     dropped = int(N - keep.sum())
@@ -742,28 +771,91 @@ def _sobol_1d(cfg, scene, ens) -> xr.Dataset:
             f"{scene.label()}: {dropped} of {N} Sobol' blocks hold invalid samples ({why});"
             " set invalid_samples: drop to drop those blocks, or narrow the parameter box"
         )
-    if keep.sum() < 4:
-        raise RuntimeError(f"{scene.label()}: only {int(keep.sum())} of {N} Sobol' blocks are valid; no indices")
-    so, B, conf = cfg["second_order"], cfg["sobol"]["bootstrap"], cfg["sobol"]["confidence_level"]
-    prefixes = [N // 4, N // 2, N]
-    res = {k: [] for k in ("S1", "S1_conf", "ST", "ST_conf", "S2", "S2_conf", "conv", "constant", "mean", "var")}
+    values = {}
     for name in outputs:
-        y = output_values(ens, name).values.reshape(N, step)
+        y = output_values(ens, name).values
         if cfg["sobol"]["transform"] == "log10":
             with np.errstate(divide="ignore", invalid="ignore"):
                 y = np.log10(y)
-            bad = ~np.isfinite(y[keep])
+            bad = ~np.isfinite(y.reshape(N, step)[keep])
             if bad.any():
                 raise RuntimeError(f"{scene.label()}: log10 of {name} is not finite in {int(bad.sum())} samples")
+        values[name] = y
+    try:
+        return indices_dataset(
+            values,
+            names,
+            N,
+            second_order=cfg["second_order"],
+            bootstrap=cfg["sobol"]["bootstrap"],
+            confidence_level=cfg["sobol"]["confidence_level"],
+            seed=cfg["seed"],
+            keep=keep,
+        )
+    except ValueError as err:
+        raise RuntimeError(f"{scene.label()}: {err}") from err
+
+
+def indices_dataset(
+    values: Mapping[str, np.ndarray],
+    names: list[str],
+    N: int,
+    *,
+    second_order: bool = False,
+    bootstrap: int = 200,
+    confidence_level: float = 0.95,
+    seed: int = 0,
+    keep: np.ndarray | None = None,
+) -> xr.Dataset:
+    """Sobol' indices of several outputs of one Saltelli design, as a Dataset (the core of sobol.nc).
+
+    Parameters
+    ----------
+    values : mapping output name -> array (N * block size,)
+        Model outputs in SALib's row order (blocks of D + 2, or 2 D + 2 with ``second_order``).
+    names : list of str
+        The D parameter names of the design, the dummy (if any) included as ``"dummy"``.
+    N : int
+        Base sample size of the design.
+    keep : bool array (N,), optional
+        Blocks to use (default all); dropped blocks leave N' = keep.sum() base rows.
+
+    Returns
+    -------
+    Dataset with S1, S1_conf, ST, ST_conf (output, parameter), S2, S2_conf (output, parameter,
+    parameter_2) when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim
+    ``n_base``), the dummy's noise floors and the ``*_above_noise`` flags.
+    """
+    D = len(names)
+    step = 2 * D + 2 if second_order else D + 2
+    keep = np.ones(N, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
+    if keep.shape != (N,):
+        raise ValueError(f"keep has shape {keep.shape}, expected ({N},)")
+    if keep.sum() < 4:
+        raise ValueError(f"only {int(keep.sum())} of {N} Sobol' blocks are valid; no indices")
+    prefixes = [N // 4, N // 2, N]
+    outputs = list(values)
+    res = {k: [] for k in ("S1", "S1_conf", "ST", "ST_conf", "S2", "S2_conf", "conv", "constant", "mean", "var")}
+    for name in outputs:
+        y = np.asarray(values[name], dtype=float)
+        if y.shape != (N * step,):
+            raise ValueError(f"output {name} has shape {y.shape}, expected ({N * step},) = N x block size")
+        y = y.reshape(N, step)
+        if not np.all(np.isfinite(y[keep])):
+            raise ValueError(f"output {name} is not finite in a kept block")
+        # S1 and ST use only the rows A, AB_j and B of each block: the convergence record drops BA_j
+        first = y[:, list(range(D + 1)) + [step - 1]] if second_order else y
         conv = []
         for n in prefixes:
             sel = keep.copy()
             sel[n:] = False
-            conv.append(salib_indices(y[sel].ravel(), names, False, B, conf, cfg["seed"]))
-        full = salib_indices(y[keep].ravel(), names, so, B, conf, cfg["seed"])
+            if sel.sum() < 4:
+                raise ValueError(f"only {int(sel.sum())} valid blocks in the prefix of {n}; raise N")
+            conv.append(salib_indices(first[sel].ravel(), names, False, bootstrap, confidence_level, seed))
+        full = salib_indices(y[keep].ravel(), names, second_order, bootstrap, confidence_level, seed)
         for k in ("S1", "S1_conf", "ST", "ST_conf"):
             res[k].append(full[k])
-        if so:
+        if second_order:
             res["S2"].append(full["S2"])
             res["S2_conf"].append(full["S2_conf"])
         res["conv"].append(conv)
@@ -776,7 +868,7 @@ def _sobol_1d(cfg, scene, ens) -> xr.Dataset:
         "n_base": ("n_base", prefixes, {"long_name": "base sample size of the nested prefix", "units": "1"}),
     }
     ds = xr.Dataset(coords=coords)
-    lvl = f"{100 * conf:g} %"
+    lvl = f"{100 * confidence_level:g} %"
     for k in ("S1", "ST"):
         ds[k] = (("output", "parameter"), np.array(res[k]), {"long_name": _INDEX_TEXT[k], "units": "1"})
         ds[f"{k}_conf"] = (
@@ -784,7 +876,7 @@ def _sobol_1d(cfg, scene, ens) -> xr.Dataset:
             np.array(res[f"{k}_conf"]),
             {"long_name": f"half-width of the {lvl} bootstrap confidence interval of {k}", "units": "1"},
         )
-    if so:
+    if second_order:
         ds = ds.assign_coords(parameter_2=("parameter_2", names, {"long_name": "second parameter of S2", "units": "1"}))
         ds["S2"] = (
             ("output", "parameter", "parameter_2"),
@@ -802,19 +894,30 @@ def _sobol_1d(cfg, scene, ens) -> xr.Dataset:
             ds[f"{k}{suffix}_convergence"] = (
                 ("n_base", "output", "parameter"),
                 arr.transpose(1, 0, 2),
-                {"long_name": f"{k}{suffix} on the nested prefix of n_base base rows (blocks dropped alike)", "units": "1"},
+                {
+                    "long_name": f"{k}{suffix} on the nested prefix of n_base base rows (blocks dropped alike)",
+                    "units": "1",
+                },
             )
     used = [int(keep[:n].sum()) for n in prefixes]
-    ds["n_base_used"] = ("n_base", used, {"long_name": "base rows used in the prefix after dropping blocks", "units": "1"})
+    ds["n_base_used"] = (
+        "n_base",
+        used,
+        {"long_name": "base rows used in the prefix after dropping blocks", "units": "1"},
+    )
     ds["constant_output"] = (
         "output",
         np.array(res["constant"]),
         {"long_name": "output does not vary over the design (all indices set to 0)", "units": "1"},
     )
     ds["output_mean"] = ("output", res["mean"], {"long_name": "mean of the analysed output", "units": "output units"})
-    ds["output_variance"] = ("output", res["var"], {"long_name": "variance of the analysed output", "units": "output units^2"})
-    _noise(ds, names, so)
-    ds.attrs["n_blocks_dropped"] = dropped
+    ds["output_variance"] = (
+        "output",
+        res["var"],
+        {"long_name": "variance of the analysed output", "units": "output units^2"},
+    )
+    _noise(ds, names, second_order)
+    ds.attrs["n_blocks_dropped"] = int(N - keep.sum())
     ds.attrs["n_blocks_used"] = int(keep.sum())
     return ds
 
@@ -859,7 +962,10 @@ def _noise(ds: xr.Dataset, names: list[str], second_order: bool) -> None:
         ds[f"{k}_above_noise"] = (
             idx.dims,
             above.values,
-            {"long_name": f"{k} distinguishable from zero (lower CI bound above the dummy's noise floor)", "units": "1"},
+            {
+                "long_name": f"{k} distinguishable from zero (lower CI bound above the dummy's noise floor)",
+                "units": "1",
+            },
         )
 
 
@@ -931,16 +1037,26 @@ def _separation_1d(cfg, scene, samples, ens, wave_speed) -> xr.Dataset:
     ds["max_ratio"] = ((), float(r.max()), {"long_name": f"largest {label}", "units": "1"})
     ds["ratio_quantile"] = ("quantile", np.quantile(r, qs), {"long_name": f"quantiles of {label}", "units": "1"})
     frac = float(np.mean(r > thr))
-    ds["fraction_above_threshold"] = ((), frac, {"long_name": f"fraction of valid samples with {label} > threshold", "units": "1"})
+    ds["fraction_above_threshold"] = (
+        (),
+        frac,
+        {"long_name": f"fraction of valid samples with {label} > threshold", "units": "1"},
+    )
     ds["n_valid"] = ((), int(r.size), {"long_name": "valid samples", "units": "1"})
     ds["n_invalid"] = ((), int((~valid).sum()), {"long_name": "samples outside the model or failed", "units": "1"})
     holds = bool(r.max() < thr)
     ds["claim_holds"] = ((), holds, {"long_name": f"{label} < threshold in every valid sample", "units": "1"})
     k = min(sep["n_worst"], r.size)
     order = np.argsort(np.where(valid, ratio, -np.inf))[::-1][:k]
-    ds = ds.assign_coords(worst=("worst", np.arange(k), {"long_name": "rank of the worst case (0 = largest ratio)", "units": "1"}))
+    ds = ds.assign_coords(
+        worst=("worst", np.arange(k), {"long_name": "rank of the worst case (0 = largest ratio)", "units": "1"})
+    )
     ds["worst_ratio"] = ("worst", ratio[order], {"long_name": f"the largest {label} values", "units": "1"})
-    ds["worst_sample"] = ("worst", samples["sample"].values[order], {"long_name": "sample index of the worst case", "units": "1"})
+    ds["worst_sample"] = (
+        "worst",
+        samples["sample"].values[order],
+        {"long_name": "sample index of the worst case", "units": "1"},
+    )
     ds["worst_parameters"] = (
         ("worst", "parameter"),
         np.stack([samples[n].values[order] for n in names], axis=1),

@@ -9,9 +9,13 @@ rule sample:
         config=STUDY,
     log:
         f"{RESULTS}/{{scene}}/logs/sample.log",
+    benchmark:
+        f"{RESULTS}/{{scene}}/benchmarks/sample.tsv",
     resources:
         mem_mb=1000,
         runtime=10,
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/sample.py"
 
@@ -25,10 +29,14 @@ rule evaluate_shard:
         config=STUDY,
     log:
         f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
+    benchmark:
+        f"{RESULTS}/{{scene}}/benchmarks/shard-{{shard}}.tsv",
     resources:
         # full fidelity costs up to ~4 ms per sample; reduced ~1 us
         mem_mb=2000,
         runtime=60,
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/evaluate.py"
 
@@ -43,9 +51,13 @@ rule gather:
         config=STUDY,
     log:
         f"{RESULTS}/{{scene}}/logs/gather.log",
+    benchmark:
+        f"{RESULTS}/{{scene}}/benchmarks/gather.tsv",
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/gather.py"
 
@@ -60,9 +72,13 @@ rule sobol:
         config=STUDY,
     log:
         f"{RESULTS}/{{scene}}/logs/sobol.log",
+    benchmark:
+        f"{RESULTS}/{{scene}}/benchmarks/sobol.tsv",
     resources:
         mem_mb=8000,
         runtime=60,
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/sobol.py"
 
@@ -77,9 +93,13 @@ rule separation:
         config=STUDY,
     log:
         f"{RESULTS}/{{scene}}/logs/separation.log",
+    benchmark:
+        f"{RESULTS}/{{scene}}/benchmarks/separation.tsv",
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/separation.py"
 
@@ -116,9 +136,13 @@ rule figures:
         ),
     log:
         f"{RESULTS}/{{scene}}/logs/figures.log",
+    benchmark:
+        f"{RESULTS}/{{scene}}/benchmarks/figures.tsv",
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/figures.py"
 
@@ -132,8 +156,12 @@ rule verdict:
         fail=STUDY["separation"]["fail"],
     log:
         f"{RESULTS}/logs/verdict.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/verdict.tsv",
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/verdict.py"

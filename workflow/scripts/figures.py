@@ -35,5 +35,10 @@ def main(samples_path: str, sobol_path: str, separation_path: str, out: dict, lo
 if "snakemake" in globals():
     sm = snakemake  # noqa: F821
     with open(sm.log[0], "w") as f:
-        main(sm.input.samples, sm.input.sobol, sm.input.separation, dict(sm.output.items()),
-             log=lambda s: print(s, file=f))
+        main(
+            sm.input.samples,
+            sm.input.sobol,
+            sm.input.separation,
+            dict(sm.output.items()),
+            log=lambda s: print(s, file=f),
+        )

@@ -16,5 +16,11 @@ def main(config: dict, scene: str, samples_path: str, shard_paths: list[str], ou
 if "snakemake" in globals():
     sm = snakemake  # noqa: F821
     with open(sm.log[0], "w") as f:
-        main(sm.params.config, sm.wildcards.scene, sm.input.samples, list(sm.input.shards), sm.output[0],
-             log=lambda s: print(s, file=f))
+        main(
+            sm.params.config,
+            sm.wildcards.scene,
+            sm.input.samples,
+            list(sm.input.shards),
+            sm.output[0],
+            log=lambda s: print(s, file=f),
+        )

@@ -14,5 +14,11 @@ def main(config: dict, scene: str, samples_path: str, ensemble_path: str, out_pa
 if "snakemake" in globals():
     sm = snakemake  # noqa: F821
     with open(sm.log[0], "w") as f:
-        main(sm.params.config, sm.wildcards.scene, sm.input.samples, sm.input.ensemble, sm.output[0],
-             log=lambda s: print(s, file=f))
+        main(
+            sm.params.config,
+            sm.wildcards.scene,
+            sm.input.samples,
+            sm.input.ensemble,
+            sm.output[0],
+            log=lambda s: print(s, file=f),
+        )

@@ -1,0 +1,73 @@
+"""granular.io: netCDF round trip, provenance, compression, atomic writes."""
+
+import netCDF4
+import numpy as np
+import pytest
+import xarray as xr
+
+from granular import io
+
+
+def _dataset():
+    rng = np.random.default_rng(1)
+    ds = xr.Dataset(
+        {
+            "t_e": ("sample", rng.random(50), {"long_name": "erosion time scale", "units": "(d/g)^(1/2)"}),
+            "valid": ("sample", rng.random(50) > 0.2, {"long_name": "sample inside the model", "units": "1"}),
+            "count": (("sample", "k"), rng.integers(0, 9, (50, 3)), {"long_name": "counts", "units": "1"}),
+            "S1": (("output",), [0.1, 0.2], {"long_name": "first-order index", "units": "1"}),
+        },
+        coords={"sample": np.arange(50), "output": ["t_e", "t_flow"]},
+        attrs={"regime": "erosion", "flag": True, "nested": {"a": 1, "b": [1, 2]}},
+    )
+    return ds
+
+
+def test_round_trip_xarray_and_netcdf4(tmp_path):
+    ds = _dataset()
+    path = io.write_netcdf(ds, tmp_path / "sub" / "x.nc", provenance=io.provenance({"N": 8, "seed": 3}, seed=3, N=8))
+    back = io.read_netcdf(path)
+    for name in ds.data_vars:
+        np.testing.assert_array_equal(back[name].values, ds[name].values)
+        assert back[name].attrs["units"] == ds[name].attrs["units"]
+        assert back[name].attrs["long_name"] == ds[name].attrs["long_name"]
+    assert back["valid"].dtype == bool
+    assert list(back["output"].values) == ["t_e", "t_flow"]
+    assert back.attrs["seed"] == 3 and back.attrs["N"] == 8
+    assert io.config_from_attrs(back) == {"N": 8, "seed": 3}
+    assert "numpy" in back.attrs["package_versions"] and "created" in back.attrs
+    with netCDF4.Dataset(path) as nc:
+        assert nc.variables["t_e"].filters()["zlib"] is True
+        assert nc.variables["t_e"].units == "(d/g)^(1/2)"
+        np.testing.assert_array_equal(nc.variables["t_e"][:], ds["t_e"].values)
+        assert nc.getncattr("Conventions").startswith("CF")
+
+
+def test_missing_units_is_refused(tmp_path):
+    ds = _dataset()
+    ds["bare"] = ("sample", np.zeros(50))
+    with pytest.raises(ValueError, match="bare lacks 'units'"):
+        io.write_netcdf(ds, tmp_path / "x.nc")
+    assert not list(tmp_path.iterdir())
+
+
+def test_failed_write_leaves_no_file(tmp_path, monkeypatch):
+    def boom(self, *args, **kwargs):
+        with open(args[0], "wb") as f:
+            f.write(b"half a file")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", boom)
+    with pytest.raises(OSError, match="disk full"):
+        io.write_netcdf(_dataset(), tmp_path / "x.nc")
+    assert not list(tmp_path.iterdir())
+
+
+def test_overwrite_replaces_atomically(tmp_path):
+    path = tmp_path / "x.nc"
+    io.write_netcdf(_dataset(), path)
+    ds = _dataset()
+    ds["t_e"] = ds["t_e"] * 2
+    io.write_netcdf(ds, path)
+    np.testing.assert_array_equal(io.read_netcdf(path)["t_e"].values, ds["t_e"].values)
+    assert [p.name for p in tmp_path.iterdir()] == ["x.nc"]
