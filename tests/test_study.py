@@ -1,0 +1,172 @@
+"""The study chain on the physics: design, sharded evaluation, indices, separation; reproducibility."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+from granular import io, study
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def config(**changes):
+    with open(ROOT / "config" / "config.yaml") as f:
+        cfg = yaml.safe_load(f)
+    cfg.update(N=64, shards=3)
+    cfg["sobol"]["bootstrap"] = 30
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(cfg.get(key), dict):
+            cfg[key].update(value)
+        else:
+            cfg[key] = value
+    return study.resolve_config(cfg)
+
+
+def chain(cfg, scene):
+    samples = study.sample(cfg)
+    shards = [study.evaluate(cfg, scene, samples.isel(sample=study.shard_slice(cfg, i))) for i in range(cfg["shards"])]
+    ensemble = study.gather(shards, samples.sizes["sample"])
+    return (
+        samples,
+        ensemble,
+        study.sobol_indices(cfg, scene, samples, ensemble),
+        study.separation(cfg, scene, samples, ensemble),
+    )
+
+
+@pytest.fixture(scope="module")
+def erosion():
+    cfg = config()
+    return cfg, *chain(cfg, "erosion")
+
+
+def test_design_is_seeded_and_distributed(erosion):
+    cfg, samples, *_ = erosion
+    again = study.sample(cfg)
+    for name in samples.data_vars:
+        np.testing.assert_array_equal(samples[name].values, again[name].values)
+    other = study.sample({**cfg, "seed": cfg["seed"] + 1})
+    assert not np.array_equal(samples["S"].values, other["S"].values)
+    assert samples.sizes["sample"] == cfg["N"] * (len(study.problem(cfg)["names"]) + 2)
+    spec = cfg["parameters"]["S"]
+    logS = np.log10(samples["S"].values)
+    assert np.log10(spec["lower"]) <= logS.min() and logS.max() <= np.log10(spec["upper"])
+    # log-uniform: the decades are about equally populated
+    counts = np.histogram(logS, bins=4, range=(7, 11))[0]
+    assert counts.min() > 0.7 * counts.mean()
+
+
+def test_shards_are_whole_blocks_and_cover_the_design(erosion):
+    cfg, samples, *_ = erosion
+    step = study.block_size(cfg)
+    rows = [study.shard_slice(cfg, i) for i in range(cfg["shards"])]
+    assert rows[0].start == 0 and rows[-1].stop == samples.sizes["sample"]
+    assert all(a.stop == b.start for a, b in zip(rows, rows[1:], strict=False))
+    assert all(r.start % step == 0 and r.stop % step == 0 for r in rows)
+
+
+def test_sharded_evaluation_equals_one_piece(erosion):
+    cfg, samples, ensemble, *_ = erosion
+    whole = study.evaluate(cfg, "erosion", samples)
+    for name in ("t_e", "t_flow", "tau_lin", "status"):
+        np.testing.assert_array_equal(whole[name].values, ensemble[name].values)
+
+
+def test_reduced_model_indices_that_vanish_exactly(erosion):
+    """t_e (Eq. 28) does not depend on c_hat or e; on the slow manifold t_flow ignores xi, S and Z."""
+    _, _, _, sob, _ = erosion
+    for out, params in (("t_e", ["c_hat", "e", "dummy"]), ("t_flow", ["xi", "S", "Z", "dummy"])):
+        st = sob["ST"].sel(output=out, parameter=params).values
+        assert np.all(st == 0.0), (out, st)
+        assert not sob["ST_above_noise"].sel(output=out, parameter=params).values.any()
+    assert bool(sob["ST_above_noise"].sel(output="t_e", parameter="S"))
+    assert bool(sob["ST_above_noise"].sel(output="t_flow", parameter="c_hat"))
+
+
+def test_separation_invariants(erosion):
+    cfg, samples, ensemble, _, sep = erosion
+    ratio = (ensemble["t_e"] / ensemble["t_flow"]).values
+    np.testing.assert_array_equal(sep["ratio"].values, ratio)
+    assert float(sep["max_ratio"]) == ratio.max()
+    assert float(sep["fraction_above_threshold"]) == np.mean(ratio > cfg["separation"]["threshold"])
+    worst = sep["worst_ratio"].values
+    assert worst[0] == ratio.max() and np.all(np.diff(worst) <= 0)
+    i = int(sep["worst_sample"][0])
+    for j, name in enumerate(sep["parameter"].values):
+        assert sep["worst_parameters"].values[0, j] == samples[name].values[i]
+    assert float(sep["max_ratio_in_bin"].max()) == ratio.max()
+    assert bool(sep["claim_holds"]) == (ratio.max() < cfg["separation"]["threshold"])
+    assert "HOLDS" in study.verdict(sep)
+
+
+def test_claim_fails_below_the_observed_ratio():
+    cfg = config(separation={"threshold": 1e-6})
+    *_, sep = chain(cfg, "erosion")
+    assert not study.claim_holds(sep) and "FAILS" in study.verdict(sep)
+    assert 0 < float(sep["fraction_above_threshold"]) <= 1
+
+
+def test_wave_speeds_kept_apart_in_deposition():
+    cfg = config(wave_speed=["isothermal", "isentropic"], shards=1)
+    _, ens, sob, sep = chain(cfg, "deposition")
+    assert list(ens["wave_speed"].values) == ["isothermal", "isentropic"]
+    assert ens["t_d"].dims == ("wave_speed", "sample")
+    assert not np.array_equal(ens["t_d"].sel(wave_speed="isothermal"), ens["t_d"].sel(wave_speed="isentropic"))
+    assert sob["S1"].dims == ("wave_speed", "output", "parameter")
+    assert sep["max_ratio"].dims == ("wave_speed",)
+    assert "isentropic" in study.verdict(sep)
+    _, ens_e, *_ = chain(cfg, "erosion")
+    assert "wave_speed" not in ens_e.dims  # the option does not apply to erosion
+
+
+def test_dropping_blocks_outside_the_dense_limit():
+    cfg = config(invalid_samples="drop", parameters={"e": {"distribution": "uniform", "lower": 0.55, "upper": 0.68}})
+    samples, ens, sob, sep = chain(cfg, "erosion")
+    invalid = ~ens["valid"].values.reshape(cfg["N"], -1)
+    assert invalid.any()
+    assert int(sob["n_blocks_dropped"]) == invalid.any(axis=1).sum() == sob.attrs["n_blocks_dropped"]
+    assert np.all(np.isfinite(sob["ST"].values))  # never a NaN index
+    assert np.all(sob["ST"].sel(parameter="dummy").values == 0.0)
+    assert int(sep["n_invalid"]) == invalid.sum()
+    assert set(np.unique(ens["status"].values[~ens["valid"].values])) == {2}  # tan phi1 >= k(e)
+
+
+def test_invalid_samples_refused_at_analysis_if_they_appear():
+    cfg = config(invalid_samples="drop", parameters={"e": {"distribution": "uniform", "lower": 0.55, "upper": 0.68}})
+    samples = study.sample(cfg)
+    ens = study.evaluate(cfg, "erosion", samples)
+    with pytest.raises(RuntimeError, match="Sobol' blocks hold invalid samples.*final_slope_at_or_above"):
+        study.sobol_indices({**cfg, "invalid_samples": "refuse"}, "erosion", samples, ens)
+
+
+def test_same_config_same_numbers(erosion, tmp_path):
+    cfg, samples, ensemble, sob, sep = erosion
+    _, ens2, sob2, sep2 = chain(cfg, "erosion")
+    for a, b in ((ensemble, ens2), (sob, sob2), (sep, sep2)):
+        xr.testing.assert_identical(a, b)
+    # and through the files
+    io.write_netcdf(sob, tmp_path / "a.nc", provenance=study.provenance(cfg, "erosion"))
+    back = io.read_netcdf(tmp_path / "a.nc")
+    np.testing.assert_array_equal(back["ST"].values, sob["ST"].values)
+    assert back.attrs["seed"] == cfg["seed"] and back.attrs["N"] == cfg["N"]
+    for key in ("sampler", "estimator", "confidence_level", "bootstrap_resamples", "fidelity", "wave_speed", "created"):
+        assert key in back.attrs
+    assert io.config_from_attrs(back) == cfg
+
+
+def test_adaptive_fidelity_runs_full_model_on_audit_and_flagged_samples():
+    cfg = config(fidelity="adaptive", N=16, shards=1, adaptive={"audit_fraction": 0.05, "threshold": 1e-4})
+    samples = study.sample(cfg)
+    ens = study.evaluate(cfg, "erosion", samples)
+    full = ens["fidelity_used"].values == 3
+    ratio = (ens["t_e"] / ens["t_flow_reduced"]).values
+    expected = samples["audit"].values | (ratio > 1e-4)
+    np.testing.assert_array_equal(full, expected)
+    assert full.any() and not full.all()
+    assert np.all(np.isfinite(ens["t_bed"].values[full])) and np.all(np.isnan(ens["t_bed"].values[~full]))
+    # the full model's t_flow is close to the reduced one (the paper's claim) but not identical
+    rel = np.abs(ens["t_flow"].values[full] / ens["t_flow_reduced"].values[full] - 1)
+    assert rel.max() < 0.05

@@ -1,0 +1,126 @@
+"""The study config: schema, defaults, and errors that name the key before anything runs."""
+
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
+
+from granular import closures, study
+
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
+
+
+@pytest.fixture
+def default():
+    with open(ROOT / "config" / "config.yaml") as f:
+        return yaml.safe_load(f)
+
+
+def test_default_config_is_valid(default):
+    validate(copy.deepcopy(default), SCHEMA)
+    cfg = study.resolve_config(default)
+    assert cfg["study"] == "default"
+    assert set(cfg["scenes"]) == {"erosion", "deposition"}
+    assert cfg["N"] & (cfg["N"] - 1) == 0
+    assert set(study.uncertain_names(cfg)) == {"c_hat", "xi", "S", "Z", "e"}
+
+
+def test_default_box_lies_inside_the_dense_limit(default):
+    """tan(29 deg) must stay below k(e) for every e of the box (Eq. 16); k is checked, not assumed."""
+    e = np.linspace(default["parameters"]["e"]["lower"], default["parameters"]["e"]["upper"], 1001)
+    assert closures.dense_limit_slope(e).min() > math.tan(math.radians(29.0))
+    for name in default["scenes"]:
+        assert study.validity_problems(study.resolve_config(default), name) == []
+
+
+def test_resolve_is_idempotent(default):
+    cfg = study.resolve_config(default)
+    assert study.resolve_config(cfg) == cfg
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda c: c.update(bogus=1), "unknown config key 'bogus'"),
+        (lambda c: c["sobol"].update(bootstraps=9), "unknown config key sobol.'bootstraps'"),
+        (lambda c: c.update(N=1000), "N = 1000 is not a power of two.*512 or 1024"),
+        (lambda c: c["parameters"]["Z"].update(lower=7.0), "parameters.Z: lower = 7.0 must be below upper = 6.0"),
+        (lambda c: c["parameters"]["S"].update(distribution="gamma"), "parameters.S.distribution = 'gamma'"),
+        (lambda c: c["parameters"].update(zeta={"distribution": "uniform", "lower": 0, "upper": 1}), "parameters.zeta"),
+        (lambda c: c["parameters"]["xi"].update(upper=1.5), r"parameters.xi.upper: .*0 <= xi <= 1"),
+        (lambda c: c["parameters"]["S"].update(mean=3.0), "unknown key parameters.S.'mean'"),
+        (lambda c: c["scenes"]["erosion"].update(phi1=95.0), "scenes.erosion"),
+        (lambda c: c["scenes"]["erosion"].update(kind="avalanche"), "scenes.erosion.kind = 'avalanche'"),
+        (lambda c: c.update(wave_speed="adiabatic"), "wave_speed = 'adiabatic'"),
+        (lambda c: c["sobol"].update(confidence_level=1.5), "sobol.confidence_level = 1.5"),
+        (lambda c: c.update(shards=0), "shards = 0"),
+    ],
+)
+def test_wrong_config_names_the_key(default, change, message):
+    change(default)
+    with pytest.raises(study.ConfigError, match=message):
+        study.resolve_config(default)
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda c: c.update(bogus=1),
+        lambda c: c["parameters"]["S"].update(distribution="gamma"),
+        lambda c: c["parameters"].update(zeta={"distribution": "uniform", "lower": 0, "upper": 1}),
+        lambda c: c.update(N="many"),
+        lambda c: c["separation"].update(threshold=-1),
+    ],
+)
+def test_schema_rejects_the_same_mistakes(default, change):
+    change(default)
+    with pytest.raises(WorkflowError):
+        validate(default, SCHEMA)
+
+
+def test_box_crossing_the_dense_limit_is_refused_naming_the_bound(default):
+    default["parameters"]["e"]["upper"] = 0.7
+    with pytest.raises(study.ConfigError) as err:
+        study.resolve_config(default)
+    text = str(err.value)
+    assert "scenes.erosion" in text and "parameters.e.upper" in text
+    assert "e < 0.639" in text  # where k(e) = tan(29 deg)
+    assert "invalid_samples: drop" in text
+
+
+def test_box_crossing_is_allowed_when_dropping(default):
+    default["parameters"]["e"]["upper"] = 0.7
+    default["invalid_samples"] = "drop"
+    cfg = study.resolve_config(default)
+    assert study.validity_problems(cfg, "erosion")
+
+
+def test_alpha_box_without_initial_flow_is_refused(default):
+    default["parameters"]["alpha"] = {"distribution": "uniform", "lower": 0.3, "upper": 0.55}
+    with pytest.raises(study.ConfigError, match=r"parameters.alpha.upper"):
+        study.resolve_config(default)
+
+
+def test_null_removes_a_parameter_and_constant_fixes_one(default):
+    default["parameters"]["xi"] = None
+    default["parameters"]["Z"] = {"distribution": "constant", "value": 6.0}
+    cfg = study.resolve_config(default)
+    assert study.uncertain_names(cfg) == ["c_hat", "S", "e"]
+    samples = study.sample({**cfg, "N": 4})
+    assert study.model_parameters(cfg, samples).Z == 6.0
+
+
+def test_user_scene_kinds(default):
+    default["scenes"] = {
+        "start": {"kind": "from_rest", "phi1": 28.85},
+        "stop": {"kind": "arrest", "phi0": 28, "phi1": 20},
+    }
+    default["parameters"]["alpha"] = {"distribution": "uniform", "lower": 0.37, "upper": 0.42}
+    cfg = study.resolve_config(default)
+    assert study.scene_outputs(study.make_scene("stop", cfg["scenes"]["stop"]))[-2] == "t_arrest"
