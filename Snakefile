@@ -18,6 +18,7 @@ report: "workflow/report/workflow.rst"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/study.smk"
 include: "workflow/rules/paper.smk"
+include: "workflow/rules/accuracy.smk"
 
 
 rule all:

@@ -1,0 +1,185 @@
+"""Figures of the accuracy study: functions that take the datasets of granular.accuracy and return Figures."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+_STYLE = {
+    ("granular", "hybrid_sliding"): dict(color="k", marker="o", lw=2),
+    ("scipy_DOP853", "mode_wise"): dict(color="0.5", marker="s", lw=1.5),
+}
+_COLORS = {"scipy_LSODA": "C0", "scipy_Radau": "C1", "scipy_BDF": "C2", "scipy_RK45": "C3"}
+_EPS_MARK = {"switching": "x", 1e-4: "^", 1e-6: "v", 1e-8: "D"}
+
+
+def _label(solver, variant, eps):
+    if variant == "smoothed":
+        return f"{solver.removeprefix('scipy_')} smoothed eps={eps:.0e}"
+    if variant == "switching":
+        return f"{solver.removeprefix('scipy_')} switching"
+    if variant == "mode_wise":
+        return "scipy DOP853 mode-wise (events)"
+    return "granular hybrid sliding mode"
+
+
+def work_precision_figure(ds: xr.Dataset) -> plt.Figure:
+    """Error in t_flow and in q(t) against CPU time for every run of one scene; capped/failed runs marked."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharex=True)
+    solver = ds.solver.values.astype(str)
+    variant = ds.variant.values.astype(str)
+    eps = ds.eps.values
+    status = ds.status.values.astype(str)
+    keys = []
+    for s, v, e in zip(solver, variant, eps, strict=True):
+        k = (s, v, None if math.isnan(e) else float(e))
+        if k not in keys:
+            keys.append(k)
+    cap = float(ds.attrs.get("time_cap_s", np.nan))
+    for ax, var, title in zip(
+        axes, ("err_t_flow", "err_q"), ("relative error in t_flow", "max |q - q_ref| / |q_inf - q0|"), strict=True
+    ):
+        y_all = ds[var].values
+        finite = y_all[np.isfinite(y_all) & (y_all > 0)]
+        top = 10 ** math.ceil(math.log10(max(finite.max(), 1.0))) if finite.size else 1.0
+        for s, v, e in keys:
+            sel = (solver == s) & (variant == v) & ((np.isnan(eps)) if e is None else np.isclose(eps, e))
+            x = ds.cpu_time.values[sel]
+            y = np.clip(y_all[sel], 1e-16, None)
+            st = status[sel]
+            style = _STYLE.get((s, v))
+            if style is None:
+                style = dict(
+                    color=_COLORS.get(s, "C4"),
+                    marker=_EPS_MARK.get(v if e is None else e, "o"),
+                    lw=1,
+                    ls="--" if v == "smoothed" else ":",
+                )
+            ok = np.array([t == "ok" for t in st]) & np.isfinite(y)
+            if ok.any():
+                ax.plot(x[ok], y[ok], label=_label(s, v, e), ms=5, **style)
+            bad = np.array([t.startswith("capped") or t.startswith("failed") for t in st])
+            if bad.any():
+                kw = {k: style[k] for k in ("color",)}
+                ax.plot(
+                    x[bad],
+                    np.full(bad.sum(), top * 3),
+                    ls="none",
+                    marker="X" if "capped" in st[bad][0] else "v",
+                    ms=8,
+                    mfc="none",
+                    **kw,
+                )
+        ax.axhline(top * 3, color="0.8", lw=0.8)
+        ax.text(
+            0.01,
+            0.985,
+            "capped (X) or failed (v): no answer",
+            transform=ax.transAxes,
+            va="top",
+            fontsize=8,
+            color="0.4",
+        )
+        if math.isfinite(cap):
+            ax.axvline(cap, color="r", lw=0.8, ls=":")
+        ax.set(xscale="log", yscale="log", xlabel="CPU time per run [s]", ylabel=title)
+        ax.grid(True, which="major", alpha=0.3)
+    axes[0].legend(fontsize=7, loc="lower left", ncol=2)
+    fig.suptitle(
+        f"Work precision, {ds.attrs.get('scene_label', ds.attrs.get('scene'))}: reference t_flow = "
+        f"{ds.attrs['t_flow_ref']:.12g} (checked to {max(ds.attrs['reference_check_project_t_flow_rel'], ds.attrs['reference_check_quadrature_rel']):.1e}),"
+        f" cap {cap:g} s"
+    )
+    fig.tight_layout()
+    return fig
+
+
+def reduced_resolution_figure(ds: xr.Dataset) -> plt.Figure:
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5))
+    for sc in ds.scene.values:
+        d = ds.sel(scene=sc)
+        a.plot(d.nodes, np.clip(d.err_max, 1e-17, None), "o-", label=f"{sc} (max)")
+        a.plot(d.nodes, np.clip(d.err_median, 1e-17, None), ".:", color=a.lines[-1].get_color(), label=f"{sc} (median)")
+        b.plot(d.nodes, d.time_per_sample * 1e6, "o-", label=str(sc))
+    a.set(xscale="log", yscale="log", xlabel="Gauss-Legendre nodes", ylabel="relative error in t_flow (vs 1000 nodes)")
+    b.set(xscale="log", xlabel="Gauss-Legendre nodes", ylabel="CPU time per sample [us]")
+    for ax in (a, b):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"Reduced model: quadrature resolution over the box ({ds.attrs['n_samples']} samples)")
+    fig.tight_layout()
+    return fig
+
+
+def ladder_figure(ds: xr.Dataset) -> plt.Figure:
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    markers = dict(zip(ds.fidelity.values, "osDv^<>", strict=False))
+    for k, sc in enumerate(ds.scene.values):
+        d = ds.sel(scene=sc)
+        for fid in ds.fidelity.values:
+            e = d.sel(fidelity=fid)
+            ax.errorbar(
+                float(e.time_per_sample) * 1e6,
+                max(float(e.err_median), 1e-16),
+                yerr=[[0], [max(float(e.err_max), 1e-16) - max(float(e.err_median), 1e-16)]],
+                marker=markers[fid],
+                color=f"C{k}",
+                ls="none",
+                capsize=3,
+                label=f"{sc}: {fid}",
+            )
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="CPU time per sample [us]",
+        ylabel="relative error in t_flow (median, bar to max)",
+    )
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=3)
+    ax.set_title(f"Fidelity ladder over the box ({ds.attrs['n_samples']} samples), reference full @ 1e-13")
+    fig.tight_layout()
+    return fig
+
+
+def sobol_figure(ds: xr.Dataset) -> plt.Figure:
+    outputs = list(ds.output.values)
+    fig, axes = plt.subplots(2, len(outputs), figsize=(5.5 * len(outputs), 8), squeeze=False)
+    N = ds.N.values
+    for j, out in enumerate(outputs):
+        d = ds.sel(output=out)
+        ax = axes[0, j]
+        for p in ds.parameter.values:
+            ax.errorbar(
+                N, d.ST.sel(parameter=p), yerr=d.ST_conf.sel(parameter=p), marker="o", ms=3, capsize=2, label=f"ST {p}"
+            )
+        ax.set(xscale="log", xlabel="N", ylabel="total index", title=f"{ds.attrs['scene']}: {out}")
+        ax.legend(fontsize=7)
+        ax.grid(True, alpha=0.3)
+        ax = axes[1, j]
+        big = str(d.largest_index.values)
+        total = ds.model_time.values + d.analysis_time.values
+        ax.plot(total, d.ST_conf.sel(parameter=big), "o-", label=f"ST_conf {big} vs total CPU time")
+        ax.plot(total, d.S1_conf.sel(parameter=big), "s--", label=f"S1_conf {big}")
+        ax.axhline(ds.attrs["target_half_width"], color="r", lw=0.8, ls=":")
+        for n_, t_, c_ in zip(N, total, d.ST_conf.sel(parameter=big).values, strict=True):
+            ax.annotate(
+                f"2^{int(round(math.log2(n_)))}", (t_, c_), fontsize=7, xytext=(3, 3), textcoords="offset points"
+            )
+        frac = float(d.analysis_time.values[-1] / total[-1])
+        ax.set(
+            xscale="log",
+            yscale="log",
+            xlabel="CPU time: model + analysis [s]",
+            ylabel="CI half-width",
+            title=f"N needed for 0.01: {float(d.N_needed):.3g}; analysis {frac:.0%} of the time at N = {N[-1]}",
+        )
+        ax.legend(fontsize=7)
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig

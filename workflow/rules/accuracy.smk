@@ -1,0 +1,94 @@
+# What accuracy costs (issue 5): `snakemake -c2 accuracy` writes results/accuracy/ (netCDF, PNG,
+# accuracy.md, benchmark.json). Not part of the default target. Timing jobs: the benchmark takes
+# all cores so nothing else runs beside it; the other studies are single-threaded.
+ACC = "results/accuracy"
+ACC_SCENES = ["erosion", "deposition", "from_rest"]
+ACC_SOBOL_SCENES = ["erosion", "deposition"]
+ACC_CAP = 2.0  # CPU-time cap per scipy run in the work-precision study, seconds
+
+
+rule accuracy:
+    input:
+        expand(f"{ACC}/work_precision_{{s}}.nc", s=ACC_SCENES),
+        expand(f"{ACC}/figures/work_precision_{{s}}.png", s=ACC_SCENES),
+        f"{ACC}/reduced_resolution.nc",
+        f"{ACC}/fidelity_ladder.nc",
+        expand(f"{ACC}/sobol_cost_{{s}}.nc", s=ACC_SOBOL_SCENES),
+        f"{ACC}/accuracy.md",
+        f"{ACC}/benchmark.json",
+
+
+rule accuracy_work_precision:
+    output:
+        nc=f"{ACC}/work_precision_{{wp_scene}}.nc",
+        png=f"{ACC}/figures/work_precision_{{wp_scene}}.png",
+    wildcard_constraints:
+        wp_scene="erosion|deposition|from_rest",
+    params:
+        cap=ACC_CAP,
+    log:
+        f"{ACC}/logs/work_precision_{{wp_scene}}.log",
+    threads: 1
+    script:
+        "../scripts/accuracy_work_precision.py"
+
+
+rule accuracy_reduced:
+    output:
+        nc=f"{ACC}/reduced_resolution.nc",
+        png=f"{ACC}/figures/reduced_resolution.png",
+    params:
+        config=config,
+        n=4096,
+    threads: 1
+    script:
+        "../scripts/accuracy_reduced.py"
+
+
+rule accuracy_ladder:
+    output:
+        nc=f"{ACC}/fidelity_ladder.nc",
+        png=f"{ACC}/figures/fidelity_ladder.png",
+    params:
+        config=config,
+        n=1024,
+    threads: 1
+    script:
+        "../scripts/accuracy_ladder.py"
+
+
+rule accuracy_sobol:
+    output:
+        nc=f"{ACC}/sobol_cost_{{wp_scene}}.nc",
+        png=f"{ACC}/figures/sobol_cost_{{wp_scene}}.png",
+    wildcard_constraints:
+        wp_scene="erosion|deposition",
+    params:
+        config=config,
+        max_exponent=16,
+    threads: 1
+    script:
+        "../scripts/accuracy_sobol.py"
+
+
+rule accuracy_benchmark:
+    output:
+        f"{ACC}/benchmark.json",
+    log:
+        f"{ACC}/logs/benchmark.log",
+    threads: workflow.cores
+    shell:
+        "python -m granular.benchmark --with-study --out {output} > {log} 2>&1"
+
+
+rule accuracy_table:
+    input:
+        work=expand(f"{ACC}/work_precision_{{s}}.nc", s=ACC_SCENES),
+        reduced=f"{ACC}/reduced_resolution.nc",
+        ladder=f"{ACC}/fidelity_ladder.nc",
+        sobol=expand(f"{ACC}/sobol_cost_{{s}}.nc", s=ACC_SOBOL_SCENES),
+        benchmark=f"{ACC}/benchmark.json",
+    output:
+        f"{ACC}/accuracy.md",
+    script:
+        "../scripts/accuracy_table.py"
