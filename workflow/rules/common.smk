@@ -25,6 +25,14 @@ wildcard_constraints:
     shard=r"\d{3}",
 
 
+def depends_on(*keys, scene=None):
+    """The config entries a rule depends on, as a params value (Snakemake reruns a job when they change)."""
+    out = {key: STUDY[key] for key in keys}
+    if scene is not None:
+        out["scene"] = STUDY["scenes"][scene]
+    return out
+
+
 def study_targets():
     """Everything the default target builds: per scene the netCDF files and figures, and the verdict."""
     per_scene = ["samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"]

@@ -6,7 +6,8 @@ rule sample:
     output:
         f"{RESULTS}/{{scene}}/samples.nc",
     params:
-        config=STUDY,
+        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
+        depends_on=depends_on("N", "seed", "second_order", "dummy_parameter", "parameters", "adaptive"),
     log:
         f"{RESULTS}/{{scene}}/logs/sample.log",
     benchmark:
@@ -26,7 +27,8 @@ rule evaluate_shard:
     output:
         f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
     params:
-        config=STUDY,
+        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
+        depends_on=lambda w: depends_on("N", "seed", "second_order", "dummy_parameter", "parameters", "adaptive", "fidelity", "wave_speed", "shards", scene=w.scene),
     log:
         f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
     benchmark:
@@ -48,7 +50,8 @@ rule gather:
     output:
         f"{RESULTS}/{{scene}}/ensemble.nc",
     params:
-        config=STUDY,
+        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
+        depends_on=depends_on("shards"),
     log:
         f"{RESULTS}/{{scene}}/logs/gather.log",
     benchmark:
@@ -69,7 +72,8 @@ rule sobol:
     output:
         f"{RESULTS}/{{scene}}/sobol.nc",
     params:
-        config=STUDY,
+        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
+        depends_on=depends_on("sobol", "invalid_samples"),
     log:
         f"{RESULTS}/{{scene}}/logs/sobol.log",
     benchmark:
@@ -90,7 +94,8 @@ rule separation:
     output:
         f"{RESULTS}/{{scene}}/separation.nc",
     params:
-        config=STUDY,
+        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
+        depends_on=depends_on("separation", "invalid_samples"),
     log:
         f"{RESULTS}/{{scene}}/logs/separation.log",
     benchmark:

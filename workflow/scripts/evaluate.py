@@ -25,4 +25,4 @@ if "snakemake" in globals():
             print(line, file=sys.stderr, flush=True)
 
         sm = snakemake  # noqa: F821
-        main(sm.params.config, sm.wildcards.scene, int(sm.wildcards.shard), sm.input[0], sm.output[0], log=log)
+        main(sm.config, sm.wildcards.scene, int(sm.wildcards.shard), sm.input[0], sm.output[0], log=log)

@@ -13,4 +13,4 @@ def main(config: dict, scene: str, out_path: str, log=print) -> None:
 
 if "snakemake" in globals():
     with open(snakemake.log[0], "w") as f:  # noqa: F821
-        main(snakemake.params.config, snakemake.wildcards.scene, snakemake.output[0], log=lambda s: print(s, file=f))  # noqa: F821
+        main(snakemake.config, snakemake.wildcards.scene, snakemake.output[0], log=lambda s: print(s, file=f))  # noqa: F821

@@ -15,7 +15,7 @@ if "snakemake" in globals():
     sm = snakemake  # noqa: F821
     with open(sm.log[0], "w") as f:
         main(
-            sm.params.config,
+            sm.config,
             sm.wildcards.scene,
             sm.input.samples,
             sm.input.ensemble,

@@ -1,0 +1,123 @@
+"""The Snakemake workflow end to end on a tiny study (N = 2^6): locally, through a real submit-based
+executor (cluster-generic with a local submit command), and with configs that must fail early."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+TINY = {"study": "tiny", "N": 64, "shards": 2, "sobol": {"bootstrap": 20}}
+
+pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+
+
+def run(workdir: Path, config: dict, *args, check=True):
+    (workdir / "study.yaml").write_text(yaml.safe_dump(config))
+    cmd = [*SNAKEMAKE, "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")]  # nargs="+": last
+    env = {**os.environ, "PYTHONWARNINGS": ""}
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
+    return proc
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("tiny")
+    proc = run(workdir, TINY, "-c2")
+    return workdir, proc
+
+
+def test_tiny_study_writes_every_result(tiny):
+    workdir, proc = tiny
+    res = workdir / "results" / "tiny"
+    for scene in ("erosion", "deposition"):
+        for name in ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"):
+            path = res / scene / name
+            with xr.open_dataset(path) as ds:
+                assert ds.attrs["study"] == "tiny" and ds.attrs["N"] == 64
+                for var in ds.data_vars.values():
+                    assert "units" in var.attrs and "long_name" in var.attrs, (name, var.name)
+            with netCDF4.Dataset(path) as nc:
+                assert "package_versions" in nc.ncattrs() and "config" in nc.ncattrs()
+        for fig in ("indices", "convergence", "ratio_distribution", "worst_ratio"):
+            assert (res / scene / "figures" / f"{fig}.png").stat().st_size > 10_000
+        assert not list((res / scene).glob("**/*.tmp"))
+    verdict = (res / "verdict.txt").read_text()
+    assert "claim HOLDS" in verdict and "erosion" in verdict and "deposition" in verdict
+    assert "separation claim holds in every scene" in proc.stdout + proc.stderr
+
+
+def test_sharded_path_through_a_submitting_executor(tiny, tmp_path):
+    """Each job a separately submitted process (cluster-generic + local submit script); same numbers."""
+    target = "results/tiny/erosion/ensemble.nc"
+    submit = ROOT / "workflow" / "profiles" / "local-cluster" / "submit.sh"
+    run(
+        tmp_path,
+        TINY,
+        target,
+        "--executor",
+        "cluster-generic",
+        "--cluster-generic-submit-cmd",
+        str(submit),
+        "-j",
+        "2",
+        "--cores",  # a rule elsewhere sizes its threads as a fraction of the cores
+        "2",
+        "--seconds-between-status-checks",
+        "1",
+        "--latency-wait",
+        "5",
+    )
+    assert len(list((tmp_path / "results/tiny/erosion/shards").glob("*.nc"))) == 2
+    with xr.open_dataset(tmp_path / target) as a, xr.open_dataset(tiny[0] / target) as b:
+        for name in ("t_e", "t_flow", "tau_lin", "status"):
+            np.testing.assert_array_equal(a[name].values, b[name].values)
+
+
+@pytest.mark.parametrize(
+    ("change", "key"),
+    [
+        ({"colour": "blue"}, "unknown config key 'colour'"),
+        ({"N": 100}, "N = 100 is not a power of two"),
+        ({"parameters": {"Z": {"distribution": "uniform", "lower": 6.0, "upper": 4.0}}}, "parameters.Z: lower"),
+        ({"parameters": {"e": {"distribution": "uniform", "lower": 0.55, "upper": 0.7}}}, "parameters.e.upper"),
+    ],
+)
+def test_wrong_config_fails_before_any_job(tmp_path, change, key):
+    proc = run(tmp_path, {**TINY, **change}, "-c1", check=False)
+    assert proc.returncode != 0
+    assert key in proc.stderr + proc.stdout
+    assert not (tmp_path / "results").exists()
+
+
+def test_dry_run_lists_the_study(tmp_path):
+    proc = run(tmp_path, TINY, "-n")
+    assert proc.returncode == 0
+    out = proc.stdout + proc.stderr
+    for rule in ("sample", "evaluate_shard", "gather", "sobol", "separation", "figures", "verdict"):
+        assert rule in out
+
+
+def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny):
+    """Only the separation settings change: the evaluation is not rerun; the verdict job fails."""
+    workdir, _ = tiny
+    shard = workdir / "results/tiny/erosion/shards/000.nc"
+    before = shard.stat().st_mtime_ns
+    cfg = {**TINY, "separation": {"threshold": 1e-7, "fail": True}}
+    proc = run(workdir, cfg, "-c2", check=False)
+    assert proc.returncode != 0
+    assert "claim FAILS" in proc.stdout + proc.stderr
+    assert shard.stat().st_mtime_ns == before
+    with xr.open_dataset(workdir / "results/tiny/erosion/separation.nc") as ds:
+        assert int(ds["claim_holds"]) == 0
+    assert not (workdir / "results/tiny/verdict.txt").exists()

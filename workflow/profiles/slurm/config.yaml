@@ -1,0 +1,27 @@
+# SLURM profile (snakemake-executor-plugin-slurm, installed with `pip install -e ".[workflow]"`):
+#   snakemake --workflow-profile workflow/profiles/slurm
+# or, for your account and partition,
+#   snakemake --workflow-profile workflow/profiles/slurm \
+#       --default-resources slurm_account=<account> slurm_partition=<partition>
+# The unit of distribution is the evaluation shard: raise `shards` in your study config (e.g. 64
+# for N = 2^16 at full fidelity) and each shard becomes one SLURM job. Every rule declares
+# mem_mb and runtime (minutes) in workflow/rules/study.smk; override per rule below.
+executor: slurm
+jobs: 100                  # at most this many jobs queued or running at once
+latency-wait: 60           # shared file systems can be slow to show a finished file
+retries: 1                 # one more try for a job that fails (node failure, preemption)
+rerun-incomplete: true
+printshellcmds: true
+default-resources:
+  slurm_partition: ""      # your partition, or leave empty for the cluster's default
+  runtime: 30
+  mem_mb: 2000
+set-resources:
+  evaluate_shard:          # full fidelity costs up to ~4 ms per sample; adjust to N / shards
+    runtime: 120
+    mem_mb: 4000
+  sobol:                   # bootstrap arrays of N x resamples per parameter
+    runtime: 60
+    mem_mb: 8000
+set-threads:
+  evaluate_shard: 1
