@@ -999,6 +999,7 @@ def sobol_cost(
     wave = "t_e" if sc.regime == "erosion" else "t_d"
     outputs = ["t_flow", f"{wave}_over_t_flow"]
     Ns = [2**k for k in exponents]
+    timescales(sc, box_unit_to_params(box, U[: D + 2]), fidelity="reduced")  # load the compiled kernels first
     shape = (len(outputs), len(Ns), D)
     S1, S1c, ST, STc = (np.full(shape, np.nan) for _ in range(4))
     t_model = np.full(len(Ns), np.nan)
@@ -1197,7 +1198,10 @@ def markdown_summary(
         out += [
             "",
             "N needed for a CI half-width of 0.01 on the largest total index (fit C N^-1/2): "
-            + ", ".join(f"{o}: {float(ds.N_needed.sel(output=o)):.3g}" for o in ds.output.values)
+            + ", ".join(
+                f"{o}: {float(ds.N_needed.sel(output=o)):.3g} (2^{math.ceil(math.log2(float(ds.N_needed.sel(output=o))))})"
+                for o in ds.output.values
+            )
             + ".",
             "",
         ]

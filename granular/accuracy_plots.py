@@ -31,7 +31,7 @@ def _label(solver, variant, eps):
 
 def work_precision_figure(ds: xr.Dataset) -> plt.Figure:
     """Error in t_flow and in q(t) against CPU time for every run of one scene; capped/failed runs marked."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharex=True)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 6), sharex=True)
     solver = ds.solver.values.astype(str)
     variant = ds.variant.values.astype(str)
     eps = ds.eps.values
@@ -90,13 +90,15 @@ def work_precision_figure(ds: xr.Dataset) -> plt.Figure:
             ax.axvline(cap, color="r", lw=0.8, ls=":")
         ax.set(xscale="log", yscale="log", xlabel="CPU time per run [s]", ylabel=title)
         ax.grid(True, which="major", alpha=0.3)
-    axes[0].legend(fontsize=7, loc="lower left", ncol=2)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=4)
     fig.suptitle(
         f"Work precision, {ds.attrs.get('scene_label', ds.attrs.get('scene'))}: reference t_flow = "
         f"{ds.attrs['t_flow_ref']:.12g} (checked to {max(ds.attrs['reference_check_project_t_flow_rel'], ds.attrs['reference_check_quadrature_rel']):.1e}),"
-        f" cap {cap:g} s"
+        f" cap {cap:g} s",
+        fontsize=10,
     )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
     return fig
 
 
@@ -177,8 +179,10 @@ def sobol_figure(ds: xr.Dataset) -> plt.Figure:
             yscale="log",
             xlabel="CPU time: model + analysis [s]",
             ylabel="CI half-width",
-            title=f"N needed for 0.01: {float(d.N_needed):.3g}; analysis {frac:.0%} of the time at N = {N[-1]}",
+            title=f"N for half-width 0.01: {float(d.N_needed):.3g} (next 2^k: 2^{math.ceil(math.log2(float(d.N_needed)))})\n"
+            f"analysis (bootstrap) {frac:.0%} of the CPU time at N = {N[-1]}",
         )
+        ax.title.set_fontsize(9)
         ax.legend(fontsize=7)
         ax.grid(True, alpha=0.3)
     fig.tight_layout()

@@ -378,6 +378,7 @@ def write_json(res: dict, path: Path) -> Path:
     with os.fdopen(fd, "w") as f:
         json.dump(_finite(res), f, indent=2, default=_json_default)
         f.write("\n")
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
     return path
 
