@@ -515,6 +515,8 @@ def scipy_run(
                 out["q"][times < t0] = 0.0
                 if len(sol.t_events[0]):
                     out["t_flow"] = float(sol.t_events[0][0])
+                else:
+                    out["status"] = "finished without reaching t_flow"
             else:
                 out["status"] = f"failed: {sol.message}"
         except _CapReached:

@@ -64,7 +64,7 @@ def work_precision_figure(ds: xr.Dataset) -> plt.Figure:
             ok = np.array([t == "ok" for t in st]) & np.isfinite(y)
             if ok.any():
                 ax.plot(x[ok], y[ok], label=_label(s, v, e), ms=5, **style)
-            bad = np.array([t.startswith("capped") or t.startswith("failed") for t in st])
+            bad = np.array([t != "ok" and t != "skipped" for t in st])
             if bad.any():
                 kw = {k: style[k] for k in ("color",)}
                 ax.plot(
