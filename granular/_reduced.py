@@ -55,8 +55,10 @@ def manifold_depth(H_ref, q_ref, r, C, alpha, m):
         x_new = x - f / d if d > 0.0 else 0.5 * (lo + hi)
         if not (lo < x_new < hi):
             x_new = 0.5 * (lo + hi)
-        tol = 4e-16 * max(abs(H_ref), abs(H_ref + x_new))
-        if abs(x_new - x) <= tol or hi - lo <= tol:
+        # quadratic convergence: once a correction is below 1e-9 of the depth, the next one would be
+        # below round-off, so stop here rather than pay for it
+        size = max(abs(H_ref), abs(H_ref + x_new))
+        if abs(x_new - x) <= 1e-9 * size or hi - lo <= 4e-16 * size:
             return x_new, True
         x = x_new
     return x, False
@@ -89,6 +91,27 @@ def manifold_time(H_a, dHa, H_b, dHb, Hv, tau, nodes, weights, C, alpha, m, rate
     if split:
         total += tau * math.log(dHa / dHb)
     return total
+
+
+@njit(cache=True)
+def arrest_time(H_s, Hv, nodes, weights, C, alpha, m, rate):
+    """Time along the manifold from depth H_s down to zero when the flow arrests (Hv <= 0).
+
+    In s = sqrt(H) the integrand turns over at s ~ sqrt(-Hv), which sits close to the end point
+    s = 0 when tan phi1 is just below alpha; panels halving towards 0 resolve it.
+    """
+    s_hi = math.sqrt(H_s)
+    s_min = 0.05 * math.sqrt(-Hv)
+    total = 0.0
+    for _ in range(80):
+        if s_hi <= s_min:
+            break
+        s_lo = 0.5 * s_hi
+        H_hi, H_lo = s_hi * s_hi, s_lo * s_lo
+        total += manifold_time(H_hi, Hv - H_hi, H_lo, Hv - H_lo, Hv, 0.0, nodes, weights, C, alpha, m, rate)
+        s_hi = s_lo
+    H_hi = s_hi * s_hi
+    return total + manifold_time(H_hi, Hv - H_hi, 0.0, Hv, Hv, 0.0, nodes, weights, C, alpha, m, rate)
 
 
 @njit(cache=True)
@@ -133,7 +156,7 @@ def reduced_kernel(tan0, cos0, tan1, cos1, alpha, mu_w, W, nu, e, c_hat, nodes, 
         t_flow = manifold_time(H_s, dHs, H_t, dHt, Hv, tau, nodes, weights, C, a, m, rate)
         t_arrest = math.nan
         if Hv <= 0.0:
-            t_arrest = manifold_time(H_s, dHs, 0.0, Hv, Hv, tau, nodes, weights, C, a, m, rate)
+            t_arrest = arrest_time(H_s, Hv, nodes, weights, C, a, m, rate)
         out[i, 0] = q0
         out[i, 1] = H0
         out[i, 2] = q_ref

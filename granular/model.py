@@ -54,7 +54,7 @@ DEFINITIONS = {
     "t_arrest": "time at which the flow depth reaches zero when tan phi1 <= alpha",
 }
 
-DEFAULT_QUADRATURE_NODES = 32
+DEFAULT_QUADRATURE_NODES = 16  # round-off in t_flow and t_arrest already at 12 (tests)
 FROM_REST_HANDOVER = 1e-6  # fraction of t_e spent on the exact erosion branch before integrating
 
 
@@ -80,8 +80,8 @@ def _subset(a: dict[str, np.ndarray], idx: np.ndarray) -> dict[str, np.ndarray]:
     return {k: np.ascontiguousarray(v[idx]) for k, v in a.items()}
 
 
-def _closed_form(a, scene: Scene, wave_speed: str) -> dict[str, np.ndarray]:
-    """Closed-form quantities on valid samples: states, t_e or t_d, tau_lin."""
+def _steady_states(a) -> dict[str, np.ndarray]:
+    """Closed-form states on valid samples: q0 (Eq. 24), H0, q_inf, H_inf (Eq. A4) and tau_lin."""
     args = (a["alpha"], a["mu_w"], a["W"])
     H0 = np.maximum(cl.steady_depth(a["tan0"], *args), 0.0)
     Hv = cl.steady_depth(a["tan1"], *args)
@@ -91,28 +91,26 @@ def _closed_form(a, scene: Scene, wave_speed: str) -> dict[str, np.ndarray]:
     C = cl.manifold_flux_coefficient(a["cos1"], a["nu"], a["e"], a["c_hat"])
     m = a["mu_w"] / a["W"]
     q_inf = np.where(H_inf > 0.0, cl.manifold_flux(H_inf, C, a["alpha"], m), 0.0)
-    out = {"q0": q0, "H0": H0, "q_inf": q_inf, "H_inf": H_inf}
-    # what the bed gains (deposition, the whole layer on arrest) or loses (erosion) by the end
-    if scene.regime == "erosion":
-        out["eroded_depth"] = H_inf - H0
-    else:
-        out["deposit"] = H0 - H_inf
     flowing = Hv > 0.0
     H_safe = np.where(flowing, Hv, 1.0)
     tau = cl.manifold_flux_slope(H_safe, C, a["alpha"], m) / (a["nu"] * a["cos1"] * m * H_safe)
-    out["tau_lin"] = np.where(flowing, tau, np.nan)
+    return {"q0": q0, "H0": H0, "q_inf": q_inf, "H_inf": H_inf, "tau_lin": np.where(flowing, tau, np.nan)}
+
+
+def _wave_scales(a, scene: Scene, wave_speed: str) -> dict[str, np.ndarray]:
+    """t_e and A_e (erosion scenes) or t_d and A_d (deposition scenes) on valid samples."""
+    args = (a["alpha"], a["mu_w"], a["W"])
     if scene.regime == "erosion":
         A_e = cl.erosion_coefficient(a["cos1"], a["Z"], a["S"], a["psi"], a["xi"])
-        out["A_e"] = A_e
-        out["t_e"] = cl.erosion_time(a["tan0"], a["tan1"], *args, A_e)
-    else:
-        coeff = (
-            cl.deposition_coefficient_isothermal if wave_speed == "isothermal" else cl.deposition_coefficient_isentropic
-        )
-        A_d = coeff(a["cos1"], a["alpha"], a["e"], a["c_hat"])
-        out["A_d"] = A_d
-        out["t_d"] = cl.deposition_time(a["tan0"], a["tan1"], *args, A_d)
-    return out
+        return {"A_e": A_e, "t_e": cl.erosion_time(a["tan0"], a["tan1"], *args, A_e)}
+    coeff = cl.deposition_coefficient_isothermal if wave_speed == "isothermal" else cl.deposition_coefficient_isentropic
+    A_d = coeff(a["cos1"], a["alpha"], a["e"], a["c_hat"])
+    return {"A_d": A_d, "t_d": cl.deposition_time(a["tan0"], a["tan1"], *args, A_d)}
+
+
+def _closed_form(a, scene: Scene, wave_speed: str) -> dict[str, np.ndarray]:
+    """All closed-form quantities on valid samples: states, tau_lin, and t_e or t_d."""
+    return {**_steady_states(a), **_wave_scales(a, scene, wave_speed)}
 
 
 def _reduced_eval(a, nodes: int) -> dict[str, np.ndarray]:
@@ -284,8 +282,9 @@ def timescales(
     status = _status(a, scene)
     good = np.flatnonzero(status <= 1)
     sub = _subset(a, good)
-    values = _closed_form(sub, scene, wave_speed)
+    values = _wave_scales(sub, scene, wave_speed)
     if fidelity == "closed_form":
+        values.update(_steady_states(sub))
         values["t_flow"] = values["tau_lin"].copy()
     else:
         red = _reduced_eval(sub, quadrature_nodes)
@@ -300,6 +299,11 @@ def timescales(
             code = full.pop("status")
             status[good[code != 0]] = code[code != 0]
             values.update(full)
+    # what the bed gains (deposition, the whole layer on arrest) or loses (erosion) by the end
+    if scene.regime == "erosion":
+        values["eroded_depth"] = values["H_inf"] - values["H0"]
+    else:
+        values["deposit"] = values["H0"] - values["H_inf"]
     n = a["e"].size
     shape = params.shape
     dims = _dims(shape)

@@ -10,16 +10,17 @@ import xarray as xr
 from . import _full, _reduced
 from . import closures as cl
 from .model import (
+    DEFAULT_QUADRATURE_NODES,
     FLUX_UNITS,
     FROM_REST_HANDOVER,
     LENGTH_UNITS,
     STATUS,
     TIME_UNITS,
-    _closed_form,
     _flat,
     _parameter_matrix,
     _reduced_eval,
     _status,
+    _wave_scales,
 )
 from .parameters import Parameters
 from .scenes import Scene, check_fidelity, check_wave_speed
@@ -68,7 +69,7 @@ def simulate(
     code = int(_status(a, scene)[0])
     if code > 1:
         raise ValueError(f"simulate: this parameter set lies outside the model: {STATUS[code]}")
-    red = {k: v[0] for k, v in _reduced_eval(a, 32).items()}
+    red = {k: v[0] for k, v in _reduced_eval(a, DEFAULT_QUADRATURE_NODES).items()}
     P = _parameter_matrix(a, wave_speed)[0]
     q_inf = float(red["q_inf"])
     dq_target = abs(float(red["q0"]) - q_inf) / math.e
@@ -83,7 +84,7 @@ def simulate(
     H0 = float(red["H0"])
     if fidelity == "full":
         if H0 <= 0.0:
-            t_h = FROM_REST_HANDOVER * float(_closed_form(a, scene, wave_speed)["t_e"][0])
+            t_h = FROM_REST_HANDOVER * float(_wave_scales(a, scene, wave_speed)["t_e"][0])
             t0, q_s, H_s = _full.from_rest_start(t_h, P)
             early = t_out < t0
             for j in np.flatnonzero(early):
@@ -101,7 +102,7 @@ def simulate(
         t0 = 0.0
         if H_s <= 0.0:
             H_s = 1e-6 * float(red["H_inf"])
-            x, w = _reduced.gauss_legendre(32)
+            x, w = _reduced.gauss_legendre(DEFAULT_QUADRATURE_NODES)
             Hv = float(cl.steady_depth(a["tan1"][0], a["alpha"][0], a["mu_w"][0], a["W"][0]))
             t0 = _reduced.manifold_time(0.0, Hv, H_s, Hv - H_s, Hv, float(red["tau_lin"]), x, w, *_manifold_args(P))
             early = t_out < t0

@@ -211,3 +211,47 @@ def test_simulate_dataset_is_self_describing_and_consistent():
     sliding = traj.mode.values == 0
     assert sliding[1:].all()
     assert np.allclose(traj.mu_b.values[sliding], 0.4, rtol=1e-12)
+
+
+def test_reduced_quadrature_converges_to_round_off_on_a_hard_ensemble():
+    rng = np.random.default_rng(7)
+    n = 3000
+    p = Parameters(
+        e=rng.uniform(0.01, 0.64, n),
+        c_hat=rng.uniform(0.1, 2.0, n),
+        alpha=rng.uniform(0.3, 0.5, n),
+        mu_w=rng.uniform(0.1, 0.5, n),
+        W=rng.uniform(5, 50, n),
+    )
+    for scene in (EROSION, DEPOSITION, FROM_REST, Scene.arrest(28.0, 20.0), Scene.step(28.0, 28.000001)):
+        ref = ts(scene, "reduced", p, quadrature_nodes=128)
+        default = ts(scene, "reduced", p)
+        ok = ref.valid.values
+        assert ok.sum() > n // 2
+        for name in ("t_flow", "t_arrest") if "t_arrest" in ref else ("t_flow",):
+            r, d = ref[name].values[ok], default[name].values[ok]
+            finite = np.isfinite(r)
+            assert np.array_equal(finite, np.isfinite(d))
+            assert np.allclose(d[finite], r[finite], rtol=1e-12, atol=0)
+
+
+def test_arrest_time_against_adaptive_quadrature():
+    # t_arrest = int_0^{H_s} Q'(H) / (-F(H)) dH, by scipy's adaptive quadrature; tan phi1 just below alpha
+    # is the hard case (the integrand turns over at H ~ alpha - tan phi1 scaled by W / mu_w)
+    for gap in (1e-1, 1e-3, 1e-6, 1e-9):
+        phi1 = np.rad2deg(np.arctan(0.4 - gap))
+        r = ts(Scene.arrest(28.0, phi1), "reduced")
+        tan1, cos1 = np.tan(np.deg2rad(phi1)), np.cos(np.deg2rad(phi1))
+        C = cl.manifold_flux_coefficient(cos1, 0.6, 0.6, 0.5)
+        m = 0.25 / 19.0
+
+        def dt_dH(H, C=C, tan1=tan1, cos1=cos1, m=m):
+            return cl.manifold_flux_slope(H, C, 0.4, m) / -cl.momentum_source(H, tan1, cos1, 0.4, 0.25, 19.0, 0.6)
+
+        q0 = r.q0.item()
+        H_s = optimize.brentq(lambda H, C=C, m=m, q0=q0: cl.manifold_flux(H, C, 0.4, m) - q0, 0.0, 100.0, xtol=1e-15)
+        Hv = 19.0 * (tan1 - 0.4) / 0.25
+        quad, _ = integrate.quad(
+            dt_dH, 0.0, H_s, points=[-Hv] if -Hv < H_s else None, epsabs=0, epsrel=1e-12, limit=500
+        )
+        assert r.t_arrest.item() == pytest.approx(quad, rel=1e-10)
