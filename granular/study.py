@@ -1025,7 +1025,7 @@ def _separation_1d(cfg, scene, samples, ens, wave_speed) -> xr.Dataset:
     ds = xr.Dataset(
         coords={
             "sample": ("sample", samples["sample"].values, {"long_name": "sample index", "units": "1"}),
-            "quantile": ("quantile", qs, {"long_name": "quantile level", "units": "1"}),
+            "quantile_level": ("quantile_level", qs, {"long_name": "quantile level", "units": "1"}),
             "parameter": ("parameter", names, {"long_name": "uncertain parameter", "units": "1"}),
         }
     )
@@ -1035,7 +1035,7 @@ def _separation_1d(cfg, scene, samples, ens, wave_speed) -> xr.Dataset:
     ds["status"] = ("sample", ens["status"].values, {**ens["status"].attrs, "units": "1"})
     ds["threshold"] = ((), float(thr), {"long_name": "threshold of the separation claim on the ratio", "units": "1"})
     ds["max_ratio"] = ((), float(r.max()), {"long_name": f"largest {label}", "units": "1"})
-    ds["ratio_quantile"] = ("quantile", np.quantile(r, qs), {"long_name": f"quantiles of {label}", "units": "1"})
+    ds["ratio_quantile"] = ("quantile_level", np.quantile(r, qs), {"long_name": f"quantiles of {label}", "units": "1"})
     frac = float(np.mean(r > thr))
     ds["fraction_above_threshold"] = (
         (),

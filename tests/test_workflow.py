@@ -57,6 +57,13 @@ def test_tiny_study_writes_every_result(tiny):
     assert "separation claim holds in every scene" in proc.stdout + proc.stderr
 
 
+def test_report_includes_the_figures(tiny):
+    workdir, _ = tiny
+    run(workdir, TINY, "--cores", "1", "--report", str(workdir / "report.html"))
+    html = (workdir / "report.html").read_text(errors="ignore")
+    assert "indices.png" in html and "worst_ratio.png" in html
+
+
 def test_sharded_path_through_a_submitting_executor(tiny, tmp_path):
     """Each job a separately submitted process (cluster-generic + local submit script); same numbers."""
     target = "results/tiny/erosion/ensemble.nc"
