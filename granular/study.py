@@ -33,7 +33,10 @@ DUMMY = "dummy"
 DISTRIBUTIONS = ("uniform", "loguniform", "truncnormal", "constant")
 STUDY_FIDELITIES = (*FIDELITIES, "adaptive")
 SAMPLER = "SALib.sample.sobol.sample (scrambled Sobol' sequence, Saltelli 2010 cross-sampling)"
-ESTIMATOR = "SALib.analyze.sobol.analyze: S1 Saltelli et al. (2010), ST Jansen (1999), S2 Saltelli (2002)"
+ESTIMATOR = (
+    "the estimators and bootstrap of SALib.analyze.sobol.analyze (S1 Saltelli et al. 2010, ST Jansen 1999,"
+    " S2 Saltelli 2002), vectorised over resamples in granular.study.salib_indices"
+)
 FIDELITY_CODES = {1: "closed_form", 2: "reduced", 3: "full"}
 
 #: Every key the study understands, with its default. ``resolve_config`` fills these in; an unknown
@@ -660,16 +663,24 @@ def bootstrap_seed(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, 0xB007]))
 
 
-def salib_indices(Y: np.ndarray, names: list[str], second_order: bool, bootstrap: int, conf: float, seed: int) -> dict:
-    """SALib Sobol' indices of the model outputs ``Y`` (in SALib's block order) with bootstrap CIs.
+def salib_indices(
+    Y: np.ndarray, names: list[str], second_order: bool, bootstrap: int, conf: float, seed: int, *, engine: str = "fast"
+) -> dict:
+    """Sobol' indices of the model outputs ``Y`` (in SALib's block order) with bootstrap CIs.
+
+    The estimators, the normalisation of Y, the bootstrap resamples and the interval are exactly
+    those of ``SALib.analyze.sobol.analyze`` (S1 Saltelli et al. 2010, ST Jansen 1999, S2 Saltelli
+    2002). ``engine="salib"`` calls SALib itself; ``engine="fast"`` (default) evaluates the same
+    formulas on the same resample indices but forms A[r], B[r] and the variance of the resampled
+    output once per output instead of once per parameter (SALib recomputes them, which makes
+    N = 2^16 with 200 resamples take minutes); tests check the two agree to round-off.
 
     Returns arrays ``S1, S1_conf, ST, ST_conf`` (D,) and ``S2, S2_conf`` (D, D; NaN on and below the
     diagonal as in SALib) plus ``constant`` (True when Y does not vary: then every index is 0, the
     variance decomposition having nothing to decompose).
     """
-    from SALib.analyze import sobol as sobol_analyze
-
     D = len(names)
+    Y = np.ascontiguousarray(Y, dtype=float)
     if np.all(Y == Y[0]):
         z = np.zeros(D)
         out = {"S1": z, "S1_conf": z, "ST": z, "ST_conf": z, "constant": True}
@@ -678,22 +689,74 @@ def salib_indices(Y: np.ndarray, names: list[str], second_order: bool, bootstrap
             s2[np.triu_indices(D, 1)] = 0.0
             out.update(S2=s2, S2_conf=s2.copy())
         return out
-    prob = {"num_vars": D, "names": names, "bounds": [[0.0, 1.0]] * D}
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        res = sobol_analyze.analyze(
-            prob,
-            np.ascontiguousarray(Y, dtype=float),
-            calc_second_order=second_order,
-            num_resamples=bootstrap,
-            conf_level=conf,
-            seed=bootstrap_seed(seed),
-        )
-    out = {k: np.asarray(res[k], dtype=float) for k in ("S1", "S1_conf", "ST", "ST_conf")}
-    if second_order:
-        out["S2"] = np.asarray(res["S2"], dtype=float)
-        out["S2_conf"] = np.asarray(res["S2_conf"], dtype=float)
+    if engine == "salib":
+        from SALib.analyze import sobol as sobol_analyze
+
+        prob = {"num_vars": D, "names": names, "bounds": [[0.0, 1.0]] * D}
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            res = sobol_analyze.analyze(
+                prob,
+                Y,
+                calc_second_order=second_order,
+                num_resamples=bootstrap,
+                conf_level=conf,
+                seed=bootstrap_seed(seed),
+            )
+        out = {k: np.asarray(res[k], dtype=float) for k in ("S1", "S1_conf", "ST", "ST_conf")}
+        if second_order:
+            out["S2"] = np.asarray(res["S2"], dtype=float)
+            out["S2_conf"] = np.asarray(res["S2_conf"], dtype=float)
+    elif engine == "fast":
+        out = _fast_indices(Y, D, second_order, bootstrap, conf, bootstrap_seed(seed))
+    else:
+        raise ValueError(f"engine = {engine!r} is not one of ('fast', 'salib')")
     out["constant"] = False
+    return out
+
+
+def _fast_indices(Y, D, second_order, R, conf, rng) -> dict:
+    """SALib's estimators and bootstrap (see :func:`salib_indices`), vectorised over resamples."""
+    from statistics import NormalDist
+
+    step = 2 * D + 2 if second_order else D + 2
+    if Y.size % step:
+        raise ValueError(f"{Y.size} outputs are not whole blocks of {step}")
+    N = Y.size // step
+    Y = (Y - Y.mean()) / Y.std()
+    Yb = Y.reshape(N, step)
+    A, B, AB = Yb[:, 0], Yb[:, -1], Yb[:, 1 : D + 1]
+    r = rng.integers(N, size=(N, R))  # the draw SALib makes from the same generator
+    z = NormalDist().inv_cdf(0.5 + conf / 2)
+    var = np.var(np.r_[A, B])
+    Ar, Br = A[r], B[r]
+    var_r = np.var(np.concatenate([Ar, Br]), axis=0)
+    degenerate = np.ptp(np.concatenate([Ar, Br])) == 0.0  # SALib's test before it reports a zero interval
+
+    def ci(x):
+        return 0.0 if degenerate else z * x.std(ddof=1)
+
+    S1, S1c, ST, STc = (np.empty(D) for _ in range(4))
+    S1_r = np.empty((D, R))
+    for j in range(D):
+        ABj, ABr = AB[:, j], AB[r, j]
+        S1[j] = np.mean(B * (ABj - A)) / var
+        S1_r[j] = np.mean(Br * (ABr - Ar), axis=0) / var_r
+        S1c[j] = ci(S1_r[j])
+        ST[j] = 0.5 * np.mean((A - ABj) ** 2) / var
+        STc[j] = ci(0.5 * np.mean((Ar - ABr) ** 2, axis=0) / var_r)
+    out = {"S1": S1, "S1_conf": S1c, "ST": ST, "ST_conf": STc}
+    if second_order:
+        BA = Yb[:, D + 1 : 2 * D + 1]
+        S2, S2c = np.full((D, D), np.nan), np.full((D, D), np.nan)
+        for j in range(D):
+            BAr = BA[r, j]
+            for k in range(j + 1, D):
+                Vjk = np.mean(BA[:, j] * AB[:, k] - A * B) / var
+                S2[j, k] = Vjk - S1[j] - S1[k]
+                Vjk_r = np.mean(BAr * AB[r, k] - Ar * Br, axis=0) / var_r
+                S2c[j, k] = z * (Vjk_r - S1_r[j] - S1_r[k]).std(ddof=1)
+        out.update(S2=S2, S2_conf=S2c)
     return out
 
 

@@ -128,3 +128,15 @@ def test_non_finite_kept_output_is_an_error():
     y[7] = np.nan
     with pytest.raises(ValueError, match="not finite"):
         study.indices_dataset({"y": y}, NAMES, N, bootstrap=20)
+
+
+@pytest.mark.parametrize("second_order", [False, True])
+def test_fast_engine_equals_salib(second_order):
+    """The vectorised bootstrap computes SALib's estimators on SALib's resamples: same numbers."""
+    N = 2**9
+    X = study.unit_design(NAMES, N, second_order=second_order, seed=2)
+    y = ishigami(X)
+    ref = study.salib_indices(y, NAMES, second_order, 60, 0.9, 7, engine="salib")
+    fast = study.salib_indices(y, NAMES, second_order, 60, 0.9, 7, engine="fast")
+    for key in ("S1", "S1_conf", "ST", "ST_conf") + (("S2", "S2_conf") if second_order else ()):
+        np.testing.assert_allclose(fast[key], ref[key], rtol=0, atol=1e-12, equal_nan=True, err_msg=key)
