@@ -111,6 +111,8 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
     os.close(fd)
     try:
         out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        # mkstemp creates the file 0600 and os.replace keeps that: give results the usual mode
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

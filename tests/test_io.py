@@ -71,3 +71,10 @@ def test_overwrite_replaces_atomically(tmp_path):
     io.write_netcdf(ds, path)
     np.testing.assert_array_equal(io.read_netcdf(path)["t_e"].values, ds["t_e"].values)
     assert [p.name for p in tmp_path.iterdir()] == ["x.nc"]
+
+
+def test_written_files_are_world_readable(tmp_path):
+    import stat
+
+    path = io.write_netcdf(_dataset(), tmp_path / "x.nc")
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
