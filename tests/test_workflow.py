@@ -59,7 +59,7 @@ def test_tiny_study_writes_every_result(tiny):
 
 def test_report_includes_the_figures(tiny):
     workdir, _ = tiny
-    run(workdir, TINY, "--cores", "1", "--report", str(workdir / "report.html"))
+    run(workdir, TINY, "--report", str(workdir / "report.html"))  # no --cores: every rule's threads are fixed
     html = (workdir / "report.html").read_text(errors="ignore")
     assert "indices.png" in html and "worst_ratio.png" in html
 
@@ -77,8 +77,6 @@ def test_sharded_path_through_a_submitting_executor(tiny, tmp_path):
         "--cluster-generic-submit-cmd",
         str(submit),
         "-j",
-        "2",
-        "--cores",  # a rule elsewhere sizes its threads as a fraction of the cores
         "2",
         "--seconds-between-status-checks",
         "1",

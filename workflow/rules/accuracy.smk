@@ -1,6 +1,8 @@
 # What accuracy costs (issue 5): `snakemake -c2 accuracy` writes results/accuracy/ (netCDF, PNG,
-# accuracy.md, benchmark.json). Not part of the default target. Timing jobs: the benchmark takes
-# all cores so nothing else runs beside it; the other studies are single-threaded.
+# accuracy.md, benchmark.json). Not part of the default target. The benchmark declares two threads,
+# a fixed number (not workflow.cores, which is unset under --report, --lint and cluster executors):
+# with -c2 on the two-core machine it measures on, nothing else runs beside it. The other studies
+# are single-threaded.
 ACC = "results/accuracy"
 ACC_SCENES = ["erosion", "deposition", "from_rest"]
 ACC_SOBOL_SCENES = ["erosion", "deposition"]
@@ -29,6 +31,8 @@ rule accuracy_work_precision:
     log:
         f"{ACC}/logs/work_precision_{{wp_scene}}.log",
     threads: 1
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/accuracy_work_precision.py"
 
@@ -40,7 +44,11 @@ rule accuracy_reduced:
     params:
         config=config,
         n=4096,
+    log:
+        f"{ACC}/logs/reduced_resolution.log",
     threads: 1
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/accuracy_reduced.py"
 
@@ -52,7 +60,11 @@ rule accuracy_ladder:
     params:
         config=config,
         n=1024,
+    log:
+        f"{ACC}/logs/fidelity_ladder.log",
     threads: 1
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/accuracy_ladder.py"
 
@@ -66,7 +78,11 @@ rule accuracy_sobol:
     params:
         config=config,
         max_exponent=16,
+    log:
+        f"{ACC}/logs/sobol_cost_{{wp_scene}}.log",
     threads: 1
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/accuracy_sobol.py"
 
@@ -76,7 +92,9 @@ rule accuracy_benchmark:
         f"{ACC}/benchmark.json",
     log:
         f"{ACC}/logs/benchmark.log",
-    threads: workflow.cores
+    threads: 2
+    conda:
+        "../envs/granular.yaml"
     shell:
         "python -m granular.benchmark --with-study --out {output} > {log} 2>&1"
 
@@ -90,5 +108,10 @@ rule accuracy_table:
         benchmark=f"{ACC}/benchmark.json",
     output:
         f"{ACC}/accuracy.md",
+    log:
+        f"{ACC}/logs/accuracy_table.log",
+    threads: 1
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/accuracy_table.py"

@@ -32,6 +32,8 @@ rule paper_curves:
         options={k: v for k, v in PAPER_CONFIG.items() if k != "parameters"},
     log:
         f"{PAPER_DIR}/logs/{{curves}}.log",
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/paper_curves.py"
 
@@ -45,5 +47,7 @@ rule paper_figure:
         figure="|".join(PAPER_FIGURES),
     log:
         f"{PAPER_DIR}/logs/{{figure}}.log",
+    conda:
+        "../envs/granular.yaml"
     script:
         "../scripts/paper_figure.py"

@@ -11,5 +11,8 @@ def main(config: dict, out_nc: str, out_png: str, n: int = 4096) -> None:
 
 
 if "snakemake" in globals():
+    import contextlib
+
     sm = snakemake  # noqa: F821
-    main(sm.config, sm.output.nc, sm.output.png, int(sm.params.n))
+    with open(sm.log[0], "w") as f, contextlib.redirect_stdout(f), contextlib.redirect_stderr(f):
+        main(sm.config, sm.output.nc, sm.output.png, int(sm.params.n))

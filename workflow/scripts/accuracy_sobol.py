@@ -19,5 +19,8 @@ def main(config: dict, scene: str, out_nc: str, out_png: str, max_exponent: int 
 
 
 if "snakemake" in globals():
+    import contextlib
+
     sm = snakemake  # noqa: F821
-    main(sm.config, sm.wildcards.wp_scene, sm.output.nc, sm.output.png, int(sm.params.max_exponent))
+    with open(sm.log[0], "w") as f, contextlib.redirect_stdout(f), contextlib.redirect_stderr(f):
+        main(sm.config, sm.wildcards.wp_scene, sm.output.nc, sm.output.png, int(sm.params.max_exponent))

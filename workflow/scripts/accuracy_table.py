@@ -25,4 +25,6 @@ if "snakemake" in globals():
     inp = sm.input
     work = {Path(p).stem.removeprefix("work_precision_"): p for p in inp.work}
     sobol = {Path(p).stem.removeprefix("sobol_cost_"): p for p in inp.sobol}
-    main(work, inp.reduced, inp.ladder, sobol, inp.benchmark, sm.output[0])
+    with open(sm.log[0], "w") as f:
+        main(work, inp.reduced, inp.ladder, sobol, inp.benchmark, sm.output[0])
+        print(f"accuracy tables -> {sm.output[0]}", file=f)
