@@ -6,7 +6,8 @@ study: default
 seed: 20160524            # scrambled Sobol' sequence, bootstrap and audit subsample; same seed => same numbers
 N: 1024                   # base sample size (a power of two): N (D + 2) = 8192 model runs per scene
 second_order: false       # S2 doubles the model runs to N (2 D + 2)
-fidelity: reduced         # closed_form | reduced | full | adaptive
+fidelity: adaptive        # closed_form | reduced | full | adaptive (reduced everywhere, full where it matters)
+rtol: 1.0e-8              # relative tolerance of the full model's integrator (full and adaptive)
 wave_speed: isothermal    # isothermal | isentropic | [isothermal, isentropic] (deposition scenes only)
 shards: 2                 # evaluation jobs per scene (the unit of distribution on a cluster)
 invalid_samples: refuse   # refuse a box that crosses the validity limit tan(phi1) < k(e), or drop blocks
@@ -24,9 +25,10 @@ separation:
   bins: 10                # equal-count bins per parameter for the worst ratio against each parameter
   fail: false             # true: the workflow fails when the claim does not hold in some scene
 
-adaptive:                 # used only with fidelity: adaptive
+adaptive:                 # fidelity adaptive (threshold also judges the full model's t_bed at fidelity full)
   threshold: 0.01         # the full model runs where t_wave / t_flow exceeds this ...
-  audit_fraction: 0.01    # ... and on this seeded fraction of all samples
+  audit_fraction: 0.01    # ... on this seeded fraction of all samples, and everywhere if the audit finds
+                          # the bed lagging (t_bed > threshold t_flow, or leaving mu_b = alpha) where the ratio is below it
 
 scenes:                   # the paper's two steps (Sec. III, Figs. 1-2)
   erosion: {kind: step, phi0: 28.0, phi1: 29.0}

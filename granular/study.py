@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from . import closures
-from .model import TIME_UNITS, timescales
+from .model import DEFINITIONS, TIME_UNITS, VALID_STATUS, timescales
 from .parameters import Parameters
 from .scenes import FIDELITIES, KINDS, WAVE_SPEEDS, Scene
 
@@ -38,6 +38,10 @@ ESTIMATOR = (
     " S2 Saltelli 2002), vectorised over resamples in granular.study.salib_indices"
 )
 FIDELITY_CODES = {1: "closed_form", 2: "reduced", 3: "full"}
+#: Why the full model ran on a sample: bits of ``full_reason`` (CF flag_masks).
+FULL_REASONS = {1: "ratio_above_threshold", 2: "audit", 4: "bed_lag_escalation", 8: "full_fidelity"}
+#: Canonical order of the effects in the ``effects`` attribute.
+_EFFECT_ORDER = ("erosion_wave", "deposition_wave", "sidewall_friction", "slow_manifold", "bed_dynamics")
 
 #: Every key the study understands, with its default. ``resolve_config`` fills these in; an unknown
 #: key anywhere is an error that names it.
@@ -52,6 +56,7 @@ DEFAULTS: dict = {
     "invalid_samples": "refuse",
     "dummy_parameter": True,
     "progress_seconds": 10.0,
+    "rtol": 1e-8,
     "sobol": {"confidence_level": 0.95, "bootstrap": 200, "transform": "none"},
     "separation": {"threshold": 0.01, "quantiles": [0.5, 0.9, 0.99, 0.999], "n_worst": 10, "bins": 10, "fail": False},
     "adaptive": {"threshold": 0.01, "audit_fraction": 0.01},
@@ -113,6 +118,7 @@ def resolve_config(config: Mapping) -> dict:
             raise ConfigError(f"wave_speed = {w!r} is not one of {WAVE_SPEEDS}")
     cfg["wave_speed"] = list(ws)
     _check_number(cfg, "progress_seconds", 0.0, math.inf, open_lo=True)
+    _check_number(cfg, "rtol", 1e-14, 1e-2)
     s = cfg["sobol"]
     _check_number(s, "confidence_level", 0.0, 1.0, prefix="sobol.", open_lo=True, open_hi=True)
     _check_int(s, "bootstrap", 2, prefix="sobol.")
@@ -338,11 +344,58 @@ def validity_problems(cfg: Mapping, scene_name: str) -> list[str]:
     return out
 
 
-def scene_outputs(scene: Scene) -> list[str]:
-    """The outputs whose Sobol' indices the study computes for a scene, ratio last."""
+def scene_outputs(scene: Scene, fidelity: str = "reduced", transform: str = "none") -> list[str]:
+    """The outputs whose Sobol' indices the study computes for a scene.
+
+    The wave time (t_e or t_d), t_flow, tau_lin (t_arrest in arrest scenes) and the ratio
+    t_wave / t_flow; at fidelity ``full`` also t_bed and ``t_flow_minus_t_flow_reduced``, what the
+    bed transient adds to t_flow (the only place xi, S and Z can act on it; left out with
+    ``transform: log10``, being of either sign).
+    """
     wave = "t_e" if scene.regime == "erosion" else "t_d"
     third = "t_arrest" if scene.kind == "arrest" else "tau_lin"
-    return [wave, "t_flow", third, f"{wave}_over_t_flow"]
+    out = [wave, "t_flow", third, f"{wave}_over_t_flow"]
+    if fidelity == "full":
+        out.append("t_bed")
+        if transform != "log10":
+            out.append("t_flow_minus_t_flow_reduced")
+    return out
+
+
+def scene_variables(scene: Scene, fidelity: str) -> list[str]:
+    """The ensemble variables a scene can have at a study fidelity; no other variable is written.
+
+    t_e, A_e and eroded_depth belong to erosion scenes, t_d, A_d and deposit to deposition scenes;
+    t_arrest only to arrest scenes (a step or from_rest box never arrests: ``validity_problems``),
+    tau_lin only to scenes that keep flowing; t_flow_reduced, t_bed and the full model's evidence
+    (n_switch, bed_lags, full_reason) only where the full model can run (fidelity full or adaptive).
+    """
+    wave = ["t_e", "A_e", "eroded_depth"] if scene.regime == "erosion" else ["t_d", "A_d", "deposit"]
+    out = ["q0", "H0", "q_inf", "H_inf", *wave, "t_flow", "t_arrest" if scene.kind == "arrest" else "tau_lin"]
+    if fidelity in ("adaptive", "full"):
+        out += ["t_flow_reduced", "t_bed", "n_switch", "bed_lags", "full_reason"]
+    return [*out, "status", "valid", "fidelity_used"]
+
+
+def expected_switches(scene: Scene) -> int:
+    """Mode changes of a full-model run whose bed keeps up: reaching mu_b = alpha once (and the arrest event)."""
+    return 2 if scene.kind == "arrest" else 1
+
+
+def bed_lags(scene: Scene, full: xr.Dataset, threshold: float) -> np.ndarray:
+    """Where a full-model run shows that the bed could not keep up with the slow manifold.
+
+    The full model's own evidence, any of: it failed (status not valid); the bed left the surface
+    mu_b = alpha after reaching it (``n_switch`` above :func:`expected_switches`: the manifold moved
+    faster than the wave could carry the bed); the bed never reached it (t_bed NaN); or it took
+    longer than ``threshold`` t_flow to reach it (the bed transient is not short against the flux
+    relaxation, the same "much shorter" as the separation claim).
+    """
+    valid = full["valid"].values.astype(bool)
+    t_bed, t_flow = full["t_bed"].values, full["t_flow"].values
+    with np.errstate(invalid="ignore"):
+        late = ~(t_bed <= threshold * t_flow)
+    return ~valid | (full["n_switch"].values > expected_switches(scene)) | late
 
 
 def scene_wave_speeds(cfg: Mapping, scene: Scene) -> list[str] | None:
@@ -441,11 +494,15 @@ def sample(cfg: Mapping) -> xr.Dataset:
         np.tile(np.arange(step), N).astype(np.int16),
         {"long_name": "row within its block: 0 = A, 1..D = AB_j, D+1..2D = BA_j, last = B", "units": "1"},
     )
+    # ceil(audit_fraction N) whole Sobol' blocks drawn with the seed (at least one when the fraction
+    # is positive), so no index compares a reduced row with a full one of the same block
     rng = np.random.default_rng(np.random.SeedSequence([cfg["seed"], 0xA0D17]))
+    audit = np.zeros(N, dtype=bool)
+    audit[rng.permutation(N)[: math.ceil(cfg["adaptive"]["audit_fraction"] * N - 1e-9)]] = True
     ds["audit"] = (
         "sample",
-        rng.random(n) < cfg["adaptive"]["audit_fraction"],
-        {"long_name": "member of the seeded audit subsample (adaptive fidelity)", "units": "1"},
+        np.repeat(audit, step),
+        {"long_name": "member of the seeded audit subsample of whole Sobol' blocks (adaptive fidelity)", "units": "1"},
     )
     constants = {n: s["value"] for n, s in cfg["parameters"].items() if s["distribution"] == "constant"}
     ds.attrs.update(
@@ -497,33 +554,50 @@ def evaluate(
     scene_name: str,
     samples: xr.Dataset,
     *,
+    audit_samples: xr.Dataset | None = None,
     chunk: int = 16384,
     progress: Callable[[str], None] | None = None,
     label: str = "",
 ) -> xr.Dataset:
     """Run the model over ``samples`` (all rows, or one shard of them) for scene ``scenes.<scene_name>``.
 
-    Returns the model's variables on dim ``sample`` (with the samples' ``sample`` coordinate) and,
-    for deposition scenes, a leading ``wave_speed`` dim with one entry per configured wave speed.
-    ``fidelity_used`` says which fidelity produced each sample. With fidelity ``adaptive`` the
-    reduced model runs everywhere and the full model where the wave-time ratio exceeds
-    ``adaptive.threshold`` or the sample is in the audit subsample; ``t_flow_reduced`` keeps the
-    reduced answer beside it. ``progress`` (if given) receives a line every ``progress_seconds``.
+    Returns the variables of :func:`scene_variables` on dim ``sample`` (with the samples' ``sample``
+    coordinate) and, for deposition scenes, a leading ``wave_speed`` dim with one entry per
+    configured wave speed. ``fidelity_used`` says which fidelity produced each sample.
+
+    Fidelity ``full`` runs the full model on every valid sample and keeps the reduced answer as
+    ``t_flow_reduced``. Fidelity ``adaptive`` runs the reduced model everywhere and the full model
+    (bits of ``full_reason``) on every Sobol' block with a sample whose t_wave / t_flow exceeds
+    ``adaptive.threshold``, on the seeded audit subsample of whole blocks, and on every sample when the audit shows the bed not keeping up with the slow
+    manifold (:func:`bed_lags`) where the ratio said it would: then the ratio is not a guard this
+    scene can trust. The audit is decided on ``audit_samples`` (the whole design; default
+    ``samples``), so every shard of a design takes the same decision. ``progress`` (if given)
+    receives a line every ``progress_seconds``.
     """
     scene = make_scene(scene_name, cfg["scenes"][scene_name])
     speeds = scene_wave_speeds(cfg, scene)
     params = model_parameters(cfg, samples)
+    audit_from = samples if audit_samples is None else audit_samples
     n = params.size
+    # chunks of whole blocks: the full model runs on whole Sobol' blocks
+    chunk = max(1, chunk // block_size(cfg)) * block_size(cfg)
     t0 = last = time.perf_counter()
     total = n * (len(speeds) if speeds else 1)
     done = 0
-    parts = []
+    parts, escalated, counts = [], [], dict.fromkeys(_COUNTERS, 0)
     for ws in speeds or ["isothermal"]:
+        escalate = cfg["fidelity"] == "adaptive" and audit_escalates(cfg, scene, audit_from, ws)
+        escalated.append(int(escalate))
         chunks = []
         for start in range(0, n, chunk):
             sub = _take(params, slice(start, min(start + chunk, n)))
-            audit = samples["audit"].values[start : start + chunk]
-            chunks.append(_evaluate_chunk(cfg, scene, sub, ws, audit))
+            rows = slice(start, start + chunk)
+            ds, c = _evaluate_chunk(
+                cfg, scene, sub, ws, samples["audit"].values[rows], samples["block"].values[rows], escalate
+            )
+            chunks.append(ds)
+            for k in counts:
+                counts[k] += c[k]
             done += sub.size
             now = time.perf_counter()
             if progress is not None and (now - last >= cfg["progress_seconds"] or done == total) and now - t0 > 1.0:
@@ -545,24 +619,63 @@ def evaluate(
     for name in out.data_vars:
         out[name].attrs.setdefault("units", "1")
         out[name].attrs.setdefault("long_name", name)
+    used = {FIDELITY_CODES[int(c)] for c in np.unique(out["fidelity_used"].values)}
+    if cfg["fidelity"] in ("adaptive", "full"):
+        used.add("reduced")  # t_flow_reduced: the slow manifold ran on every sample
     out.attrs = {
         "scene": scene.label(),
         "scene_name": scene_name,
         "scene_kind": scene.kind,
         "regime": scene.regime,
         "fidelity": cfg["fidelity"],
-        "effects": ", ".join(_effects(scene, cfg)),
+        "effects": ", ".join(_effects(scene, cfg, used)),
         "time_units": TIME_UNITS,
     }
+    if cfg["fidelity"] in ("adaptive", "full"):
+        out.attrs["rtol"] = float(cfg["rtol"])
+        out.attrs.update(counts)
+    if cfg["fidelity"] == "adaptive":
+        out.attrs["escalated"] = escalated if speeds is not None and len(speeds) > 1 else escalated[0]
     if speeds is not None:
         out.attrs["wave_speed"] = ", ".join(speeds)
     return out
 
 
-def _effects(scene, cfg):
-    fids = ["reduced", "full"] if cfg["fidelity"] == "adaptive" else [cfg["fidelity"]]
+#: Right-hand-side evaluations of the full model per mode, summed into ensemble attributes: the
+#: proof of which effects ran (an erosion scene never evaluates the deposition closure).
+_COUNTERS = ("n_eval_erosion", "n_eval_deposition", "n_eval_sliding")
+
+
+def audit_escalates(cfg: Mapping, scene: Scene, samples: xr.Dataset, wave_speed: str) -> bool:
+    """True when the full model, on an audit sample whose ratio is at or below ``adaptive.threshold``,
+    shows the bed not keeping up with the slow manifold (:func:`bed_lags`)."""
+    idx = np.flatnonzero(samples["audit"].values)
+    if not idx.size:
+        return False
+    params = model_parameters(cfg, samples.isel(sample=idx))
+    red = timescales(scene, params, wave_speed=wave_speed, fidelity="reduced")
+    thr = cfg["adaptive"]["threshold"]
+    wave = red["t_e"] if scene.regime == "erosion" else red["t_d"]
+    with np.errstate(invalid="ignore"):
+        quiet = red["valid"].values & ((wave / red["t_flow"]).values <= thr)
+    if not quiet.any():
+        return False
+    full = timescales(
+        scene, _take_idx(params, np.flatnonzero(quiet)), wave_speed=wave_speed, fidelity="full", rtol=cfg["rtol"]
+    )
+    return bool(bed_lags(scene, full, thr).any())
+
+
+def _effects(scene, cfg, used=None):
+    """The effects of the fidelities that produced the samples (``used``; default: those the config asks for)."""
+    if used is None:
+        used = {"reduced", "full"} if cfg["fidelity"] == "adaptive" else {cfg["fidelity"]}
     speeds = scene_wave_speeds(cfg, scene) or ["isothermal"]
-    return list(dict.fromkeys(e for f in fids for w in speeds for e in scene.effects(f, w)))
+    return _effect_order({e for f in used for w in speeds for e in scene.effects(f, w)})
+
+
+def _effect_order(effects) -> list[str]:
+    return sorted(set(effects), key=lambda e: (_EFFECT_ORDER.index(e.split("[")[0]), e))
 
 
 def _take(params: Parameters, sl: slice) -> Parameters:
@@ -571,42 +684,88 @@ def _take(params: Parameters, sl: slice) -> Parameters:
     )
 
 
-_KEEP = ("q0", "H0", "q_inf", "H_inf", "tau_lin", "t_flow", "t_e", "A_e", "t_d", "A_d", "t_arrest", "t_bed")
-
-
-def _evaluate_chunk(cfg, scene, params, wave_speed, audit) -> xr.Dataset:
+def _evaluate_chunk(cfg, scene, params, wave_speed, audit, blocks, escalate) -> tuple[xr.Dataset, dict]:
     fidelity = cfg["fidelity"]
-    base = "reduced" if fidelity == "adaptive" else fidelity
+    base = "closed_form" if fidelity == "closed_form" else "reduced"
     ds = timescales(scene, params, wave_speed=wave_speed, fidelity=base)
-    keep = [v for v in _KEEP if v in ds] + ["status", "valid"]
-    ds = ds[keep]
     code = {v: k for k, v in FIDELITY_CODES.items()}
-    used = np.full(params.size, code[base], dtype=np.int8)
-    if fidelity == "adaptive":
-        wave = ds["t_e"] if scene.regime == "erosion" else ds["t_d"]
-        ratio = (wave / ds["t_flow"]).values
-        with np.errstate(invalid="ignore"):
-            need = np.isfinite(ratio) & (ratio > cfg["adaptive"]["threshold"])
-        need |= audit & ds["valid"].values
-        idx = np.flatnonzero(need)
+    n = params.size
+    counts = dict.fromkeys(_COUNTERS, 0)
+    used = np.full(n, code["full" if fidelity == "full" else base], dtype=np.int8)
+    if fidelity in ("adaptive", "full"):
+        thr = cfg["adaptive"]["threshold"]
+        valid = ds["valid"].values.astype(bool)
+        reason = np.zeros(n, dtype=np.int8)
+        if fidelity == "full":
+            reason[valid] |= 8
+        else:
+            wave = ds["t_e"] if scene.regime == "erosion" else ds["t_d"]
+            with np.errstate(invalid="ignore"):
+                reason[valid & ((wave / ds["t_flow"]).values > thr)] |= 1
+            reason[valid & audit] |= 2
+            if escalate:
+                reason[valid] |= 4
+            # a block's reasons apply to all its rows (Sobol' differences within a block stay at one fidelity)
+            _, inv = np.unique(blocks, return_inverse=True)
+            per_block = np.zeros(inv.max() + 1, dtype=np.int8)
+            np.bitwise_or.at(per_block, inv, reason)
+            reason = np.where(valid, per_block[inv], 0).astype(np.int8)
         ds["t_flow_reduced"] = ds["t_flow"].copy()
-        ds["t_flow_reduced"].attrs["long_name"] = "flux relaxation time of the reduced model (adaptive fidelity)"
-        ds["t_bed"] = ("sample", np.full(params.size, np.nan), {})
+        ds["t_flow_reduced"].attrs["long_name"] = "flux relaxation time of the reduced model"
+        t_bed = np.full(n, np.nan)
+        n_switch = np.full(n, -1, dtype=np.int32)
+        lags = np.zeros(n, dtype=bool)
+        idx = np.flatnonzero(reason)
         if idx.size:
-            full = timescales(scene, _take_idx(params, idx), wave_speed=wave_speed, fidelity="full")
-            for name in ("t_flow", "t_bed"):
+            full = timescales(scene, _take_idx(params, idx), wave_speed=wave_speed, fidelity="full", rtol=cfg["rtol"])
+            replace = ["t_flow", "t_arrest"] if scene.kind == "arrest" else ["t_flow"]
+            for name in replace:
                 values = ds[name].values.copy()
                 values[idx] = full[name].values
                 ds[name] = ("sample", values, full[name].attrs)
+            t_bed[idx] = full["t_bed"].values
+            n_switch[idx] = full["n_switch"].values
+            lags[idx] = bed_lags(scene, full, thr)
             status = ds["status"].values.copy()
             status[idx] = full["status"].values
             ds["status"] = ("sample", status, ds["status"].attrs)
-            ds["valid"] = ("sample", ds["valid"].values & np.isin(status, (0, 1)), ds["valid"].attrs)
+            ds["valid"] = ("sample", np.isin(status, VALID_STATUS), ds["valid"].attrs)
             used[idx] = code["full"]
-        ds["t_bed"].attrs["long_name"] = (
-            "time for the bed to first reach mu_b = alpha (full model; NaN where it did not run)"
+            for k in _COUNTERS:
+                counts[k] = int(full[k].values.sum())
+        ds["t_bed"] = (
+            "sample",
+            t_bed,
+            {
+                "long_name": "time for the bed to first reach mu_b = alpha (full model; NaN where it did not run)",
+                "units": TIME_UNITS,
+                "definition": DEFINITIONS["t_bed"],
+            },
         )
-        ds["t_bed"].attrs["units"] = TIME_UNITS
+        ds["n_switch"] = (
+            "sample",
+            n_switch,
+            {"long_name": "mode changes of the full model (-1 where it did not run)", "units": "1"},
+        )
+        ds["bed_lags"] = (
+            "sample",
+            lags,
+            {
+                "long_name": "the full model shows the bed not keeping up with the slow manifold"
+                " (failed, left mu_b = alpha after reaching it, or t_bed > adaptive.threshold t_flow)",
+                "units": "1",
+            },
+        )
+        ds["full_reason"] = (
+            "sample",
+            reason,
+            {
+                "long_name": "why the full model ran (0: it did not)",
+                "units": "1",
+                "flag_masks": np.array(list(FULL_REASONS), dtype=np.int8),
+                "flag_meanings": " ".join(FULL_REASONS.values()),
+            },
+        )
     ds["fidelity_used"] = (
         "sample",
         used,
@@ -617,9 +776,10 @@ def _evaluate_chunk(cfg, scene, params, wave_speed, audit) -> xr.Dataset:
             "flag_meanings": " ".join(FIDELITY_CODES.values()),
         },
     )
+    ds = ds[scene_variables(scene, fidelity)]
     ds["status"].attrs["units"] = "1"
     ds["valid"].attrs["units"] = "1"
-    return ds
+    return ds, counts
 
 
 def _take_idx(params: Parameters, idx: np.ndarray) -> Parameters:
@@ -629,7 +789,10 @@ def _take_idx(params: Parameters, idx: np.ndarray) -> Parameters:
 
 
 def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
-    """Concatenate shard datasets along ``sample``; checks that they cover 0..n_samples-1 once, in order."""
+    """Concatenate shard datasets along ``sample``; checks that they cover 0..n_samples-1 once, in order.
+
+    The ``effects`` of the ensemble are those of any shard; the full model's evaluation counts add up.
+    """
     if not shards:
         raise ValueError("gather: no shards")
     ds = xr.concat(shards, dim="sample", data_vars="all", coords="minimal", compat="override", join="override")
@@ -638,6 +801,12 @@ def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
         raise ValueError(f"gather: the shards cover {got.size} samples, not 0..{n_samples - 1} exactly once in order")
     ds.attrs = dict(shards[0].attrs)
     ds.attrs["shards"] = len(shards)
+    ds.attrs["effects"] = ", ".join(
+        _effect_order(e.strip() for sh in shards for e in sh.attrs.get("effects", "").split(",") if e.strip())
+    )
+    for k in _COUNTERS:
+        if k in ds.attrs:
+            ds.attrs[k] = int(sum(int(sh.attrs[k]) for sh in shards))
     return ds
 
 
@@ -652,6 +821,11 @@ def output_values(ensemble: xr.Dataset, output: str) -> xr.DataArray:
         num, den = output.split("_over_")
         da = ensemble[num] / ensemble[den]
         da.attrs = {"long_name": f"{num} / {den}", "units": "1"}
+        return da
+    if "_minus_" in output:
+        a, b = output.split("_minus_")
+        da = ensemble[a] - ensemble[b]
+        da.attrs = {"long_name": f"{a} - {b}", "units": ensemble[a].attrs.get("units", "1")}
         return da
     return ensemble[output]
 
@@ -823,7 +997,7 @@ _BLOCK_TEXT = {
 def _sobol_1d(cfg, scene, ens) -> xr.Dataset:
     names = problem(cfg)["names"]
     N, step = cfg["N"], block_size(cfg)
-    outputs = scene_outputs(scene)
+    outputs = scene_outputs(scene, cfg["fidelity"], cfg["sobol"]["transform"])
     keep = kept_blocks(ens, outputs, N, step)
     dropped = int(N - keep.sum())
     if dropped and cfg["invalid_samples"] == "refuse":
@@ -1056,6 +1230,8 @@ def separation(cfg: Mapping, scene_name: str, samples: xr.Dataset, ensemble: xr.
         ds = ds.assign_coords(wave_speed=ensemble["wave_speed"])
         ds.attrs = dict(parts[0].attrs)
         ds.attrs["verdict"] = " | ".join(p.attrs["verdict"] for p in parts)
+        if "audit" in parts[0].attrs:
+            ds.attrs["audit"] = " | ".join(p.attrs["audit"] for p in parts)
         ds.attrs["wave_speed"] = ", ".join(ensemble["wave_speed"].values.tolist())
     else:
         ds = _separation_1d(cfg, scene, samples, ensemble, None)
@@ -1146,6 +1322,113 @@ def _separation_1d(cfg, scene, samples, ens, wave_speed) -> xr.Dataset:
         f" {'<' if holds else '>='} threshold {thr:g} over {r.size} valid samples"
         f" ({100 * frac:.2f} % above; worst at {worst})"
     )
+    if "full_reason" in ens:
+        ds = _audit(cfg, scene, samples, ens, ds, names)
+    return ds
+
+
+_EXTREMES = ("max_abs_difference_t_flow", "max_rel_difference_t_flow", "min_t_bed_over_t_wave", "max_t_bed_over_t_wave")
+
+
+def _audit(cfg, scene, samples, ens, ds, names) -> xr.Dataset:
+    """The audit of fidelity adaptive or full, added to a separation dataset (in place and returned).
+
+    Over every sample the full model ran on: the share of samples, the count per reason, the
+    largest |t_flow(full) - t_flow(reduced)| (absolute and relative to the reduced value), and the
+    time the bed took to reach mu_b = alpha against the paper's estimate t_e or t_d
+    (t_bed / t_wave: min, median, max), with the samples and parameter values of the extremes.
+    """
+    wave = "t_e" if scene.regime == "erosion" else "t_d"
+    full = ens["fidelity_used"].values == 3
+    ran = full & np.isfinite(ens["t_flow"].values) & np.isfinite(ens["t_flow_reduced"].values)
+    reason = ens["full_reason"].values.astype(np.int64)
+    diff = np.where(ran, ens["t_flow"].values - ens["t_flow_reduced"].values, np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = np.abs(diff) / ens["t_flow_reduced"].values
+        bed = np.where(ran, ens["t_bed"].values / ens[wave].values, np.nan)
+    n = full.size
+    ds = ds.assign_coords(
+        reason=("reason", list(FULL_REASONS.values()), {"long_name": "why the full model ran", "units": "1"}),
+        extreme=("extreme", list(_EXTREMES), {"long_name": "which extreme of the audit", "units": "1"}),
+    )
+    ds["fidelity_used"] = ("sample", ens["fidelity_used"].values, dict(ens["fidelity_used"].attrs))
+    ds["t_flow_difference"] = (
+        "sample",
+        diff,
+        {"long_name": "t_flow(full) - t_flow(reduced) (NaN where the full model did not run)", "units": TIME_UNITS},
+    )
+    ds["t_bed_over_t_wave"] = (
+        "sample",
+        bed,
+        {"long_name": f"t_bed / {wave}: the bed's time to mu_b = alpha over the paper's estimate", "units": "1"},
+    )
+    ds["n_full"] = ((), int(full.sum()), {"long_name": "samples the full model ran on", "units": "1"})
+    ds["share_full"] = (
+        (),
+        float(full.mean()),
+        {"long_name": "share of the samples the full model ran on", "units": "1"},
+    )
+    ds["n_full_by_reason"] = (
+        "reason",
+        [int(np.sum(full & (reason & bit > 0))) for bit in FULL_REASONS],
+        {"long_name": "samples the full model ran on, by reason (a sample may have several)", "units": "1"},
+    )
+    ds["n_bed_lags"] = (
+        (),
+        int(np.sum(full & ens["bed_lags"].values.astype(bool))),
+        {"long_name": "full-model runs showing the bed not keeping up with the slow manifold", "units": "1"},
+    )
+    ds["escalated"] = (
+        (),
+        bool(np.any(reason & 4)),
+        {
+            "long_name": "the audit found the bed lagging where the ratio said it keeps up: full model everywhere",
+            "units": "1",
+        },
+    )
+    k = int(ran.sum())
+    pick = [np.abs(diff), rel, -bed, bed]
+    idx = [int(np.nanargmax(v)) if k else -1 for v in pick]
+    value = [float(np.abs(diff)[i]) if k else np.nan for i in idx[:1]]
+    value += [
+        float(rel[idx[1]]) if k else np.nan,
+        float(bed[idx[2]]) if k else np.nan,
+        float(bed[idx[3]]) if k else np.nan,
+    ]
+    ds["audit_extreme_value"] = (
+        "extreme",
+        value,
+        {
+            "long_name": "largest |t_flow(full) - t_flow(reduced)| (absolute, relative) and min/max t_bed / t_wave",
+            "units": "1 or time units (see extreme)",
+        },
+    )
+    ds["audit_extreme_sample"] = (
+        "extreme",
+        np.array([samples["sample"].values[i] if i >= 0 else -1 for i in idx]),
+        {"long_name": "sample index of the extreme (-1: the full model ran nowhere)", "units": "1"},
+    )
+    ds["audit_extreme_parameters"] = (
+        ("extreme", "parameter"),
+        np.array([[samples[p].values[i] if i >= 0 else np.nan for p in names] for i in idx]),
+        {"long_name": "parameter values of the extreme", "units": "parameter units (see samples.nc)"},
+    )
+    ds["t_bed_over_t_wave_median"] = (
+        (),
+        float(np.nanmedian(bed)) if k else np.nan,
+        {"long_name": f"median of t_bed / {wave} over the full-model runs", "units": "1"},
+    )
+    by = ", ".join(f"{c} {r}" for r, c in zip(FULL_REASONS.values(), ds["n_full_by_reason"].values, strict=True) if c)
+    text = f"full model on {int(full.sum())}/{n} samples ({100 * full.mean():.2f} %: {by or 'none'})"
+    if k:
+        text += (
+            f", max |t_flow full - reduced| = {value[0]:.3g} (relative {value[1]:.3g}),"
+            f" t_bed/{wave} = {value[2]:.5g} .. {float(np.nanmedian(bed)):.5g} .. {value[3]:.5g} (min, median, max)"
+        )
+        if int(ds["n_bed_lags"]):
+            text += f", bed lags in {int(ds['n_bed_lags'])}"
+    ds.attrs["verdict"] += f"; {text}"
+    ds.attrs["audit"] = text
     return ds
 
 
@@ -1177,5 +1460,8 @@ def provenance(cfg: Mapping, scene_name: str | None = None) -> dict:
     if scene_name is not None:
         scene = make_scene(scene_name, cfg["scenes"][scene_name])
         extra.update(scene_name=scene_name, scene=scene.label(), regime=scene.regime)
-        extra["wave_speed"] = "not used (erosion scene)" if scene.regime == "erosion" else extra["wave_speed"]
+        if scene.regime == "erosion":
+            del extra["wave_speed"]  # the option does not apply: it appears only where deposition happens
+    if cfg["fidelity"] in ("adaptive", "full"):
+        extra["rtol"] = cfg["rtol"]
     return io.provenance(cfg, **extra)

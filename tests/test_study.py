@@ -39,7 +39,7 @@ def chain(cfg, scene):
 
 @pytest.fixture(scope="module")
 def erosion():
-    cfg = config()
+    cfg = config(fidelity="reduced")
     return cfg, *chain(cfg, "erosion")
 
 
@@ -152,21 +152,111 @@ def test_same_config_same_numbers(erosion, tmp_path):
     back = io.read_netcdf(tmp_path / "a.nc")
     np.testing.assert_array_equal(back["ST"].values, sob["ST"].values)
     assert back.attrs["seed"] == cfg["seed"] and back.attrs["N"] == cfg["N"]
-    for key in ("sampler", "estimator", "confidence_level", "bootstrap_resamples", "fidelity", "wave_speed", "created"):
+    for key in ("sampler", "estimator", "confidence_level", "bootstrap_resamples", "fidelity", "created"):
         assert key in back.attrs
+    assert "wave_speed" not in back.attrs  # an erosion scene: the option does not apply
+    assert study.provenance(cfg, "deposition")["wave_speed"] == "isothermal"
     assert io.config_from_attrs(back) == cfg
 
 
-def test_adaptive_fidelity_runs_full_model_on_audit_and_flagged_samples():
+def test_adaptive_fidelity_runs_full_model_on_audit_and_flagged_blocks():
     cfg = config(fidelity="adaptive", N=16, shards=1, adaptive={"audit_fraction": 0.05, "threshold": 1e-4})
     samples = study.sample(cfg)
     ens = study.evaluate(cfg, "erosion", samples)
+    step = study.block_size(cfg)
     full = ens["fidelity_used"].values == 3
     ratio = (ens["t_e"] / ens["t_flow_reduced"]).values
-    expected = samples["audit"].values | (ratio > 1e-4)
+    audit = samples["audit"].values
+    # the audit is ceil(5 % of 16) = 1 whole block; a block with one ratio above the threshold runs whole
+    assert audit.reshape(16, step).all(axis=1).sum() == 1 and audit.sum() == step
+    expected = (audit | (ratio > 1e-4)).reshape(16, step).any(axis=1).repeat(step)
     np.testing.assert_array_equal(full, expected)
     assert full.any() and not full.all()
+    reason = ens["full_reason"].values
+    np.testing.assert_array_equal(reason > 0, full)
+    assert np.all((reason[audit] & 2) > 0) and not np.any(reason & 4)
     assert np.all(np.isfinite(ens["t_bed"].values[full])) and np.all(np.isnan(ens["t_bed"].values[~full]))
+    assert np.all(ens["n_switch"].values[full] == 1) and np.all(ens["n_switch"].values[~full] == -1)
     # the full model's t_flow is close to the reduced one (the paper's claim) but not identical
     rel = np.abs(ens["t_flow"].values[full] / ens["t_flow_reduced"].values[full] - 1)
-    assert rel.max() < 0.05
+    assert 0 < rel.max() < 1e-6
+    np.testing.assert_array_equal(ens["t_flow"].values[~full], ens["t_flow_reduced"].values[~full])
+    # only the erosion side of the switching system ran
+    assert ens.attrs["n_eval_erosion"] > 0 and ens.attrs["n_eval_deposition"] == 0
+    assert ens.attrs["effects"] == "erosion_wave, sidewall_friction, slow_manifold, bed_dynamics"
+
+
+def test_adaptive_shards_take_the_audit_decision_on_the_whole_design(monkeypatch):
+    """With the escalation forced (every full run reported as lagging), every shard runs the full model
+    everywhere, because each decides on the whole design's audit, not on the audit blocks it holds."""
+    cfg = config(fidelity="adaptive", N=16, shards=4, adaptive={"audit_fraction": 0.05})
+    samples = study.sample(cfg)
+    monkeypatch.setattr(study, "bed_lags", lambda scene, full, thr: np.ones(full.sizes["sample"], dtype=bool))
+    shards = [
+        study.evaluate(cfg, "erosion", samples.isel(sample=study.shard_slice(cfg, i)), audit_samples=samples)
+        for i in range(4)
+    ]
+    ens = study.gather(shards, samples.sizes["sample"])
+    assert np.all(ens["fidelity_used"].values == 3) and np.all(ens["full_reason"].values & 4)
+    assert ens.attrs["escalated"] == 1
+    # without the whole design, the three shards holding no audit block would not escalate
+    alone = [study.evaluate(cfg, "erosion", samples.isel(sample=study.shard_slice(cfg, i))) for i in range(4)]
+    assert sorted(int(a.attrs["escalated"]) for a in alone) == [0, 0, 0, 1]
+
+
+def test_bed_lags_reads_the_full_models_evidence():
+    from granular import Scene
+
+    ok = xr.Dataset(
+        {
+            "valid": ("sample", [True, True, True, True, False]),
+            "t_bed": ("sample", [1e-3, 1e-3, np.nan, 2.0, 1e-3]),
+            "t_flow": ("sample", [50.0, 50.0, 50.0, 50.0, 50.0]),
+            "n_switch": ("sample", [1, 2, 1, 1, 1]),
+        }
+    )
+    np.testing.assert_array_equal(study.bed_lags(Scene.step(28, 29), ok, 0.01), [False, True, True, True, True])
+    # an arrest scene switches twice when its bed keeps up: onto mu_b = alpha, then the arrest
+    np.testing.assert_array_equal(study.bed_lags(Scene.arrest(28, 21), ok, 0.01), [False, False, True, True, True])
+
+
+def test_audit_summary_equals_an_independent_full_run():
+    """separation.nc's audit: the largest |t_flow(full) - t_flow(reduced)| over the audited samples, recomputed
+    here by calling the model core at both fidelities on exactly those samples."""
+    from granular import timescales
+
+    cfg = config(fidelity="adaptive", N=32, shards=1, adaptive={"audit_fraction": 0.1})
+    samples, ens, _, sep = chain(cfg, "erosion")
+    idx = np.flatnonzero(samples["audit"].values)
+    params = study.model_parameters(cfg, samples.isel(sample=idx))
+    scene = study.make_scene("erosion", cfg["scenes"]["erosion"])
+    full = timescales(scene, params, fidelity="full", rtol=cfg["rtol"])
+    red = timescales(scene, params, fidelity="reduced")
+    diff = np.abs(full["t_flow"].values - red["t_flow"].values)
+    ext = sep["audit_extreme_value"]
+    assert float(ext.sel(extreme="max_abs_difference_t_flow")) == diff.max()
+    assert float(ext.sel(extreme="max_rel_difference_t_flow")) == (diff / red["t_flow"].values).max()
+    assert int(sep["audit_extreme_sample"].sel(extreme="max_abs_difference_t_flow")) == idx[np.argmax(diff)]
+    bed = full["t_bed"].values / full["t_e"].values
+    assert float(ext.sel(extreme="max_t_bed_over_t_wave")) == bed.max()
+    # the bed reaches mu_b = alpha long before the wave alone would carry it to the final depth
+    assert 0 < bed.min() and bed.max() < 0.1
+    assert int(sep["n_full"]) == idx.size and int(sep["n_full_by_reason"].sel(reason="audit")) == idx.size
+    assert "max |t_flow full - reduced|" in study.verdict(sep)
+
+
+def test_full_fidelity_sees_what_the_slow_manifold_cannot():
+    """On the slow manifold t_flow ignores xi, S and Z exactly; the full model's erosion bed transient brings
+    them in, tiny but not zero, and the correction t_flow(full) - t_flow(reduced) follows the bed's stiffness S
+    (the erosion wave, Eq. 19). Deposition never evaluates the bed's erosion closure: exactly zero there too."""
+    cfg = config(fidelity="full", N=64, shards=1, rtol=1e-10)
+    _, ens, sob, _ = chain(cfg, "erosion")
+    st = sob["ST"].sel(output="t_flow")
+    assert np.all(st.sel(parameter=["xi", "S", "Z"]).values > 0)
+    assert np.all(st.sel(parameter=["xi", "S", "Z"]).values < 1e-12)
+    corr = sob["ST"].sel(output="t_flow_minus_t_flow_reduced")
+    assert corr.idxmax("parameter") == "S" and float(corr.sel(parameter="S")) > 0.5
+    assert "t_bed" in sob["output"].values
+    _, ens_d, sob_d, _ = chain(cfg, "deposition")
+    assert np.all(sob_d["ST"].sel(output="t_flow", parameter=["xi", "S", "Z"]).values == 0.0)
+    assert ens_d.attrs["n_eval_erosion"] == 0 and ens_d.attrs["n_eval_deposition"] > 0

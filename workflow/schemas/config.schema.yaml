@@ -43,6 +43,11 @@ properties:
   progress_seconds:
     type: number
     exclusiveMinimum: 0
+  rtol:
+    type: number
+    minimum: 1.0e-14
+    maximum: 1.0e-2
+    description: relative tolerance of the full model's integrator (fidelity full and adaptive)
   sobol:
     type: object
     additionalProperties: false

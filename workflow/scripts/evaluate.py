@@ -11,7 +11,8 @@ def main(config: dict, scene: str, shard: int, samples_path: str, out_path: str,
     rows = study.shard_slice(cfg, shard)
     part = samples.isel(sample=rows)
     label = f"{scene} shard {shard + 1}/{cfg['shards']}: "
-    ds = study.evaluate(cfg, scene, part, progress=log, label=label)
+    # the audit is decided on the whole design, so every shard takes the same decision
+    ds = study.evaluate(cfg, scene, part, audit_samples=samples, progress=log, label=label)
     ds.attrs["shard"] = shard
     io.write_netcdf(ds, out_path, provenance=study.provenance(cfg, scene))
     log(f"{label}{part.sizes['sample']} samples (rows {rows.start}..{rows.stop - 1}) -> {out_path}")
