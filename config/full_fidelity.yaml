@@ -1,0 +1,11 @@
+# What the reduced model cannot see (issue 4): the default study at full fidelity. On the slow manifold
+# t_flow does not depend on xi, S or Z at all; the full bed-flow model shows how small their indices
+# really are. Run with
+#   snakemake -c2 --configfile config/full_fidelity.yaml
+# (merged onto config/config.yaml; results in results/full_fidelity/). ~0.2 s of model time per scene.
+study: full_fidelity
+fidelity: full
+# The indices of xi, S, Z on t_flow agree to four digits at rtol 1e-8, 1e-10 and 1e-12; but the output
+# t_flow_minus_t_flow_reduced (what the bed transient adds, ~3e-8 after 28 -> 29 deg) needs 1e-10: at
+# the default 1e-8 the integrator's own error in t_flow (~2e-7) is larger than it.
+rtol: 1.0e-10
