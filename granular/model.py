@@ -296,6 +296,8 @@ def timescales(
         if fidelity == "full":
             t_wave = values["t_e"] if scene.regime == "erosion" else values["t_d"]
             full = _full_eval(sub, scene, wave_speed, rtol, red, t_wave)
+            if scene.regime == "erosion":
+                full.pop("t_arrest")  # an erosion scene cannot arrest
             code = full.pop("status")
             status[good[code != 0]] = code[code != 0]
             values.update(full)

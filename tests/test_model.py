@@ -25,7 +25,7 @@ def test_outputs_present_per_regime():
     d = ts(DEPOSITION, "full")
     for name in ("t_flow", "tau_lin", "q0", "q_inf", "H0", "H_inf", "valid", "status"):
         assert name in e and name in d
-    assert "t_e" in e and "t_d" not in e and "wave_speed" not in e.attrs
+    assert "t_e" in e and "t_d" not in e and "t_arrest" not in e and "wave_speed" not in e.attrs
     assert "t_d" in d and "t_e" not in d and d.attrs["wave_speed"] == "isothermal"
     assert e["t_flow"].attrs["units"] == "(d/g)^(1/2)" and "definition" in e["t_flow"].attrs
     # the bed change is the difference of the steady depths (Eq. A4)
