@@ -942,6 +942,20 @@ def kept_blocks(ensemble_1d: xr.Dataset, outputs: list[str], N: int, step: int) 
     return ok.reshape(N, step).all(axis=1)
 
 
+def _design_attrs(cfg: Mapping, scene: Scene, scene_name: str, ensemble: xr.Dataset) -> dict:
+    """The attributes sobol.nc and separation.nc share: scene, fidelity, effects and the design."""
+    return dict(
+        scene=scene.label(),
+        scene_name=scene_name,
+        regime=scene.regime,
+        fidelity=cfg["fidelity"],
+        effects=ensemble.attrs.get("effects", ""),
+        N=cfg["N"],
+        seed=cfg["seed"],
+        sampler=SAMPLER,
+    )
+
+
 def sobol_indices(cfg: Mapping, scene_name: str, samples: xr.Dataset, ensemble: xr.Dataset) -> xr.Dataset:
     """Sobol' indices of the scene's outputs, with bootstrap CIs, a convergence record and the dummy's noise floor.
 
@@ -967,14 +981,7 @@ def sobol_indices(cfg: Mapping, scene_name: str, samples: xr.Dataset, ensemble: 
         for name in ("n_blocks_dropped", "n_blocks_used"):
             ds[name] = ((), ds.attrs[name], {"long_name": _BLOCK_TEXT[name], "units": "1"})
     ds.attrs.update(
-        scene=scene.label(),
-        scene_name=scene_name,
-        regime=scene.regime,
-        fidelity=cfg["fidelity"],
-        effects=ensemble.attrs.get("effects", ""),
-        N=cfg["N"],
-        seed=cfg["seed"],
-        sampler=SAMPLER,
+        **_design_attrs(cfg, scene, scene_name, ensemble),
         estimator=ESTIMATOR,
         confidence_level=cfg["sobol"]["confidence_level"],
         bootstrap_resamples=cfg["sobol"]["bootstrap"],
@@ -1236,14 +1243,7 @@ def separation(cfg: Mapping, scene_name: str, samples: xr.Dataset, ensemble: xr.
     else:
         ds = _separation_1d(cfg, scene, samples, ensemble, None)
     ds.attrs.update(
-        scene=scene.label(),
-        scene_name=scene_name,
-        regime=scene.regime,
-        fidelity=cfg["fidelity"],
-        effects=ensemble.attrs.get("effects", ""),
-        N=cfg["N"],
-        seed=cfg["seed"],
-        sampler=SAMPLER,
+        **_design_attrs(cfg, scene, scene_name, ensemble),
         threshold=cfg["separation"]["threshold"],
     )
     return ds
