@@ -99,35 +99,29 @@ def erosion_speed(H, P):
 
 
 @njit(cache=True)
-def flux_source(H, friction, P):
-    """dq/dt of Eq. (23) at depth H with s_b = friction * nu H cos phi1, about the reference state.
-
-    Written with tan phi1 - alpha = (mu_w / W) H_v (Eq. A4) so that close to the final state the
-    bracket is -(mu_w/W)(H - H_v) - (friction - alpha) without cancellation.
-    """
-    dH_v = H - P[P_HREF] + P[P_DHV]
-    return cl.momentum_source_about_steady(H, dH_v, P[P_COS1], friction - P[P_ALPHA], P[P_MUW], P[P_W], P[P_NU])
-
-
-@njit(cache=True)
 def _flux_source_dev(y1, oH, friction, P):
-    # as flux_source, with the depth given as H = oH + y1; H - H_v keeps its digits when oH = H_inf
+    """dq/dt of Eq. (23) at depth H = oH + y1 with s_b = friction * nu H cos phi1.
+
+    Written with tan phi1 - alpha = (mu_w / W) H_v (Eq. A4), so the bracket is
+    -(mu_w/W)(H - H_v) - (friction - alpha); with oH = H_inf, H - H_v keeps its digits near the
+    final state.
+    """
     H = oH + y1
     dH_v = y1 + (oH - P[P_HREF]) + P[P_DHV]
     return cl.momentum_source_about_steady(H, dH_v, P[P_COS1], friction - P[P_ALPHA], P[P_MUW], P[P_W], P[P_NU])
 
 
 @njit(cache=True)
-def sliding_speed(H, P):
-    """dH/dt that keeps mu_b = alpha: F(H) / Q'(H) (Eq. 33 in H)."""
-    slope = cl.manifold_flux_slope(H, P[P_C], P[P_ALPHA], P[P_MUW] / P[P_W])
-    return flux_source(H, P[P_ALPHA], P) / slope
+def _sliding_speed_dev(y1, oH, P):
+    """dH/dt that keeps mu_b = alpha, F(H) / Q'(H) (Eq. 33 in H), at depth H = oH + y1."""
+    H = oH + y1
+    return _flux_source_dev(y1, oH, P[P_ALPHA], P) / cl.manifold_flux_slope(H, P[P_C], P[P_ALPHA], P[P_MUW] / P[P_W])
 
 
 @njit(cache=True)
-def _sliding_speed_dev(y1, oH, P):
-    H = oH + y1
-    return _flux_source_dev(y1, oH, P[P_ALPHA], P) / cl.manifold_flux_slope(H, P[P_C], P[P_ALPHA], P[P_MUW] / P[P_W])
+def sliding_speed(H, P):
+    """dH/dt that keeps mu_b = alpha at depth H (the sliding-mode speed, Eq. 33 in H)."""
+    return _sliding_speed_dev(H, 0.0, P)
 
 
 @njit(cache=True)
