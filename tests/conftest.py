@@ -55,27 +55,32 @@ def script():
     return load_script
 
 
-def run_scene_scripts(cfg: dict, scene: str, out: Path) -> list[Path]:
-    """The study's workflow scripts, rule by rule, for one scene of ``cfg`` into ``out``: sample, every
-    shard, gather, sobol, separation. Returns the files written, in that order."""
-    from granular import study
+def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = None) -> list[Path]:
+    """One scene of ``cfg`` into ``out`` through :mod:`granular.steps`, as the rules run it: one
+    ``scene`` job with one shard, else ``sample``, every ``evaluate_shard`` and ``analyse``.
+    Returns the netCDF files written: samples, the shards (if any), ensemble, sobol, separation."""
+    from granular import steps, study
 
     quiet = lambda line: None  # noqa: E731
-    samples, ensemble = out / "samples.nc", out / "ensemble.nc"
-    load_script("sample").main(cfg, scene, str(samples), log=quiet)
-    shards = [out / f"shards/{i:03d}.nc" for i in range(study.resolve_config(cfg)["shards"])]
-    for i, path in enumerate(shards):
-        load_script("evaluate").main(cfg, scene, i, str(samples), str(path), log=quiet)
-    load_script("gather").main(cfg, scene, str(samples), [str(p) for p in shards], str(ensemble), log=quiet)
-    load_script("sobol").main(cfg, scene, str(ensemble), str(out / "sobol.nc"), log=quiet)
-    load_script("separation").main(cfg, scene, str(samples), str(ensemble), str(out / "separation.nc"), log=quiet)
-    return [samples, *shards, ensemble, out / "sobol.nc", out / "separation.nc"]
+    cfg = study.resolve_config(cfg)
+    files = steps.SceneFiles(*(str(out / f"{n}.nc") for n in ("samples", "ensemble", "sobol", "separation")),
+                             figures=figures or {})  # fmt: skip
+    if cfg["shards"] == 1:
+        steps.scene(cfg, scene, files, log=quiet)
+        shards = []
+    else:
+        steps.sample(cfg, scene, files.samples, log=quiet)
+        shards = [out / f"shards/{i:03d}.nc" for i in range(cfg["shards"])]
+        for i, path in enumerate(shards):
+            steps.evaluate_shard(cfg, scene, i, files.samples, str(path), log=quiet)
+        steps.analyse(cfg, scene, files.samples, [str(p) for p in shards], files, log=quiet)
+    return [Path(files.samples), *shards, *(Path(p) for p in (files.ensemble, files.sobol, files.separation))]
 
 
 @pytest.fixture(scope="session")
-def scene_scripts():
-    """``scene_scripts(cfg, scene, out)``: run a scene through the workflow scripts (:func:`run_scene_scripts`)."""
-    return run_scene_scripts
+def scene_steps():
+    """``scene_steps(cfg, scene, out)``: run a scene as the rules do (:func:`run_scene_steps`)."""
+    return run_scene_steps
 
 
 @pytest.fixture(scope="session")

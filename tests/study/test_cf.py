@@ -15,7 +15,7 @@ SCENES = {
 
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory, tiny_config, scene_scripts):
+def files(tmp_path_factory, tiny_config, scene_steps):
     cfg = tiny_config(
         N=16,
         shards=1,
@@ -27,7 +27,7 @@ def files(tmp_path_factory, tiny_config, scene_scripts):
     out = tmp_path_factory.mktemp("cf")
     paths = []
     for scene in SCENES:
-        paths += scene_scripts(cfg, scene, out / scene)
+        paths += scene_steps(cfg, scene, out / scene)
     return paths
 
 

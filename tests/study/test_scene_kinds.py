@@ -1,5 +1,5 @@
 """Scenes from the config: one of each kind (step, from_rest, arrest) checked when the config is read and
-run through the workflow's scripts (their importable main functions) at N = 2^5."""
+run as the workflow's rules run them (granular.steps) at N = 2^5."""
 
 import copy
 from pathlib import Path
@@ -10,7 +10,7 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from granular import io, study
+from granular import io, steps, study
 
 ROOT = Path(__file__).resolve().parents[2]
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
@@ -33,14 +33,14 @@ def base():
 
 
 @pytest.fixture(scope="module")
-def results(tmp_path_factory, script, scene_scripts):
+def results(tmp_path_factory, scene_steps):
     """The study's scripts, rule by rule, for every scene; returns the results directory and the verdict."""
     cfg = base()
     validate(copy.deepcopy(cfg), SCHEMA)
     out = tmp_path_factory.mktemp("kinds")
-    paths = [str(scene_scripts(cfg, scene, out / scene)[-1]) for scene in SCENES]
+    paths = [str(scene_steps(cfg, scene, out / scene)[-1]) for scene in SCENES]
     lines = []
-    script("verdict").main(paths, str(out / "verdict.txt"), fail=False, log=lines.append)
+    steps.verdict(paths, str(out / "verdict.txt"), fail=False, log=lines.append)
     return out, lines
 
 

@@ -16,6 +16,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[2]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())  # the tiny study of the catalog
+TINY_SCENES = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["scenes"]
 
 pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
 
@@ -108,12 +109,22 @@ def test_wrong_config_fails_before_any_job(tmp_path, change, key):
     assert not (tmp_path / "results").exists()
 
 
-def test_dry_run_lists_the_study(tmp_path):
-    proc = run(tmp_path, TINY, "-n")
+@pytest.mark.parametrize(
+    ("shards", "rules", "absent"),
+    [(2, ("sample", "evaluate_shard", "analyse", "verdict"), ("scene",)),
+     (1, ("scene", "verdict"), ("sample", "evaluate_shard", "analyse"))],
+)  # fmt: skip
+def test_dry_run_lists_the_study(tmp_path, shards, rules, absent):
+    """Sharded, a scene is sample, the shards and analyse; with one shard it is one job."""
+    proc = run(tmp_path, {**TINY, "shards": shards}, "-n", "--quiet", "rules")
     assert proc.returncode == 0
     out = proc.stdout + proc.stderr
-    for rule in ("sample", "evaluate_shard", "gather", "sobol", "separation", "figures", "verdict"):
-        assert rule in out
+    counts = {line.split()[0]: line.split()[1] for line in out.splitlines() if len(line.split()) == 2}
+    for rule in rules:
+        assert rule in counts, out
+    for rule in absent:
+        assert rule not in counts, out
+    assert counts.get("scene" if shards == 1 else "analyse") == str(len(TINY_SCENES))
 
 
 def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny):

@@ -1,154 +1,111 @@
 # The study (issue 3): config -> samples -> shards -> ensemble -> Sobol' indices and the separation
-# check -> figures and the verdict. Every arrow is a rule with a thin script in workflow/scripts/.
+# check -> figures and the verdict. Each rule's script is one call of granular.steps.
+
+# The config entries each stage depends on: a change reruns the jobs that hold the stage (the scripts
+# read snakemake.config, so Snakemake sees a change only through these params).
+SAMPLE_KEYS = (
+    "N",
+    "seed",
+    "second_order",
+    "dummy_parameter",
+    "parameters",
+    "adaptive",
+    "sobol.interval",
+    "sobol.replicates",
+)
+EVALUATE_KEYS = ("fidelity", "rtol", "wave_speed", "shards")
+ANALYSE_KEYS = ("shards", "sobol", "separation", "invalid_samples")
 
 
-rule sample:
-    output:
-        f"{RESULTS}/{{scene}}/samples.nc",
-    log:
-        f"{RESULTS}/{{scene}}/logs/sample.log",
-    benchmark:
-        f"{RESULTS}/{{scene}}/benchmarks/sample.tsv"
-    conda:
-        "../envs/granular.yaml"
-    resources:
-        mem_mb=1000,
-        runtime=10,
-    params:
-        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
-        depends_on=lambda w: depends_on(
-            "N",
-            "seed",
-            "second_order",
-            "dummy_parameter",
-            "parameters",
-            "adaptive",
-            "sobol.interval",
-            "sobol.replicates",
-            scene=w.scene,
-        ),
-    script:
-        "../scripts/sample.py"
+# A scene is one job unless the model runs are sharded: every job pays ~1 s of imports, against a
+# fraction of a second of work per stage at the default N (granular.steps).
+if STUDY["shards"] == 1:
 
+    rule scene:
+        output:
+            **figure_outputs(),
+            samples=f"{RESULTS}/{{scene}}/samples.nc",
+            ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+            sobol=f"{RESULTS}/{{scene}}/sobol.nc",
+            separation=f"{RESULTS}/{{scene}}/separation.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/scene.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/scene.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            # full fidelity costs up to ~4 ms per sample; reduced ~1 us
+            mem_mb=2500,
+            runtime=60,
+        params:
+            figures=list(FIGURES),
+            # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
+            depends_on=lambda w: depends_on(*SAMPLE_KEYS, *EVALUATE_KEYS, *ANALYSE_KEYS, scene=w.scene),
+        script:
+            "../scripts/scene.py"
 
-rule evaluate_shard:
-    input:
-        f"{RESULTS}/{{scene}}/samples.nc",
-    output:
-        f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
-    log:
-        f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
-    benchmark:
-        f"{RESULTS}/{{scene}}/benchmarks/shard-{{shard}}.tsv"
-    conda:
-        "../envs/granular.yaml"
-    resources:
-        # full fidelity costs up to ~4 ms per sample; reduced ~1 us
-        mem_mb=2000,
-        runtime=60,
-    params:
-        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
-        depends_on=lambda w: depends_on(
-            "N",
-            "seed",
-            "second_order",
-            "dummy_parameter",
-            "parameters",
-            "adaptive",
-            "fidelity",
-            "wave_speed",
-            "shards",
-            "sobol.interval",
-            "sobol.replicates",
-            scene=w.scene,
-        ),
-    script:
-        "../scripts/evaluate.py"
+else:
 
+    rule sample:
+        output:
+            f"{RESULTS}/{{scene}}/samples.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/sample.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/sample.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=1500,
+            runtime=10,
+        params:
+            depends_on=lambda w: depends_on(*SAMPLE_KEYS, scene=w.scene),
+        script:
+            "../scripts/sample.py"
 
-rule gather:
-    input:
-        samples=f"{RESULTS}/{{scene}}/samples.nc",
-        shards=expand(f"{RESULTS}/{{{{scene}}}}/shards/{{shard}}.nc", shard=SHARDS),
-    output:
-        f"{RESULTS}/{{scene}}/ensemble.nc",
-    log:
-        f"{RESULTS}/{{scene}}/logs/gather.log",
-    benchmark:
-        f"{RESULTS}/{{scene}}/benchmarks/gather.tsv"
-    conda:
-        "../envs/granular.yaml"
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    params:
-        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
-        depends_on=depends_on("shards"),
-    script:
-        "../scripts/gather.py"
+    rule evaluate_shard:
+        input:
+            f"{RESULTS}/{{scene}}/samples.nc",
+        output:
+            f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/shard-{{shard}}.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=2000,
+            runtime=60,
+        params:
+            depends_on=lambda w: depends_on(*SAMPLE_KEYS, *EVALUATE_KEYS, scene=w.scene),
+        script:
+            "../scripts/evaluate.py"
 
-
-rule sobol:
-    input:
-        ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
-    output:
-        f"{RESULTS}/{{scene}}/sobol.nc",
-    log:
-        f"{RESULTS}/{{scene}}/logs/sobol.log",
-    benchmark:
-        f"{RESULTS}/{{scene}}/benchmarks/sobol.tsv"
-    conda:
-        "../envs/granular.yaml"
-    resources:
-        mem_mb=2500,
-        runtime=60,
-    params:
-        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
-        depends_on=depends_on("sobol", "invalid_samples"),
-    script:
-        "../scripts/sobol.py"
-
-
-rule separation:
-    input:
-        samples=f"{RESULTS}/{{scene}}/samples.nc",
-        ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
-    output:
-        f"{RESULTS}/{{scene}}/separation.nc",
-    log:
-        f"{RESULTS}/{{scene}}/logs/separation.log",
-    benchmark:
-        f"{RESULTS}/{{scene}}/benchmarks/separation.tsv"
-    conda:
-        "../envs/granular.yaml"
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    params:
-        # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
-        depends_on=depends_on("separation", "invalid_samples"),
-    script:
-        "../scripts/separation.py"
-
-
-rule figures:
-    input:
-        samples=f"{RESULTS}/{{scene}}/samples.nc",
-        sobol=f"{RESULTS}/{{scene}}/sobol.nc",
-        separation=f"{RESULTS}/{{scene}}/separation.nc",
-    output:
-        **figure_outputs(),
-    log:
-        f"{RESULTS}/{{scene}}/logs/figures.log",
-    benchmark:
-        f"{RESULTS}/{{scene}}/benchmarks/figures.tsv"
-    conda:
-        "../envs/granular.yaml"
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    script:
-        "../scripts/figures.py"
+    rule analyse:
+        input:
+            samples=f"{RESULTS}/{{scene}}/samples.nc",
+            shards=expand(f"{RESULTS}/{{{{scene}}}}/shards/{{shard}}.nc", shard=SHARDS),
+        output:
+            **figure_outputs(),
+            ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+            sobol=f"{RESULTS}/{{scene}}/sobol.nc",
+            separation=f"{RESULTS}/{{scene}}/separation.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/analyse.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/analyse.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=2500,
+            runtime=60,
+        params:
+            figures=list(FIGURES),
+            depends_on=depends_on(*ANALYSE_KEYS),
+        script:
+            "../scripts/analyse.py"
 
 
 rule verdict:

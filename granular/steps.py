@@ -1,0 +1,143 @@
+"""The study's rules as functions of files: read the inputs (:mod:`granular.io`), compute
+(:mod:`granular.study`), write the outputs (:mod:`granular.io`). Each workflow script is one call of
+one of these; the tests call them the same way.
+
+A scene is one job, :func:`scene`, unless the study shards its model runs (``shards`` > 1): then
+:func:`sample`, one :func:`evaluate_shard` per shard and :func:`analyse`. Both ways write the same
+files with the same numbers. One job per scene because every job pays ~1 s of imports (xarray, numba,
+SciPy's QMC, matplotlib) against a fraction of a second of work at the default N.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import xarray as xr
+
+from . import io, study
+
+Log = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class SceneFiles:
+    """Where one scene's files go: the netCDF files and the figures (name -> path)."""
+
+    samples: str
+    ensemble: str
+    sobol: str
+    separation: str
+    figures: Mapping[str, str] = field(default_factory=dict)
+
+
+def sample(cfg: Mapping, scene: str, out_path: str, log: Log = print) -> xr.Dataset:
+    """The Sobol' design of one scene (config -> samples.nc); returns it."""
+    ds = study.sample(cfg, scene)
+    ds.attrs["scene_name"] = scene
+    io.write_netcdf(ds, out_path, provenance=study.provenance(cfg, scene))
+    log(f"{scene}: {ds.sizes['sample']} samples ({cfg['N']} blocks of {ds.attrs['block_size']}) -> {out_path}")
+    return ds
+
+
+def evaluate_shard(cfg: Mapping, scene: str, shard: int, samples_path: str, out_path: str, log: Log = print) -> None:
+    """The model over one shard of the samples (samples.nc -> shards/NNN.nc)."""
+    samples = io.read_netcdf(samples_path)
+    io.write_netcdf(_evaluate(cfg, scene, shard, samples, log), out_path, provenance=study.provenance(cfg, scene))
+    log(f"{scene} shard {shard + 1}/{cfg['shards']} -> {out_path}")
+
+
+def analyse(
+    cfg: Mapping, scene: str, samples_path: str, shard_paths: list[str], files: SceneFiles, log: Log = print
+) -> None:
+    """Everything after the model runs: gather the shards (ensemble.nc), then :func:`_analysis`."""
+    with contextlib.ExitStack() as stack:
+        # shards opened lazily: the concatenation reads each variable once, so the job holds the
+        # ensemble once rather than the shards and their concatenation (2^19 x 14 rows: ~1 GB, not 2)
+        n_samples = stack.enter_context(io.open_netcdf(samples_path)).sizes["sample"]
+        shards = [stack.enter_context(io.open_netcdf(p)) for p in shard_paths]
+        _write_ensemble(cfg, scene, study.gather(shards, n_samples).load(), files.ensemble, log)
+    _analysis(cfg, scene, files, log)
+
+
+def scene(cfg: Mapping, scene: str, files: SceneFiles, log: Log = print) -> None:
+    """One scene in one job: the design, the model over all of it, then :func:`_analysis`."""
+    samples = sample(cfg, scene, files.samples, log)
+    _write_ensemble(cfg, scene, study.gather([_evaluate(cfg, scene, 0, samples, log)], samples.sizes["sample"]),
+                    files.ensemble, log)  # fmt: skip
+    _analysis(cfg, scene, files, log)
+
+
+def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = print) -> bool:
+    """The one-line verdict of every scene (verdict.txt); raises SystemExit if ``fail`` and the claim fails."""
+    datasets = [io.read_netcdf(p) for p in separation_paths]
+    lines = [study.verdict(ds) for ds in datasets]
+    holds = all(study.claim_holds(ds) for ds in datasets)
+    summary = f"separation claim {'holds in every scene' if holds else 'FAILS in some scene'}"
+    if not holds:
+        failed = [ds.attrs.get("scene_name", "?") for ds in datasets if not study.claim_holds(ds)]
+        summary += f" ({', '.join(failed)}; holds in {len(datasets) - len(failed)} of {len(datasets)})"
+    for line in [*lines, summary]:
+        log(line)
+    if fail and not holds:
+        raise SystemExit(f"{summary} and separation.fail is true; see {', '.join(separation_paths)}")
+    io.write_text("\n".join([*lines, summary]) + "\n", out_path)
+    return holds
+
+
+def _evaluate(cfg: Mapping, scene: str, shard: int, samples: xr.Dataset, log: Log) -> xr.Dataset:
+    rows = study.shard_slice(cfg, shard, scene)
+    part = samples.isel(sample=rows)
+    label = f"{scene} shard {shard + 1}/{cfg['shards']}: "
+    # the audit is decided on the whole design, so every shard takes the same decision
+    ds = study.evaluate(cfg, scene, part, audit_samples=samples, progress=log, label=label)
+    ds.attrs["shard"] = shard
+    log(f"{label}{part.sizes['sample']} samples (rows {rows.start}..{rows.stop - 1}) evaluated")
+    return ds
+
+
+def _write_ensemble(cfg: Mapping, scene: str, ds: xr.Dataset, path: str, log: Log) -> None:
+    ds.attrs.pop("shard", None)
+    io.write_netcdf(ds, path, provenance=study.provenance(cfg, scene))
+    n_bad = int((~ds["valid"].values.astype(bool)).sum())
+    log(f"{scene}: gathered {ds.attrs['shards']} shards, {ds.sizes['sample']} samples, {n_bad} invalid -> {path}")
+
+
+def _analysis(cfg: Mapping, scene: str, files: SceneFiles, log: Log) -> None:
+    """Sobol' indices (sobol.nc), the separation check (separation.nc) and the figures, from the files:
+    each stage reads only what it needs, so the job holds one stage's data at a time."""
+    t0 = time.perf_counter()
+    ens = io.read_netcdf(files.ensemble, variables=study.sobol_variables(cfg, scene))
+
+    def progress(line):
+        log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
+
+    ds = study.sobol_indices(cfg, scene, ens, progress=progress)
+    del ens
+    io.write_netcdf(ds, files.sobol, provenance=study.provenance(cfg, scene))
+    log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
+    samples = io.read_netcdf(files.samples)
+    sep = study.separation(cfg, scene, samples, io.read_netcdf(files.ensemble))
+    io.write_netcdf(sep, files.separation, provenance=study.provenance(cfg, scene))
+    log(study.verdict(sep))
+    _figures(files, log)
+
+
+def _figures(files: SceneFiles, log: Log) -> None:
+    """The scene's figures, drawn from its files as a reader would open them."""
+    from . import plotting  # matplotlib only in the jobs that draw
+
+    samples, sobol, sep = (io.read_netcdf(p) for p in (files.samples, files.sobol, files.separation))
+    draw = {
+        "indices": lambda: plotting.sobol_indices(sobol),
+        "convergence": lambda: plotting.convergence(sobol),
+        "second_order": lambda: plotting.second_order(sobol),
+        "ratio_distribution": lambda: plotting.ratio_distribution(sep),
+        "worst_ratio": lambda: plotting.worst_ratio(sep, samples),
+        "ratio_angle": lambda: plotting.ratio_against_angle(sep),
+    }
+    for name, path in files.figures.items():  # the rule names the figures it wants (second_order only with S2)
+        io.write_figure(draw[name](), path)
+        log(f"{name} -> {path}")
