@@ -203,13 +203,26 @@ def _version(name: str) -> str:
         return "absent"
 
 
+#: HDF5 chunk cache per variable of an open file. netCDF's default (64 MiB) keeps the decompressed
+#: chunks of every variable while a file is open: reading a 2^19 x 14-row ensemble then held ~1 GB of
+#: cache beside the data. Every read here takes each chunk once, so a small cache costs nothing.
+CHUNK_CACHE_BYTES = 2**20
+
+
+def _open(path, **kwargs) -> xr.Dataset:
+    import netCDF4
+
+    netCDF4.set_chunk_cache(CHUNK_CACHE_BYTES)  # for the files opened from now on, in this process
+    return xr.open_dataset(path, engine="netcdf4", **kwargs)
+
+
 def read_netcdf(path, variables=None) -> xr.Dataset:
     """Open a netCDF file written by :func:`write_netcdf` fully into memory (the file is closed on return).
 
     ``variables`` (optional): load only these data variables (and the coordinates), so a job that
     needs a few outputs of a large ensemble holds only those.
     """
-    with xr.open_dataset(path, engine="netcdf4") as ds:
+    with _open(path) as ds:
         if variables is not None:
             ds = ds[list(variables)]
         return ds.load()
@@ -220,7 +233,7 @@ def open_netcdf(path) -> xr.Dataset:
 
     For a job that combines large files (the gather of shards) without holding each one twice.
     """
-    return xr.open_dataset(path, engine="netcdf4", cache=False)
+    return _open(path, cache=False)
 
 
 def config_from_attrs(ds: xr.Dataset) -> dict:

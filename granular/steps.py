@@ -3,7 +3,7 @@
 one of these; the tests call them the same way.
 
 A scene is one job, :func:`scene`, unless the study shards its model runs (``shards`` > 1): then
-:func:`sample`, one :func:`evaluate_shard` per shard and :func:`analyse`. Both ways write the same
+:func:`sample`, one :func:`evaluate_shard` per shard, :func:`gather` and :func:`analyse`. Both ways write the same
 files with the same numbers. One job per scene because every job pays ~1 s of imports (xarray, numba,
 SciPy's QMC, matplotlib) against a fraction of a second of work at the default N.
 """
@@ -49,25 +49,51 @@ def evaluate_shard(cfg: Mapping, scene: str, shard: int, samples_path: str, out_
     log(f"{scene} shard {shard + 1}/{cfg['shards']} -> {out_path}")
 
 
-def analyse(
-    cfg: Mapping, scene: str, samples_path: str, shard_paths: list[str], files: SceneFiles, log: Log = print
+def gather(
+    cfg: Mapping, scene: str, samples_path: str, shard_paths: list[str], out_path: str, log: Log = print
 ) -> None:
-    """Everything after the model runs: gather the shards (ensemble.nc), then :func:`_analysis`."""
+    """The shards of one scene into one ensemble (shards/*.nc -> ensemble.nc)."""
     with contextlib.ExitStack() as stack:
         # shards opened lazily: the concatenation reads each variable once, so the job holds the
         # ensemble once rather than the shards and their concatenation (2^19 x 14 rows: ~1 GB, not 2)
         n_samples = stack.enter_context(io.open_netcdf(samples_path)).sizes["sample"]
         shards = [stack.enter_context(io.open_netcdf(p)) for p in shard_paths]
-        _write_ensemble(cfg, scene, study.gather(shards, n_samples).load(), files.ensemble, log)
-    _analysis(cfg, scene, files, log)
+        _write_ensemble(cfg, scene, study.gather(shards, n_samples).load(), out_path, log)
+
+
+def analyse(cfg: Mapping, scene: str, files: SceneFiles, log: Log = print) -> None:
+    """Everything after the ensemble: Sobol' indices (sobol.nc), the separation check (separation.nc)
+    and the figures, from the files: each stage reads only what it needs, so the job holds one stage's
+    data at a time (at N = 2^19 with S2 the gather alone holds ~1.8 GB: it is a job of its own)."""
+    t0 = time.perf_counter()
+    ens = io.read_netcdf(files.ensemble, variables=study.sobol_variables(cfg, scene))
+
+    def progress(line):
+        log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
+
+    ds = study.sobol_indices(cfg, scene, ens, progress=progress)
+    del ens
+    io.write_netcdf(ds, files.sobol, provenance=study.provenance(cfg, scene))
+    log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
+    with io.open_netcdf(files.ensemble) as ens:
+        wanted = study.separation_variables(cfg, scene, ens.data_vars)
+    inputs = io.read_netcdf(files.samples, variables=study.uncertain_inputs(cfg, scene))
+    sep = study.separation(cfg, scene, inputs, io.read_netcdf(files.ensemble, variables=wanted))
+    del inputs
+    io.write_netcdf(sep, files.separation, provenance=study.provenance(cfg, scene))
+    log(study.verdict(sep))
+    del sep
+    if files.figures:
+        _figures(files, log)
 
 
 def scene(cfg: Mapping, scene: str, files: SceneFiles, log: Log = print) -> None:
-    """One scene in one job: the design, the model over all of it, then :func:`_analysis`."""
+    """One scene in one job: the design, the model over all of it, the ensemble, then :func:`analyse`."""
     samples = sample(cfg, scene, files.samples, log)
-    _write_ensemble(cfg, scene, study.gather([_evaluate(cfg, scene, 0, samples, log)], samples.sizes["sample"]),
-                    files.ensemble, log)  # fmt: skip
-    _analysis(cfg, scene, files, log)
+    ds = study.gather([_evaluate(cfg, scene, 0, samples, log)], samples.sizes["sample"])
+    _write_ensemble(cfg, scene, ds, files.ensemble, log)
+    del samples, ds
+    analyse(cfg, scene, files, log)
 
 
 def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = print) -> bool:
@@ -103,26 +129,6 @@ def _write_ensemble(cfg: Mapping, scene: str, ds: xr.Dataset, path: str, log: Lo
     io.write_netcdf(ds, path, provenance=study.provenance(cfg, scene))
     n_bad = int((~ds["valid"].values.astype(bool)).sum())
     log(f"{scene}: gathered {ds.attrs['shards']} shards, {ds.sizes['sample']} samples, {n_bad} invalid -> {path}")
-
-
-def _analysis(cfg: Mapping, scene: str, files: SceneFiles, log: Log) -> None:
-    """Sobol' indices (sobol.nc), the separation check (separation.nc) and the figures, from the files:
-    each stage reads only what it needs, so the job holds one stage's data at a time."""
-    t0 = time.perf_counter()
-    ens = io.read_netcdf(files.ensemble, variables=study.sobol_variables(cfg, scene))
-
-    def progress(line):
-        log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
-
-    ds = study.sobol_indices(cfg, scene, ens, progress=progress)
-    del ens
-    io.write_netcdf(ds, files.sobol, provenance=study.provenance(cfg, scene))
-    log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
-    samples = io.read_netcdf(files.samples)
-    sep = study.separation(cfg, scene, samples, io.read_netcdf(files.ensemble))
-    io.write_netcdf(sep, files.separation, provenance=study.provenance(cfg, scene))
-    log(study.verdict(sep))
-    _figures(files, log)
 
 
 def _figures(files: SceneFiles, log: Log) -> None:

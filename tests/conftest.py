@@ -57,7 +57,7 @@ def script():
 
 def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = None) -> list[Path]:
     """One scene of ``cfg`` into ``out`` through :mod:`granular.steps`, as the rules run it: one
-    ``scene`` job with one shard, else ``sample``, every ``evaluate_shard`` and ``analyse``.
+    ``scene`` job with one shard, else ``sample``, every ``evaluate_shard``, ``gather`` and ``analyse``.
     Returns the netCDF files written: samples, the shards (if any), ensemble, sobol, separation."""
     from granular import steps, study
 
@@ -73,7 +73,8 @@ def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = Non
         shards = [out / f"shards/{i:03d}.nc" for i in range(cfg["shards"])]
         for i, path in enumerate(shards):
             steps.evaluate_shard(cfg, scene, i, files.samples, str(path), log=quiet)
-        steps.analyse(cfg, scene, files.samples, [str(p) for p in shards], files, log=quiet)
+        steps.gather(cfg, scene, files.samples, [str(p) for p in shards], files.ensemble, log=quiet)
+        steps.analyse(cfg, scene, files, log=quiet)
     return [Path(files.samples), *shards, *(Path(p) for p in (files.ensemble, files.sobol, files.separation))]
 
 

@@ -42,7 +42,7 @@ from .design import (
 )
 from .evaluation import audit_escalates, bed_lags, evaluate, expected_switches, gather
 from .outputs import output_values, scene_outputs, scene_variables, scene_wave_speeds
-from .separation_check import claim_holds, separation, verdict
+from .separation_check import claim_holds, separation, separation_variables, verdict
 from .sobol import (
     bootstrap_seed,
     indices_dataset,
@@ -92,6 +92,7 @@ __all__ = [
     "scene_variables",
     "scene_wave_speeds",
     "separation",
+    "separation_variables",
     "shard_slice",
     "sobol_indices",
     "sobol_variables",

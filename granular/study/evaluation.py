@@ -150,7 +150,10 @@ def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
     """
     if not shards:
         raise ValueError("gather: no shards")
-    ds = xr.concat(shards, dim="sample", data_vars="all", coords="minimal", compat="override", join="override")
+    ds = xr.Dataset(
+        {name: _concat_samples([sh[name].variable for sh in shards]) for name in shards[0].data_vars},
+        coords={name: _concat_samples([sh[name].variable for sh in shards]) for name in shards[0].coords},
+    )
     got = ds["sample"].values
     if got.size != n_samples or not np.array_equal(got, np.arange(n_samples)):
         raise ValueError(f"gather: the shards cover {got.size} samples, not 0..{n_samples - 1} exactly once in order")
@@ -163,6 +166,16 @@ def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
         if k in ds.attrs:
             ds.attrs[k] = int(sum(int(sh.attrs[k]) for sh in shards))
     return ds
+
+
+def _concat_samples(parts: list[xr.Variable]) -> xr.Variable:
+    """One variable of the shards along ``sample``, read part by part (lazily opened shards are read
+    once, and the job holds the result and one variable's parts, not every shard and the result)."""
+    first = parts[0]
+    if "sample" not in first.dims:
+        return first.load()
+    axis = first.dims.index("sample")
+    return xr.Variable(first.dims, np.concatenate([p.values for p in parts], axis=axis), first.attrs)
 
 
 def bed_lags(scene: Scene, full: xr.Dataset, threshold: float) -> np.ndarray:

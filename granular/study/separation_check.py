@@ -14,6 +14,26 @@ from .attrs import FULL_REASONS, design_attrs
 from .config import make_scene, uncertain_inputs
 from .outputs import output_values
 
+#: What the check reads of the ensemble beside the wave time: the ratio's denominator, validity, and
+#: the audit's evidence where the full model could run (absent at fidelity reduced or closed_form).
+ENSEMBLE_VARIABLES = (
+    "t_flow",
+    "valid",
+    "status",
+    "fidelity_used",
+    "t_flow_reduced",
+    "full_reason",
+    "t_bed",
+    "bed_lags",
+)
+
+
+def separation_variables(cfg: Mapping, scene_name: str, available) -> list[str]:
+    """The ensemble variables :func:`separation` reads, of those ``available`` in the ensemble."""
+    scene = make_scene(scene_name, cfg["scenes"][scene_name])
+    wanted = ("t_e" if scene.regime == "erosion" else "t_d", *ENSEMBLE_VARIABLES)
+    return [name for name in wanted if name in set(available)]
+
 
 def separation(cfg: Mapping, scene_name: str, samples: xr.Dataset, ensemble: xr.Dataset) -> xr.Dataset:
     """The paper's claim per sample: the wave time t_e or t_d over the flux relaxation time t_flow.

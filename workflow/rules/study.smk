@@ -14,7 +14,7 @@ SAMPLE_KEYS = (
     "sobol.replicates",
 )
 EVALUATE_KEYS = ("fidelity", "rtol", "wave_speed", "shards")
-ANALYSE_KEYS = ("shards", "sobol", "separation", "invalid_samples")
+ANALYSE_KEYS = ("sobol", "separation", "invalid_samples")
 
 
 # A scene is one job unless the model runs are sharded: every job pays ~1 s of imports, against a
@@ -83,13 +83,32 @@ else:
         script:
             "../scripts/evaluate.py"
 
-    rule analyse:
+    rule gather:
         input:
             samples=f"{RESULTS}/{{scene}}/samples.nc",
             shards=expand(f"{RESULTS}/{{{{scene}}}}/shards/{{shard}}.nc", shard=SHARDS),
         output:
-            **figure_outputs(),
+            f"{RESULTS}/{{scene}}/ensemble.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/gather.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/gather.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=2500,
+            runtime=10,
+        params:
+            depends_on=depends_on("shards"),
+        script:
+            "../scripts/gather.py"
+
+    rule analyse:
+        input:
+            samples=f"{RESULTS}/{{scene}}/samples.nc",
             ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+        output:
+            **figure_outputs(),
             sobol=f"{RESULTS}/{{scene}}/sobol.nc",
             separation=f"{RESULTS}/{{scene}}/separation.nc",
         log:
