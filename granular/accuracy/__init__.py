@@ -11,8 +11,10 @@ workflow scripts (``workflow/scripts/accuracy_*.py``) through :mod:`granular.io`
 * :mod:`.baselines` — scipy ``solve_ivp`` on the switching and smoothed right-hand sides;
 * :mod:`.timing` — CPU time of a run;
 * the studies :mod:`.precision` (:func:`work_precision`), :mod:`.quadrature`
-  (:func:`reduced_resolution`), :mod:`.ladder` (:func:`fidelity_ladder`), :mod:`.sobol`
-  (:func:`sobol_cost`);
+  (:func:`reduced_resolution`), :mod:`.ladder` (:func:`fidelity_ladder`) and :mod:`.calibration`
+  (:func:`cost_ladder`, the Sobol' estimation cost: the real error of the indices against an
+  independent high-N reference and the reported half-width, against N and CPU time, for SALib's
+  bootstrap and for R replicates; also the interval calibration on Ishigami and Sobol' G);
 * :mod:`.report` — the Markdown tables (:func:`markdown_summary`); :mod:`.plots` — the figures
   (imported on its own: ``from granular.accuracy import plots``, it loads matplotlib).
 
@@ -37,6 +39,7 @@ rtol 1e-13.
 from ..model import TIME_UNITS
 from .baselines import scipy_run, switching_rhs
 from .box import box_samples, box_unit_to_params, default_box, sample_of
+from .calibration import LADDER_METHODS, cost_ladder
 from .case import N_OUT, SCENES, T_END, Case, make_case, output_times
 from .ladder import LADDER, fidelity_ladder
 from .precision import DEFINITIONS, PROJECT_RTOLS, SCIPY_METHODS, SCIPY_RTOLS, SMOOTHING_WIDTHS, work_precision
@@ -53,13 +56,13 @@ from .rates import (
     sliding_speed,
 )
 from .report import markdown_summary
-from .sobol import sobol_cost
 from .timing import cpu_time, time_per_sample
 from .verified import REFERENCE_RTOL, reduced_t_flow, reference
 
 __all__ = [
     "DEFINITIONS",
     "LADDER",
+    "LADDER_METHODS",
     "N_OUT",
     "PROJECT_RTOLS",
     "REFERENCE_RTOL",
@@ -73,6 +76,7 @@ __all__ = [
     "basal_stress_ratio",
     "box_samples",
     "box_unit_to_params",
+    "cost_ladder",
     "cpu_time",
     "default_box",
     "deposition_speed",
@@ -93,7 +97,6 @@ __all__ = [
     "sample_of",
     "scipy_run",
     "sliding_speed",
-    "sobol_cost",
     "switching_rhs",
     "time_per_sample",
     "work_precision",

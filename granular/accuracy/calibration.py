@@ -14,6 +14,7 @@ The seeds are those of :func:`granular.study.unit_design`, so the design is the 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 
 import numpy as np
@@ -68,6 +69,9 @@ def physics_model(box: Mapping, scene: str = "erosion") -> Callable[[np.ndarray]
 
     def model(U):
         ds = timescales(sc, box_unit_to_params(dict(box), U[:, :D]), fidelity="reduced")
+        bad = int((~np.isfinite(ds["t_flow"].values)).sum())
+        if bad:
+            raise ValueError(f"physics_model: {bad} of {U.shape[0]} samples lie outside the model; shrink the box")
         return {f"{wave}_over_t_flow": (ds[wave] / ds["t_flow"]).values, "t_flow": ds["t_flow"].values}
 
     return model
@@ -218,6 +222,25 @@ def calibration_table(
 
 #: Methods of :func:`cost_ladder`: (interval, R); R = 1 is one scrambling with SALib's bootstrap.
 LADDER_METHODS = (("bootstrap", 1), ("replicates", 2), ("replicates", 4), ("replicates", 8), ("replicates", 16))
+#: Seed of the reference design of :func:`cost_ladder` (one scrambling, independent of every estimate's).
+REFERENCE_SEED = 99991
+
+
+def method_label(interval: str, replicates: int, bootstrap: int) -> str:
+    """The name of an interval method in the cost ladder: "bootstrap (200)" or "replicates R = 4"."""
+    return f"bootstrap ({bootstrap})" if interval == "bootstrap" else f"replicates R = {replicates}"
+
+
+def power_of_two_at_least(n: float) -> int | None:
+    """The exponent k of the smallest 2^k >= n (0 for n <= 1), None for n not finite or not positive."""
+    return max(0, math.ceil(math.log2(n))) if math.isfinite(n) and n > 0 else None
+
+
+def power_law_n(Ns, values, target: float) -> float:
+    """N at which the power law ``c N^slope``, fitted (slope free, least squares in log-log) to
+    ``values`` at ``Ns``, reaches ``target``."""
+    slope, icpt = np.polyfit(np.log(np.asarray(Ns, dtype=float)), np.log(np.asarray(values, dtype=float)), 1)
+    return float(np.exp((np.log(target) - icpt) / slope))
 
 
 def cost_ladder(
@@ -228,25 +251,33 @@ def cost_ladder(
     seeds=range(1, 21),
     methods=LADDER_METHODS,
     reference_N: int = 2**18,
+    reference_seed: int = REFERENCE_SEED,
     bootstrap: int = 200,
+    confidence_level: float = 0.95,
     target_half_width: float = 0.01,
 ) -> xr.Dataset:
-    """Real error and reported half-width of S1 and ST against N for the bootstrap and R replicates.
+    """Real error and reported half-width of S1 and ST against N = 2^k for the bootstrap and R replicates.
 
-    The reduced model on ``box`` (plus a dummy), outputs t_wave / t_flow and t_flow; the real error
-    is against an independent single design of ``reference_N`` rows. ``N_needed`` (method, output):
-    the N at which the mean half-width of the output's largest ST reaches ``target_half_width``,
-    from a power law fitted (slope free) to the three largest N; ``N_needed_error``: the same for
-    1.96 x the real RMS error (what an ideal interval would need).
+    The reduced model on ``box`` (plus a dummy), outputs t_wave / t_flow and t_flow. Each estimate
+    (one method, one N) is repeated over the independent ``seeds``; its real error is against an
+    independent single design of ``reference_N`` base rows (seed ``reference_seed``), the reference
+    indices. ``N_needed`` (interval, output): the N at which the mean half-width of the output's
+    largest ST reaches ``target_half_width``, from a power law fitted (slope free) to the three
+    largest N (:func:`power_law_n`); ``N_needed_error``: the same for z x the real RMS error (z =
+    1.96 at 95 %), what an interval of the right width would need. ``cpu_per_estimate``: CPU time of
+    one estimate (its model runs and its analysis), the mean over the seeds.
     """
     import time
+    from statistics import NormalDist
 
-    names = [*box, "dummy"]
+    seeds = [int(s) for s in seeds]
+    if reference_seed in seeds:
+        raise ValueError(f"cost_ladder: the reference seed {reference_seed} is one of the estimates' seeds")
+    names = [*box, study.DUMMY]
     model = physics_model(box, scene)
-    ref = reference_indices(model, names, reference_N, seed=99991)
+    ref = reference_indices(model, names, reference_N, seed=reference_seed)
     outputs = list(ref)
     Ns = [2**k for k in exponents]
-    labels = [f"bootstrap ({bootstrap})" if iv == "bootstrap" else f"replicates R = {R}" for iv, R in methods]
     shape = (len(methods), len(Ns), len(outputs), 2, len(names))
     rms, half, cover = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
     cpu = np.full((len(methods), len(Ns)), np.nan)
@@ -254,42 +285,100 @@ def cost_ladder(
         for n, N in enumerate(Ns):
             t0 = time.process_time()
             res = interval_calibration(
-                model, names, N, ref, seeds=seeds, interval=iv, replicates=R, bootstrap=bootstrap
+                model,
+                names,
+                N,
+                ref,
+                seeds=seeds,
+                interval=iv,
+                replicates=R,
+                bootstrap=bootstrap,
+                confidence_level=confidence_level,
             )
-            cpu[m, n] = (time.process_time() - t0) / len(list(seeds))
+            cpu[m, n] = (time.process_time() - t0) / len(seeds)
             rms[m, n], half[m, n], cover[m, n] = res["rms_error"], res["mean_half_width"], res["coverage"]
     largest = [int(np.argmax(ref[o]["ST"])) for o in outputs]
-    need, need_err = np.full((len(methods), len(outputs)), np.nan), np.full((len(methods), len(outputs)), np.nan)
-    logN = np.log(np.array(Ns[-3:], dtype=float))
-    for m in range(len(methods)):
-        for i, p in enumerate(largest):
-            for arr, out in ((half[m, -3:, i, 1, p], need), (1.96 * rms[m, -3:, i, 1, p], need_err)):
-                slope, icpt = np.polyfit(logN, np.log(arr), 1)
-                out[m, i] = float(np.exp((np.log(target_half_width) - icpt) / slope))
-    dims = ("method", "N", "output", "kind", "parameter")
+    z = NormalDist().inv_cdf(0.5 + confidence_level / 2)
+
+    def fit(arr):  # (interval, N, output, kind, parameter) -> (interval, output), on each output's largest ST
+        return np.array(
+            [[power_law_n(Ns[-3:], arr[m, -3:, i, 1, p], target_half_width) for i, p in enumerate(largest)]
+             for m in range(len(methods))]
+        )  # fmt: skip
+
+    need, need_err = fit(half), fit(z * rms)
+    out = _ladder_dataset(
+        {"rms_error": rms, "mean_half_width": half, "coverage": cover, "cpu_per_estimate": cpu},
+        need,
+        need_err,
+        np.array([[ref[o]["S1"], ref[o]["ST"]] for o in outputs]),
+        [method_label(iv, R, bootstrap) for iv, R in methods],
+        [R for _, R in methods],
+        Ns,
+        outputs,
+        names,
+        largest,
+        target_half_width,
+        confidence_level,
+    )
+    out.attrs.update(
+        scene=scene,
+        exponents=[int(k) for k in exponents],
+        seeds=seeds,
+        n_seeds=len(seeds),
+        reference_N=int(reference_N),
+        reference_seed=int(reference_seed),
+        bootstrap=int(bootstrap),
+        confidence_level=float(confidence_level),
+        z=float(z),
+        target_half_width=float(target_half_width),
+        n_needed_fit="power law c N^slope, slope free, least squares in log-log on the three largest N",
+        design="granular.study.unit_design (SALib's scrambled Sobol' sequence); R replicates: R independent"
+        " scramblings of N / R base rows; bootstrap: one scrambling of N base rows",
+        fidelity="reduced",
+        box=dict(box),
+    )
+    return out
+
+
+def _ladder_dataset(
+    est, need, need_err, ref, labels, replicates, Ns, outputs, names, largest, target, conf
+) -> xr.Dataset:
+    """The variables and coordinates of :func:`cost_ladder` (its attributes are added there)."""
+    dims = ("interval", "N", "output", "kind", "parameter")
+    ci = f"{conf:.0%} half-width"
     return xr.Dataset(
         {
-            "rms_error": (dims, rms, {"long_name": "RMS over seeds of (estimate - reference index)", "units": "1"}),
-            "mean_half_width": (dims, half, {"long_name": "mean reported 95 % half-width", "units": "1"}),
+            "rms_error": (
+                dims,
+                est["rms_error"],
+                {"long_name": "RMS over seeds of (estimate - reference index)", "units": "1"},
+            ),
+            "mean_half_width": (dims, est["mean_half_width"], {"long_name": f"mean reported {ci}", "units": "1"}),
             "coverage": (
                 dims,
-                cover,
+                est["coverage"],
                 {"long_name": "fraction of seeds whose interval holds the reference", "units": "1"},
             ),
             "cpu_per_estimate": (
-                ("method", "N"),
-                cpu,
+                ("interval", "N"),
+                est["cpu_per_estimate"],
                 {"long_name": "CPU time of one estimate: model runs and analysis", "units": "s"},
             ),
+            "reference_index": (
+                ("output", "kind", "parameter"),
+                ref,
+                {"long_name": "Sobol' index of the reference design", "units": "1"},
+            ),
             "N_needed": (
-                ("method", "output"),
+                ("interval", "output"),
                 need,
-                {"long_name": f"N for a mean half-width of {target_half_width} on the largest ST", "units": "1"},
+                {"long_name": f"N for a mean {ci} of {target} on the largest ST", "units": "1"},
             ),
             "N_needed_error": (
-                ("method", "output"),
+                ("interval", "output"),
                 need_err,
-                {"long_name": f"N for 1.96 x RMS error = {target_half_width} on the largest ST", "units": "1"},
+                {"long_name": f"N for z x RMS error = {target} on the largest ST", "units": "1"},
             ),
             "largest_index": (
                 "output",
@@ -298,17 +387,12 @@ def cost_ladder(
             ),
         },
         coords={
-            "method": ("method", labels, {"long_name": "interval method", "units": "1"}),
-            "N": ("N", Ns, {"long_name": "base sample size (model runs N (D + 2))", "units": "1"}),
+            "interval": ("interval", labels, {"long_name": "interval method", "units": "1"}),
+            "replicates": ("interval", np.array(replicates), {"long_name": "independent scramblings R", "units": "1"}),
+            "N": ("N", np.array(Ns), {"long_name": "base sample size (model runs N (D + 2))", "units": "1"}),
             "output": ("output", outputs, {"long_name": "model output (reduced fidelity)", "units": "1"}),
             "kind": ("kind", ["S1", "ST"], {"long_name": "kind of Sobol' index", "units": "1"}),
             "parameter": ("parameter", names, {"long_name": "uncertain parameter", "units": "1"}),
-        },
-        attrs={
-            "scene": scene,
-            "seeds": len(list(seeds)),
-            "reference_N": reference_N,
-            "target_half_width": target_half_width,
         },
     )
 

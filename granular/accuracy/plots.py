@@ -11,6 +11,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from .calibration import power_of_two_at_least  # noqa: E402
+
 _STYLE = {
     ("granular", "hybrid_sliding"): dict(color="k", marker="o", lw=2),
     ("scipy_DOP853", "mode_wise"): dict(color="0.5", marker="s", lw=1.5),
@@ -149,41 +151,50 @@ def ladder_figure(ds: xr.Dataset) -> plt.Figure:
     return fig
 
 
+def _pow2(n: float, n_min: int) -> str:
+    """N as the next power of two at or above it, "2^13"; "≤ 2^8" below the smallest N measured."""
+    k = power_of_two_at_least(n)
+    return "—" if k is None else f"≤ 2^{power_of_two_at_least(n_min)}" if n < n_min else f"2^{k}"
+
+
 def sobol_figure(ds: xr.Dataset) -> plt.Figure:
+    """The Sobol' estimation cost (:func:`granular.accuracy.cost_ladder`): for each output, the largest
+    ST's real error (z x RMS over seeds, solid) and mean reported half-width (dashed) against N and
+    against CPU time per estimate, one colour per method, the target half-width as a line."""
     outputs = list(ds.output.values)
-    fig, axes = plt.subplots(2, len(outputs), figsize=(5.5 * len(outputs), 8), squeeze=False)
+    fig, axes = plt.subplots(len(outputs), 2, figsize=(12, 4.8 * len(outputs)), squeeze=False)
+    z, target = float(ds.attrs["z"]), float(ds.attrs["target_half_width"])
     N = ds.N.values
-    for j, out in enumerate(outputs):
-        d = ds.sel(output=out)
-        ax = axes[0, j]
-        for p in ds.parameter.values:
-            ax.errorbar(
-                N, d.ST.sel(parameter=p), yerr=d.ST_conf.sel(parameter=p), marker="o", ms=3, capsize=2, label=f"ST {p}"
+    n_min = int(N.min())
+    for i, out in enumerate(outputs):
+        big = str(ds.largest_index.sel(output=out).values)
+        d = ds.sel(output=out, kind="ST", parameter=big)
+        for k, m in enumerate(ds.interval.values):
+            e = d.sel(interval=m)
+            color = "k" if int(e.replicates) == 1 else f"C{k - 1}"
+            label = (
+                f"{m}: N needed {_pow2(float(e.N_needed), n_min)} (half-width),"
+                f" {_pow2(float(e.N_needed_error), n_min)} (real error)"
             )
-        ax.set(xscale="log", xlabel="N", ylabel="total index", title=f"{ds.attrs['scene']}: {out}")
-        ax.legend(fontsize=7)
-        ax.grid(True, alpha=0.3)
-        ax = axes[1, j]
-        big = str(d.largest_index.values)
-        total = ds.model_time.values + d.analysis_time.values
-        ax.plot(total, d.ST_conf.sel(parameter=big), "o-", label=f"ST_conf {big} vs total CPU time")
-        ax.plot(total, d.S1_conf.sel(parameter=big), "s--", label=f"S1_conf {big}")
-        ax.axhline(ds.attrs["target_half_width"], color="r", lw=0.8, ls=":")
-        for n_, t_, c_ in zip(N, total, d.ST_conf.sel(parameter=big).values, strict=True):
-            ax.annotate(
-                f"2^{int(round(math.log2(n_)))}", (t_, c_), fontsize=7, xytext=(3, 3), textcoords="offset points"
+            for ax, x in zip(axes[i], (N, e.cpu_per_estimate.values), strict=True):
+                ax.plot(x, z * e.rms_error.values, "o-", color=color, ms=4, label=label)
+                ax.plot(x, e.mean_half_width.values, "s--", color=color, ms=3, mfc="none")
+        ref = float(d.reference_index)
+        for ax, xlabel in zip(axes[i], ("base sample size N", "CPU time per estimate [s]"), strict=True):
+            ax.axhline(target, color="r", lw=0.8, ls=":")
+            ax.set(xscale="log", yscale="log", xlabel=xlabel, ylabel=f"ST({big}): error / half-width")
+            ax.set_title(
+                f"{ds.attrs['scene']}: {out}, largest ST({big}) = {ref:.2f}; solid {z:.2f} x real RMS error,"
+                f" dashed mean reported half-width, dotted target {target:g}",
+                fontsize=8,
             )
-        frac = float(d.analysis_time.values[-1] / total[-1])
-        ax.set(
-            xscale="log",
-            yscale="log",
-            xlabel="CPU time: model + analysis [s]",
-            ylabel="CI half-width",
-            title=f"N for half-width 0.01: {float(d.N_needed):.3g} (next 2^k: 2^{math.ceil(math.log2(float(d.N_needed)))})\n"
-            f"analysis (bootstrap) {frac:.0%} of the CPU time at N = {N[-1]}",
-        )
-        ax.title.set_fontsize(9)
-        ax.legend(fontsize=7)
-        ax.grid(True, alpha=0.3)
+            ax.grid(True, which="major", alpha=0.3)
+        axes[i, 0].set_xscale("log", base=2)
+        axes[i, 0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(
+        f"Sobol' estimation cost, {ds.attrs['scene']} (reduced fidelity): real error over {ds.attrs['n_seeds']}"
+        f" independent seeds against a reference of N = 2^{round(math.log2(ds.attrs['reference_N']))}",
+        fontsize=10,
+    )
     fig.tight_layout()
     return fig

@@ -6,6 +6,8 @@ import math
 
 import xarray as xr
 
+from .calibration import power_of_two_at_least
+
 BENCHMARK_KEYS = (
     "reduced_samples_per_s",
     "full_samples_per_s",
@@ -129,32 +131,61 @@ def ladder_table(ladder: xr.Dataset) -> list[str]:
     return out + ["", f"Largest t_wave / t_flow over the box: {seps}.", ""]
 
 
+def _n_needed(n: float, n_min: int) -> str:
+    """A fitted N and the next power of two at or above it, "7.8e+03 (2^13)"; "≤ 2^8 (fit 22)" below the
+    smallest N measured (the fit extrapolated backwards: the smallest N already suffices)."""
+    k = power_of_two_at_least(n)
+    if k is None:
+        return "—"
+    return f"≤ 2^{power_of_two_at_least(n_min)} (fit {n:.2g})" if n < n_min else f"{n:.2g} (2^{k})"
+
+
 def sobol_table(name: str, ds: xr.Dataset) -> list[str]:
-    """One scene's Sobol' estimation cost: the largest index and CI half-widths against N, and N needed."""
-    out = [f"## Sobol' estimation cost: {name}, reduced fidelity, {ds.attrs['num_resamples']} bootstrap resamples", ""]
-    out += [
-        "| output | N | largest ST | its CI half-width | max CI half-width (S1, ST) | model CPU [s] | analysis CPU [s] |",
-        "|---|---|---|---|---|---|---|",
+    """One scene's Sobol' estimation cost (:func:`granular.accuracy.cost_ladder`): per output and N, the
+    largest ST's real RMS error, mean reported half-width and coverage per method; CPU time per
+    estimate; N needed for the target half-width, from the half-width and from the real error."""
+    a = ds.attrs
+    methods = [str(m) for m in ds.interval.values]
+    out = [
+        f"## Sobol' estimation cost: {name}, reduced fidelity, real error over {a['n_seeds']} independent seeds"
+        f" against a reference design of 2^{round(math.log2(a['reference_N']))} base rows",
+        "",
+        f"Cells: real RMS error / mean reported {a['confidence_level']:.0%} half-width / coverage, of the"
+        " largest total index (the reference's).",
+        "",
+        "| output (largest ST) | N | " + " | ".join(methods) + " |",
+        "|---|---|" + "---|" * len(methods),
     ]
     for o in ds.output.values:
         big = str(ds.largest_index.sel(output=o).values)
-        for N in ds.N.values:
-            d = ds.sel(output=o, N=N)
-            mx = max(float(d.S1_conf.max()), float(d.ST_conf.max()))
-            out.append(
-                f"| {o} | {int(N)} | {big} = {float(d.ST.sel(parameter=big)):.3f} |"
-                f" {float(d.ST_conf.sel(parameter=big)):.4f} | {mx:.4f} | {float(d.model_time):.3g} |"
-                f" {float(d.analysis_time):.3g} |"
-            )
-    needed = []
-    for o in ds.output.values:
-        n = float(ds.N_needed.sel(output=o))
-        needed.append(f"{o}: {n:.3g} (2^{math.ceil(math.log2(n))})")
-    return out + [
+        d = ds.sel(output=o, kind="ST", parameter=big)
+        head = f"{o} ({big} = {float(d.reference_index):.3f})"
+        for n, N in enumerate(ds.N.values):
+            cells = [
+                f"{float(e.rms_error):.1e} / {float(e.mean_half_width):.1e} / {100 * float(e.coverage):.0f} %"
+                for e in (d.sel(N=N, interval=m) for m in methods)
+            ]
+            out.append(f"| {head if n == 0 else ''} | {int(N)} | " + " | ".join(cells) + " |")
+    out += ["", "CPU time per estimate [s] (its model runs and its analysis, mean over the seeds):", ""]
+    out += ["| N | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+    for N in ds.N.values:
+        cpu = ds.cpu_per_estimate.sel(N=N)
+        out.append(f"| {int(N)} | " + " | ".join(f"{float(cpu.sel(interval=m)):.3g}" for m in methods) + " |")
+    out += [
         "",
-        "N needed for a CI half-width of 0.01 on the largest total index (fit C N^-1/2): " + ", ".join(needed) + ".",
+        f"N needed for ±{a['target_half_width']:g} on the largest ST ({a['n_needed_fit']}): from the mean"
+        f" reported half-width, and from {a['z']:.2f} x the real RMS error (what an interval of the right"
+        " width would need):",
         "",
+        "| output | method | N needed (half-width) | N needed (real error) |",
+        "|---|---|---|---|",
     ]
+    for o in ds.output.values:
+        for m in methods:
+            e = ds.sel(output=o, interval=m)
+            cells = [_n_needed(float(e[v]), int(ds.N.min())) for v in ("N_needed", "N_needed_error")]
+            out.append(f"| {o} | {m} | " + " | ".join(cells) + " |")
+    return out + [""]
 
 
 def benchmark_table(bench: dict) -> list[str]:

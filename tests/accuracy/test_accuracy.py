@@ -5,7 +5,6 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from SALib.sample import sobol as sobol_sample
 
 import granular
 from granular import _full, accuracy, io, study
@@ -131,24 +130,6 @@ def test_work_precision_small(cases):
     plt.close(fig)
 
 
-def test_sobol_design_prefixes_are_nested():
-    problem = {"num_vars": 5, "names": list("abcde"), "bounds": [[0.0, 1.0]] * 5}
-    big = sobol_sample.sample(problem, 2**10, calc_second_order=False, scramble=True, seed=7)
-    small = sobol_sample.sample(problem, 2**8, calc_second_order=False, scramble=True, seed=7)
-    np.testing.assert_array_equal(small, big[: small.shape[0]])
-
-
-def test_sobol_cost_indices_of_parameters_the_reduced_t_flow_ignores():
-    """Reduced t_flow depends on the box only through C(e, c_hat): S, Z and xi have zero total index."""
-    ds = accuracy.sobol_cost(accuracy.default_box(), "erosion", exponents=(8, 9), num_resamples=20)
-    st = ds.ST.sel(output="t_flow", N=512)
-    for p in ("S", "Z", "xi"):
-        assert abs(float(st.sel(parameter=p))) < 1e-12
-    assert float(st.sel(parameter="c_hat")) > 0.9
-    assert str(ds.largest_index.sel(output="t_flow").values) == "c_hat"
-    assert np.isfinite(ds.N_needed).all()
-
-
 def test_the_accuracy_box_is_the_default_studys():
     """One box: the accuracy study and the benchmark sample what the default study samples."""
     box = accuracy.default_box()
@@ -174,7 +155,9 @@ def small_studies():
     box = accuracy.default_box()
     red = accuracy.reduced_resolution(box, n=64, nodes=(2, 8, 32), n_check=2)
     lad = accuracy.fidelity_ladder(box, n=32, n_check=1)
-    sob = accuracy.sobol_cost(box, "deposition", exponents=(8,), num_resamples=10)
+    sob = accuracy.cost_ladder(
+        box, "deposition", exponents=(8, 9, 10), seeds=range(1, 3), methods=(("replicates", 4),), reference_N=2**10
+    )
     wp = accuracy.work_precision(
         "deposition", project_rtols=(1e-6,), scipy_methods=(), smoothing_widths=(), cap=0.1, min_total=0.0
     )

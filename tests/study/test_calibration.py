@@ -118,25 +118,6 @@ def test_replicate_dataset_records_method_r_and_replicates():
     assert s2 == pytest.approx(cal.ishigami_indices(4)["ST"][2], abs=0.05)  # S2(x1, x3) = V13 / V = ST(x3)
 
 
-def test_cost_ladder_records_real_error_half_width_and_n_needed(cf_check, tmp_path):
-    from granular import io
-
-    ds = cal.cost_ladder(
-        default_box(),
-        "erosion",
-        exponents=(8, 9, 10),
-        seeds=range(1, 3),
-        methods=(("bootstrap", 1), ("replicates", 4)),
-        reference_N=2**12,
-        bootstrap=20,
-    )
-    assert ds["rms_error"].dims == ("method", "N", "output", "kind", "parameter")
-    big = ds.sel(output="t_e_over_t_flow", kind="ST", parameter="S")
-    assert np.all(np.isfinite(big["rms_error"].values)) and np.all(big["mean_half_width"].values > 0)
-    assert np.all(ds["N_needed"].values > 0)
-    cf_check(io.write_netcdf(ds, tmp_path / "ladder.nc"))
-
-
 @pytest.mark.parametrize(
     ("sobol", "N", "match"),
     [

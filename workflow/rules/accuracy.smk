@@ -73,6 +73,10 @@ rule accuracy_ladder:
         "../scripts/accuracy_ladder.py"
 
 
+# The Sobol' estimation cost (issue 9): the real error of the indices against an independent design
+# of 2^reference_exponent base rows and the reported half-width, over n_seeds independent estimates
+# at each N, for SALib's bootstrap and for R = 2, 4, 8, 16 replicates (granular.accuracy.cost_ladder).
+# About 2.5 min of CPU per scene.
 rule accuracy_sobol:
     output:
         nc=f"{ACC}/sobol_cost_{{wp_scene}}.nc",
@@ -88,7 +92,9 @@ rule accuracy_sobol:
         box=config["parameters"],
         sobol=config["sobol"],
         seed=config["seed"],
-        max_exponent=16,
+        exponents=list(range(8, 15)),  # N = 2^8 .. 2^14
+        n_seeds=20,  # independent estimates per method and N
+        reference_exponent=18,  # the reference: one design of 2^18 base rows
     script:
         "../scripts/accuracy_sobol.py"
 
