@@ -243,6 +243,28 @@ def power_law_n(Ns, values, target: float) -> float:
     return float(np.exp((np.log(target) - icpt) / slope))
 
 
+#: How :func:`n_needed` found N (CF flag values of ``N_needed_how``).
+N_NEEDED_HOW = {0: "interpolated", 1: "extrapolated", 2: "at_most_smallest_N"}
+
+
+def n_needed(Ns, values, target: float) -> tuple[float, int]:
+    """The N beyond which ``values`` (measured at increasing ``Ns``) stay at or below ``target``, and how.
+
+    Interpolated in log-log between the last measured N above the target and the next (code 0);
+    if the largest N is still above it, the power law fitted to the three largest N
+    (:func:`power_law_n`, code 1); if no N is above it, the smallest N, an upper bound (code 2).
+    """
+    Ns, values = np.asarray(Ns, dtype=float), np.asarray(values, dtype=float)
+    above = np.flatnonzero(values > target)
+    if above.size == 0:
+        return float(Ns[0]), 2
+    j = int(above[-1])
+    if j == Ns.size - 1:
+        return power_law_n(Ns[-3:], values[-3:], target), 1
+    x, y = np.log(Ns[j : j + 2]), np.log(values[j : j + 2])
+    return float(np.exp(x[0] + (np.log(target) - y[0]) * (x[1] - x[0]) / (y[1] - y[0]))), 0
+
+
 def cost_ladder(
     box: Mapping,
     scene: str = "erosion",
@@ -261,9 +283,10 @@ def cost_ladder(
     The reduced model on ``box`` (plus a dummy), outputs t_wave / t_flow and t_flow. Each estimate
     (one method, one N) is repeated over the independent ``seeds``; its real error is against an
     independent single design of ``reference_N`` base rows (seed ``reference_seed``), the reference
-    indices. ``N_needed`` (interval, output): the N at which the mean half-width of the output's
-    largest ST reaches ``target_half_width``, from a power law fitted (slope free) to the three
-    largest N (:func:`power_law_n`); ``N_needed_error``: the same for z x the real RMS error (z =
+    indices. ``N_needed`` (interval, output): the N beyond which the mean half-width of the output's
+    largest ST stays at or below ``target_half_width``, interpolated between the measured N or
+    extrapolated by a power law fitted to the three largest N (:func:`n_needed`; how, in
+    ``N_needed_how``); ``N_needed_error``: the same for z x the real RMS error (z =
     1.96 at 95 %), what an interval of the right width would need. ``cpu_per_estimate``: CPU time of
     one estimate (its model runs and its analysis), the mean over the seeds.
     """
@@ -300,11 +323,12 @@ def cost_ladder(
     largest = [int(np.argmax(ref[o]["ST"])) for o in outputs]
     z = NormalDist().inv_cdf(0.5 + confidence_level / 2)
 
-    def fit(arr):  # (interval, N, output, kind, parameter) -> (interval, output), on each output's largest ST
-        return np.array(
-            [[power_law_n(Ns[-3:], arr[m, -3:, i, 1, p], target_half_width) for i, p in enumerate(largest)]
+    def fit(arr):  # (interval, N, output, kind, parameter) -> N and how (interval, output), on the largest ST
+        res = np.array(
+            [[n_needed(Ns, arr[m, :, i, 1, p], target_half_width) for i, p in enumerate(largest)]
              for m in range(len(methods))]
         )  # fmt: skip
+        return res[..., 0], res[..., 1].astype(np.int8)
 
     need, need_err = fit(half), fit(z * rms)
     out = _ladder_dataset(
@@ -332,13 +356,24 @@ def cost_ladder(
         confidence_level=float(confidence_level),
         z=float(z),
         target_half_width=float(target_half_width),
-        n_needed_fit="power law c N^slope, slope free, least squares in log-log on the three largest N",
+        n_needed_method="the N beyond which the measured values stay at or below the target: log-log interpolation"
+        " between the measured N, or, if the largest N is above it, a power law c N^slope (slope free, least"
+        " squares in log-log) on the three largest N",
         design="granular.study.unit_design (SALib's scrambled Sobol' sequence); R replicates: R independent"
         " scramblings of N / R base rows; bootstrap: one scrambling of N base rows",
         fidelity="reduced",
         box=dict(box),
     )
     return out
+
+
+def _how_attrs(var: str) -> dict:
+    return {
+        "long_name": f"how {var} was found",
+        "units": "1",
+        "flag_values": np.array(list(N_NEEDED_HOW), dtype=np.int8),
+        "flag_meanings": " ".join(N_NEEDED_HOW.values()),
+    }
 
 
 def _ladder_dataset(
@@ -372,14 +407,18 @@ def _ladder_dataset(
             ),
             "N_needed": (
                 ("interval", "output"),
-                need,
+                need[0],
                 {"long_name": f"N for a mean {ci} of {target} on the largest ST", "units": "1"},
             ),
             "N_needed_error": (
                 ("interval", "output"),
-                need_err,
+                need_err[0],
                 {"long_name": f"N for z x RMS error = {target} on the largest ST", "units": "1"},
             ),
+            **{
+                f"{v}_how": (("interval", "output"), how, _how_attrs(v))
+                for v, how in (("N_needed", need[1]), ("N_needed_error", need_err[1]))
+            },
             "largest_index": (
                 "output",
                 [names[p] for p in largest],

@@ -151,10 +151,11 @@ def ladder_figure(ds: xr.Dataset) -> plt.Figure:
     return fig
 
 
-def _pow2(n: float, n_min: int) -> str:
-    """N as the next power of two at or above it, "2^13"; "≤ 2^8" below the smallest N measured."""
+def _pow2(n: float, how: int) -> str:
+    """A needed N as the next power of two at or above it, "2^13"; "≤ 2^8" when the smallest N measured
+    suffices; "2^17 extrap." beyond the largest N measured."""
     k = power_of_two_at_least(n)
-    return "—" if k is None else f"≤ 2^{power_of_two_at_least(n_min)}" if n < n_min else f"2^{k}"
+    return "—" if k is None else f"≤ 2^{k}" if how == 2 else f"2^{k}" + (" extrap." if how == 1 else "")
 
 
 def sobol_figure(ds: xr.Dataset) -> plt.Figure:
@@ -165,7 +166,6 @@ def sobol_figure(ds: xr.Dataset) -> plt.Figure:
     fig, axes = plt.subplots(len(outputs), 2, figsize=(12, 4.8 * len(outputs)), squeeze=False)
     z, target = float(ds.attrs["z"]), float(ds.attrs["target_half_width"])
     N = ds.N.values
-    n_min = int(N.min())
     for i, out in enumerate(outputs):
         big = str(ds.largest_index.sel(output=out).values)
         d = ds.sel(output=out, kind="ST", parameter=big)
@@ -173,8 +173,8 @@ def sobol_figure(ds: xr.Dataset) -> plt.Figure:
             e = d.sel(interval=m)
             color = "k" if int(e.replicates) == 1 else f"C{k - 1}"
             label = (
-                f"{m}: N needed {_pow2(float(e.N_needed), n_min)} (half-width),"
-                f" {_pow2(float(e.N_needed_error), n_min)} (real error)"
+                f"{m}: N needed {_pow2(float(e.N_needed), int(e.N_needed_how))} (half-width),"
+                f" {_pow2(float(e.N_needed_error), int(e.N_needed_error_how))} (real error)"
             )
             for ax, x in zip(axes[i], (N, e.cpu_per_estimate.values), strict=True):
                 ax.plot(x, z * e.rms_error.values, "o-", color=color, ms=4, label=label)

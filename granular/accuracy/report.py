@@ -131,13 +131,15 @@ def ladder_table(ladder: xr.Dataset) -> list[str]:
     return out + ["", f"Largest t_wave / t_flow over the box: {seps}.", ""]
 
 
-def _n_needed(n: float, n_min: int) -> str:
-    """A fitted N and the next power of two at or above it, "7.8e+03 (2^13)"; "≤ 2^8 (fit 22)" below the
-    smallest N measured (the fit extrapolated backwards: the smallest N already suffices)."""
+def _n_needed(n: float, how: int) -> str:
+    """A needed N (:func:`granular.accuracy.calibration.n_needed`) and the next power of two at or above
+    it: "1.3e+03 (2^11)", "1.2e+05 (2^17, extrapolated)", or "≤ 256" when the smallest N measured suffices."""
     k = power_of_two_at_least(n)
     if k is None:
         return "—"
-    return f"≤ 2^{power_of_two_at_least(n_min)} (fit {n:.2g})" if n < n_min else f"{n:.2g} (2^{k})"
+    if how == 2:
+        return f"≤ {n:.0f}"
+    return f"{n:.2g} (2^{k}{', extrapolated' if how == 1 else ''})"
 
 
 def sobol_table(name: str, ds: xr.Dataset) -> list[str]:
@@ -173,9 +175,10 @@ def sobol_table(name: str, ds: xr.Dataset) -> list[str]:
         out.append(f"| {int(N)} | " + " | ".join(f"{float(cpu.sel(interval=m)):.3g}" for m in methods) + " |")
     out += [
         "",
-        f"N needed for ±{a['target_half_width']:g} on the largest ST ({a['n_needed_fit']}): from the mean"
-        f" reported half-width, and from {a['z']:.2f} x the real RMS error (what an interval of the right"
-        " width would need):",
+        f"N needed for ±{a['target_half_width']:g} on the largest ST, the N beyond which the measured"
+        " values stay at or below it (interpolated between the measured N; beyond the largest, a power law"
+        " fitted to the three largest N): from the mean reported half-width, and from"
+        f" {a['z']:.2f} x the real RMS error (what an interval of the right width would need):",
         "",
         "| output | method | N needed (half-width) | N needed (real error) |",
         "|---|---|---|---|",
@@ -183,7 +186,7 @@ def sobol_table(name: str, ds: xr.Dataset) -> list[str]:
     for o in ds.output.values:
         for m in methods:
             e = ds.sel(output=o, interval=m)
-            cells = [_n_needed(float(e[v]), int(ds.N.min())) for v in ("N_needed", "N_needed_error")]
+            cells = [_n_needed(float(e[v]), int(e[f"{v}_how"])) for v in ("N_needed", "N_needed_error")]
             out.append(f"| {o} | {m} | " + " | ".join(cells) + " |")
     return out + [""]
 

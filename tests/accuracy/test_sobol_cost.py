@@ -94,17 +94,42 @@ def independent_fit_n(Ns, values, target):
     return math.exp(x.mean() + (math.log(target) - y.mean()) / slope)
 
 
-def test_n_needed_is_the_fitted_power_law(ladder):
+def independent_n_needed(Ns, values, target):
+    """The N beyond which the values stay <= target: the power law through the last point above it and the
+    next, the fit to the three largest N when the largest is above it, the smallest N when none is."""
+    above = [k for k, v in enumerate(values) if v > target]
+    if not above:
+        return Ns[0], 2
+    j = above[-1]
+    if j == len(Ns) - 1:
+        return independent_fit_n(Ns[-3:], values[-3:], target), 1
+    t = math.log(values[j] / target) / math.log(values[j] / values[j + 1])
+    return Ns[j] * (Ns[j + 1] / Ns[j]) ** t, 0
+
+
+@pytest.mark.parametrize(("target", "how"), [(0.3, 0), (0.01, 1), (1.0, 2)])
+def test_n_needed_of_an_exact_power_law(target, how):
+    """2 N^-1/2 on N = 16 .. 1024 (0.5 .. 0.0625): 0.3 is reached inside, 0.01 beyond, 1.0 before the range."""
+    Ns = 2.0 ** np.arange(4, 11)
+    N, got = cal.n_needed(Ns, 2.0 / np.sqrt(Ns), target)
+    assert got == how
+    assert N == (Ns[0] if how == 2 else pytest.approx((2.0 / target) ** 2, rel=1e-12))  # 2 N^-1/2 = target
+
+
+def test_n_needed_is_where_the_values_stay_below_the_target(ladder):
     target, z = ladder.attrs["target_half_width"], stats.norm.ppf(0.975)
-    Ns = ladder.N.values[-3:]
+    Ns = [int(n) for n in ladder.N.values]
+    seen = set()
     for o in ladder.output.values:
         d = largest_st(ladder, o)
         for m in ladder.interval.values:
-            e = d.sel(interval=m).isel(N=slice(-3, None))
-            n_half = independent_fit_n(Ns, e.mean_half_width.values, target)
-            n_err = independent_fit_n(Ns, z * e.rms_error.values, target)
-            assert float(ladder.N_needed.sel(interval=m, output=o)) == pytest.approx(n_half, rel=1e-9)
-            assert float(ladder.N_needed_error.sel(interval=m, output=o)) == pytest.approx(n_err, rel=1e-9)
+            e = d.sel(interval=m)
+            for var, values in (("N_needed", e.mean_half_width.values), ("N_needed_error", z * e.rms_error.values)):
+                N, how = independent_n_needed(Ns, values, target)
+                got = ladder.sel(interval=m, output=o)
+                assert float(got[var]) == pytest.approx(N, rel=1e-9) and int(got[f"{var}_how"]) == how
+                seen.add(how)
+    assert seen <= {0, 1, 2} and 1 in seen  # the bootstrap's half-width is above 0.01 at the largest N
     # the bootstrap's overstated half-width asks for more N than its real error does
     boot = ladder.sel(interval="bootstrap (50)")
     assert np.all(boot.N_needed.values > boot.N_needed_error.values)
@@ -160,7 +185,11 @@ def test_table_lists_every_n_method_and_n_needed(ladder):
     head = lines.index("| output | method | N needed (half-width) | N needed (real error) |")
     needed = [line for line in lines[head + 2 :] if line.startswith("| ")]
     assert len(needed) == ladder.sizes["output"] * ladder.sizes["interval"]
-    assert all(line.count("(2^") + line.count("≤ 2^") == 2 for line in needed)
+    for line in needed:
+        o, m, *cells = (c.strip() for c in line.strip("|").split("|"))
+        for var, cell in zip(("N_needed", "N_needed_error"), cells, strict=True):
+            how = int(ladder[f"{var}_how"].sel(interval=m, output=o))
+            assert cell.startswith("≤ ") == (how == 2) and ("extrapolated" in cell) == (how == 1), (line, how)
 
 
 def test_script_writes_the_study_cf_clean(script, tmp_path, cf_check):

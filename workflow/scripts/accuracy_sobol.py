@@ -17,7 +17,9 @@ def main(
 ) -> None:
     """The study's box, bootstrap resamples and confidence level (``config`` is resolved); the estimates'
     seeds are ``n_seeds`` consecutive seeds from the config's (the first is the study's own design)."""
-    seed = int(config["seed"])
+    import time
+
+    seed, t0 = int(config["seed"]), time.process_time()
     ds = accuracy.cost_ladder(
         study.parameter_box(config),
         scene,
@@ -29,15 +31,14 @@ def main(
     )
     io.write_netcdf(ds, out_nc, provenance=io.provenance(study="accuracy", scene=scene))
     io.write_figure(plots.sobol_figure(ds), out_png, dpi=120)
-    needed = ", ".join(
-        f"{o}: {float(ds.N_needed.sel(interval=m, output=o)):.3g}"
-        for o in ds.output.values
-        for m in ds.interval.values
-        if int(ds.replicates.sel(interval=m)) in (1, int(config["sobol"]["replicates"]))
+    shown = [m for m in ds.interval.values if int(ds.replicates.sel(interval=m)) in (1, config["sobol"]["replicates"])]
+    needed = "; ".join(
+        f"{o} {m} {float(ds.N_needed.sel(interval=m, output=o)):.3g}" for o in ds.output.values for m in shown
     )
     log(
         f"{scene}: Sobol' cost, N = 2^{min(exponents)}..2^{max(exponents)}, {n_seeds} seeds, reference"
-        f" 2^{reference_exponent}; N for half-width {ds.attrs['target_half_width']} ({needed}) -> {out_nc}"
+        f" 2^{reference_exponent}, {time.process_time() - t0:.0f} s CPU; N for half-width"
+        f" {ds.attrs['target_half_width']}: {needed} -> {out_nc}"
     )
 
 
