@@ -183,17 +183,14 @@ def sobol_figure(ds: xr.Dataset) -> plt.Figure:
         for ax, xlabel in zip(axes[i], ("base sample size N", "CPU time per estimate [s]"), strict=True):
             ax.axhline(target, color="r", lw=0.8, ls=":")
             ax.set(xscale="log", yscale="log", xlabel=xlabel, ylabel=f"ST({big}): error / half-width")
-            ax.set_title(
-                f"{ds.attrs['scene']}: {out}, largest ST({big}) = {ref:.2f}; solid {z:.2f} x real RMS error,"
-                f" dashed mean reported half-width, dotted target {target:g}",
-                fontsize=8,
-            )
+            ax.set_title(f"{out}: largest ST({big}) = {ref:.2f}", fontsize=9)
             ax.grid(True, which="major", alpha=0.3)
         axes[i, 0].set_xscale("log", base=2)
         axes[i, 0].legend(fontsize=7, loc="lower left")
     fig.suptitle(
         f"Sobol' estimation cost, {ds.attrs['scene']} (reduced fidelity): real error over {ds.attrs['n_seeds']}"
-        f" independent seeds against a reference of N = 2^{round(math.log2(ds.attrs['reference_N']))}",
+        f" independent seeds against a reference of N = 2^{round(math.log2(ds.attrs['reference_N']))}\n"
+        f"solid: {z:.2f} x real RMS error; dashed: mean reported half-width; dotted: target {target:g}",
         fontsize=10,
     )
     fig.tight_layout()
