@@ -9,8 +9,8 @@ second_order: false       # S2 doubles the model runs to N (2 D + 2)
 fidelity: adaptive        # closed_form | reduced | full | adaptive (reduced everywhere, full where it matters)
 rtol: 1.0e-8              # relative tolerance of the full model's integrator (full and adaptive)
 wave_speed: isothermal    # isothermal | isentropic | [isothermal, isentropic] (deposition scenes only)
-shards: 1                 # evaluation jobs per scene (the unit of distribution on a cluster; raise it there:
-                          # locally every job pays ~1 s of imports, and one shard per scene keeps the run short)
+shards: 1                 # evaluation jobs per scene. 1: a scene is one job; more: sample, the shards, gather
+                          # and analyse (for a cluster or large N: locally every job pays ~1 s of imports)
 invalid_samples: refuse   # refuse a box that crosses the validity limit tan(phi1) < k(e), or drop blocks
 dummy_parameter: true     # a parameter the model ignores; its index is the noise floor
 progress_seconds: 10.0    # a shard logs its progress this often

@@ -146,7 +146,8 @@ def write_figure(fig, path, *, dpi: int = 130, close: bool = True) -> Path:
     try:
         return _atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), suffix=f".tmp{path.suffix}")
     finally:
-        if close:
+        # only pyplot's figures need closing (and importing pyplot costs a job ~0.2 s)
+        if close and getattr(fig.canvas, "manager", None) is not None:
             import matplotlib.pyplot as plt
 
             plt.close(fig)

@@ -1,6 +1,6 @@
 """Study figures: each function takes datasets (sobol.nc, separation.nc, samples.nc) and returns a Figure.
 
-Nothing here reads or writes files; the workflow's figures script saves the Figures (``figures.format``). Every
+Nothing here reads or writes files; :mod:`granular.steps` saves the Figures (``figures.format``). Every
 figure states in its title the scene, the fidelity and, where blocks were dropped because samples
 fell outside the model, how many.
 """
@@ -33,6 +33,23 @@ def _title(ds: xr.Dataset, what: str) -> str:
 
 
 _INDEX_COLORS = {"S1": "C0", "ST": "C1"}
+
+
+# Every tick is an object matplotlib lays out on each draw, and the figures are most of a scene job's
+# time at the default N: log axes keep the minor ticks only where they carry the labels.
+def _lean_log_ticks(axis, span: float) -> None:
+    """Minor ticks of a log axis spanning ``span`` (a factor): none beyond two decades, at 2 and 5 below."""
+    from matplotlib.ticker import LogLocator, NullLocator
+
+    axis.set_minor_locator(NullLocator() if span >= 100 else LogLocator(subs=(2.0, 5.0)))
+
+
+def _ticks_at(axis, values) -> None:
+    """Ticks at ``values`` only, labelled as powers of two (the nested prefixes N/4, N/2, N)."""
+    from matplotlib.ticker import NullLocator
+
+    axis.set_ticks(values, [f"2^{int(round(np.log2(v)))}" for v in values])
+    axis.set_minor_locator(NullLocator())
 
 
 def _index_legend(fig: Figure, ncol: int = 4) -> None:
@@ -155,6 +172,7 @@ def convergence(sobol: xr.Dataset) -> Figure:
                 ax.errorbar(n, st, yerr=ci, color=f"C{i}", marker="o", ms=3, capsize=2, label=p)
                 ax.plot(n, s1, color=f"C{i}", ls="--", lw=0.8)
             ax.set_xscale("log", base=2)
+            _ticks_at(ax.xaxis, n)
             ax.set_xlabel("base sample size N")
             ax.set_title(f"{out}" + (f"\n{label}" if label else ""), fontsize=9)
             if col == 0:
@@ -196,6 +214,7 @@ def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -
         )
     if log:
         (ax.set_xscale if axis == "x" else ax.set_yscale)("log")
+        _lean_log_ticks(ax.xaxis if axis == "x" else ax.yaxis, data_hi / data_lo)
     else:
         ax.ticklabel_format(axis=axis, style="sci", scilimits=(-2, 3))
     (ax.set_xlim if axis == "x" else ax.set_ylim)((10**lo, 10**hi) if log else (lo, hi))
@@ -256,6 +275,7 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
             ax.step(np.r_[lo, hi[-1]], np.r_[mx, mx[-1]], where="post", color="C3", label="max in bin")
             if "loguniform" in samples[p].attrs.get("distribution", ""):
                 ax.set_xscale("log")
+                _lean_log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
             if col == 0:
                 _mark_threshold(ax, thr, float(np.nanmin(r[ok])), float(np.nanmax(r[ok])), "y")
             units = samples[p].attrs.get("units", "1")

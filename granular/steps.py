@@ -98,7 +98,7 @@ def scene(cfg: Mapping, scene: str, files: SceneFiles, log: Log = print) -> None
 
 def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = print) -> bool:
     """The one-line verdict of every scene (verdict.txt); raises SystemExit if ``fail`` and the claim fails."""
-    datasets = [io.read_netcdf(p) for p in separation_paths]
+    datasets = [io.read_netcdf(p, variables=["claim_holds"]) for p in separation_paths]  # and the attributes
     lines = [study.verdict(ds) for ds in datasets]
     holds = all(study.claim_holds(ds) for ds in datasets)
     summary = f"separation claim {'holds in every scene' if holds else 'FAILS in some scene'}"

@@ -56,8 +56,9 @@ properties:
         - isothermal
         - isentropic
   shards:
-    description: evaluation jobs per scene (whole Sobol' blocks each); raise it on a cluster (locally
-      each job pays ~1 s of imports)
+    description: 'evaluation jobs per scene (whole Sobol'' blocks each). 1: each scene is one job (design,
+      model runs, analysis, figures); more: a sample job, that many evaluation jobs, a gather and an analysis
+      job. Raise it on a cluster or for large N (locally each job pays ~1 s of imports)'
     default: 1
     type: integer
     minimum: 1
