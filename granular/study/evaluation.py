@@ -169,8 +169,8 @@ def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
 
 
 def _concat_samples(parts: list[xr.Variable]) -> xr.Variable:
-    """One variable of the shards along ``sample``, read part by part (lazily opened shards are read
-    once, and the job holds the result and one variable's parts, not every shard and the result)."""
+    """One variable of the shards along ``sample`` (a variable without that dim: the first shard's),
+    read part by part from lazily opened shards, so each part is read once and dropped."""
     first = parts[0]
     if "sample" not in first.dims:
         return first.load()

@@ -140,3 +140,14 @@ def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny):
     with xr.open_dataset(workdir / "results/tiny/erosion/separation.nc") as ds:
         assert int(ds["claim_holds"]) == 0
     assert not (workdir / "results/tiny/verdict.txt").exists()
+
+
+def test_slurm_profile_sets_resources_of_rules_that_exist(tmp_path):
+    """A renamed rule would leave the SLURM profile's override silently unused."""
+    profile = yaml.safe_load((ROOT / "workflow" / "profiles" / "slurm" / "config.yaml").read_text())
+    named = set(profile["set-resources"]) | set(profile["set-threads"])
+    rules = set()
+    for shards in (1, 2):  # the study's rules depend on the sharding
+        rules |= set(run(tmp_path, {**TINY, "shards": shards}, "--list-rules").stdout.split())
+    assert {"scene", "analyse", "evaluate_shard"} <= rules
+    assert named <= rules, f"the profile names rules the workflow lacks: {sorted(named - rules)}"

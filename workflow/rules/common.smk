@@ -66,7 +66,7 @@ FIGURE_FORMAT = STUDY["figures"]["format"]
 
 
 def figure_outputs():
-    """The figures rule's named outputs, each a report item with its caption."""
+    """The figures' named outputs of the rule that draws them (scene or analyse), each a report item with its caption."""
     return {
         name: report(
             f"{RESULTS}/{{scene}}/figures/{name}.{FIGURE_FORMAT}",

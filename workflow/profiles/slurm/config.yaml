@@ -4,7 +4,8 @@
 #   snakemake --workflow-profile workflow/profiles/slurm \
 #       --default-resources slurm_account=<account> slurm_partition=<partition>
 # The unit of distribution is the evaluation shard: raise `shards` in your study config (e.g. 64
-# for N = 2^16 at full fidelity) and each shard becomes one SLURM job. Every rule declares
+# for N = 2^16 at full fidelity) and each shard becomes one SLURM job (with `shards: 1` a scene is
+# one job, `scene`). Every rule declares
 # mem_mb and runtime (minutes) in workflow/rules/study.smk; override per rule below.
 executor: slurm
 jobs: 100                  # at most this many jobs queued or running at once
@@ -20,8 +21,11 @@ set-resources:
   evaluate_shard:          # full fidelity costs up to ~4 ms per sample; adjust to N / shards
     runtime: 120
     mem_mb: 4000
-  sobol:                   # bootstrap arrays of N x resamples per parameter
+  gather:                  # holds the whole ensemble (2^20 x 14 rows: ~2 GB)
+    runtime: 30
+    mem_mb: 4000
+  analyse:                 # Sobol' indices, separation check, figures: one output or stage at a time
     runtime: 60
-    mem_mb: 8000
+    mem_mb: 4000
 set-threads:
   evaluate_shard: 1
