@@ -151,3 +151,19 @@ def test_slurm_profile_sets_resources_of_rules_that_exist(tmp_path):
         rules |= set(run(tmp_path, {**TINY, "shards": shards}, "--list-rules").stdout.split())
     assert {"scene", "analyse", "evaluate_shard"} <= rules
     assert named <= rules, f"the profile names rules the workflow lacks: {sorted(named - rules)}"
+
+
+def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_path):
+    """The default shape (shards: 1, rule scene) through Snakemake: every file, no shards, and the
+    same variables as the sharded run of the same study."""
+    sharded, _ = tiny
+    run(tmp_path, {**TINY, "shards": 1}, "-c2")
+    for scene in ("erosion", "ease"):
+        one, two = tmp_path / "results/tiny" / scene, sharded / "results/tiny" / scene
+        assert (one / "benchmarks/scene.tsv").exists() and not (one / "shards").exists()
+        assert (one / "figures/ratio_angle.png").stat().st_size > 10_000
+        for name in ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"):
+            with xr.open_dataset(one / name) as a, xr.open_dataset(two / name) as b:
+                for var in a.variables:
+                    x, y = a[var].values, b[var].values
+                    assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), (scene, name, var)
