@@ -153,17 +153,21 @@ def test_slurm_profile_sets_resources_of_rules_that_exist(tmp_path):
     assert named <= rules, f"the profile names rules the workflow lacks: {sorted(named - rules)}"
 
 
-def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_path):
+def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tmp_path):
     """The default shape (shards: 1, rule scene) through Snakemake: every file, no shards, and the
-    same variables as the sharded run of the same study."""
-    sharded, _ = tiny
-    run(tmp_path, {**TINY, "shards": 1}, "-c2")
+    same variables as the sharded run of the same study (two of the scenes, to keep it short)."""
+    two_scenes = {**TINY, "scenes": {"deposition": None, "steepen": None}}
+    for shards in (1, 2):
+        (tmp_path / f"shards{shards}").mkdir()
+        run(tmp_path / f"shards{shards}", {**two_scenes, "shards": shards}, "-c2")
     for scene in ("erosion", "ease"):
-        one, two = tmp_path / "results/tiny" / scene, sharded / "results/tiny" / scene
+        one, two = (tmp_path / f"shards{k}" / "results/tiny" / scene for k in (1, 2))
         assert (one / "benchmarks/scene.tsv").exists() and not (one / "shards").exists()
+        assert (two / "shards").is_dir()
         assert (one / "figures/ratio_angle.png").stat().st_size > 10_000
         for name in ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"):
             with xr.open_dataset(one / name) as a, xr.open_dataset(two / name) as b:
+                assert set(a.variables) == set(b.variables), (scene, name)
                 for var in a.variables:
                     x, y = a[var].values, b[var].values
                     assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), (scene, name, var)
