@@ -150,10 +150,7 @@ def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
     """
     if not shards:
         raise ValueError("gather: no shards")
-    ds = xr.Dataset(
-        {name: _concat_samples([sh[name].variable for sh in shards]) for name in shards[0].data_vars},
-        coords={name: _concat_samples([sh[name].variable for sh in shards]) for name in shards[0].coords},
-    )
+    ds = xr.concat(shards, dim="sample", data_vars="all", coords="minimal", compat="override", join="override")
     got = ds["sample"].values
     if got.size != n_samples or not np.array_equal(got, np.arange(n_samples)):
         raise ValueError(f"gather: the shards cover {got.size} samples, not 0..{n_samples - 1} exactly once in order")
@@ -166,16 +163,6 @@ def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
         if k in ds.attrs:
             ds.attrs[k] = int(sum(int(sh.attrs[k]) for sh in shards))
     return ds
-
-
-def _concat_samples(parts: list[xr.Variable]) -> xr.Variable:
-    """One variable of the shards along ``sample`` (a variable without that dim: the first shard's),
-    read part by part from lazily opened shards, so each part is read once and dropped."""
-    first = parts[0]
-    if "sample" not in first.dims:
-        return first.load()
-    axis = first.dims.index("sample")
-    return xr.Variable(first.dims, np.concatenate([p.values for p in parts], axis=axis), first.attrs)
 
 
 def bed_lags(scene: Scene, full: xr.Dataset, threshold: float) -> np.ndarray:
