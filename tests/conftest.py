@@ -102,6 +102,26 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.slow)
 
 
+def assert_same_variables(path_a, path_b) -> int:
+    """Every variable (data and coordinates) of two netCDF files is the same array, NaN equal to NaN
+    in float variables; returns how many were compared."""
+    import numpy as np
+    import xarray as xr
+
+    with xr.open_dataset(path_a) as a, xr.open_dataset(path_b) as b:
+        assert set(a.variables) == set(b.variables), f"{path_a} and {path_b} hold different variables"
+        for name in a.variables:
+            x, y = a[name].values, b[name].values
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f"{Path(path_a).name}: {name} differs"
+        return len(a.variables)
+
+
+@pytest.fixture(scope="session")
+def same_variables():
+    """``same_variables(a, b)``: assert two netCDF files hold the same arrays (:func:`assert_same_variables`)."""
+    return assert_same_variables
+
+
 def cf_problems(path) -> list[str]:
     """What a CF checker would reject in a netCDF file: units UDUNITS cannot parse or that carry a
     dimension other than CPU seconds and degrees (every model quantity is nondimensional, so a

@@ -1,9 +1,6 @@
 """The rules' steps (granular.steps): a scene in one job and the same scene sharded write the same numbers."""
 
-import numpy as np
 import pytest
-
-from granular import io
 
 
 @pytest.fixture(scope="module")
@@ -16,20 +13,14 @@ def both(tmp_path_factory, tiny_config, scene_steps):
     return one, sharded, figures
 
 
-def test_one_job_and_shards_write_identical_variables(both):
+def test_one_job_and_shards_write_identical_variables(both, same_variables):
     one, sharded, _ = both
     assert len(one) == 4 and len(sharded) == 4 + 3  # samples, ensemble, sobol, separation (+ 3 shards)
     pairs = list(zip(one, [sharded[0], *sharded[-3:]], strict=True))
     compared = 0
     for a, b in pairs:
         assert a.name == b.name
-        da, db = io.read_netcdf(a), io.read_netcdf(b)
-        assert set(da.variables) == set(db.variables), a.name
-        for name in da.variables:
-            x, y = da[name].values, db[name].values
-            same = np.array_equal(x, y, equal_nan=x.dtype.kind == "f")
-            assert same, f"{a.name}: {name} differs between one job and three shards"
-            compared += 1
+        compared += same_variables(a, b)
     assert compared > 50
 
 

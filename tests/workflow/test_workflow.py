@@ -153,7 +153,7 @@ def test_slurm_profile_sets_resources_of_rules_that_exist(tmp_path):
     assert named <= rules, f"the profile names rules the workflow lacks: {sorted(named - rules)}"
 
 
-def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tmp_path):
+def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tmp_path, same_variables):
     """The default shape (shards: 1, rule scene) through Snakemake: every file, no shards, and the
     same variables as the sharded run of the same study (two of the scenes, to keep it short)."""
     two_scenes = {**TINY, "scenes": {"deposition": None, "steepen": None}}
@@ -166,8 +166,4 @@ def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tmp_path):
         assert (two / "shards").is_dir()
         assert (one / "figures/ratio_angle.png").stat().st_size > 10_000
         for name in ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"):
-            with xr.open_dataset(one / name) as a, xr.open_dataset(two / name) as b:
-                assert set(a.variables) == set(b.variables), (scene, name)
-                for var in a.variables:
-                    x, y = a[var].values, b[var].values
-                    assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), (scene, name, var)
+            same_variables(one / name, two / name)
