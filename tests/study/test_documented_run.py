@@ -1,4 +1,5 @@
-"""The default study's verdict as the README and docs/study.md quote it is what the default study prints.
+"""What the README and docs/study.md quote of the default study is what the default study gives: the
+verdict lines, and the table of the largest total-order indices (each value the run's, rounded as printed).
 
 The quoted lines are excerpts: ``(...)`` or ``...`` stands for what was cut, a line wrapped in the page
 continues indented. Every other piece must be the real output, character for character, in order, so a
@@ -9,6 +10,7 @@ of leaving the pages stale.
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 from conftest import ROOT, default_config, run_scene_steps
@@ -45,8 +47,9 @@ def _quoted_verdicts(text: str) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def default_verdict(tmp_path_factory) -> list[str]:
-    """The lines of verdict.txt from the default config (figures left out: they do not enter it)."""
+def default_run(tmp_path_factory) -> Path:
+    """The default config's scenes and verdict.txt in a directory (figures left out: nothing quoted
+    comes from them)."""
     cfg = default_config()
     out = tmp_path_factory.mktemp("default")
     paths = []
@@ -54,7 +57,12 @@ def default_verdict(tmp_path_factory) -> list[str]:
         (out / name).mkdir()
         paths.append(str(run_scene_steps(cfg, name, out / name)[-1]))
     steps.verdict(paths, str(out / "verdict.txt"), fail=False, log=lambda line: None)
-    return (out / "verdict.txt").read_text().splitlines()
+    return out
+
+
+@pytest.fixture(scope="module")
+def default_verdict(default_run) -> list[str]:
+    return (default_run / "verdict.txt").read_text().splitlines()
 
 
 def test_the_cut_matcher_can_fail():
@@ -62,6 +70,8 @@ def test_the_cut_matcher_can_fail():
     assert _is_excerpt("step 28 -> 29 deg (erosion): claim HOLDS: max t_e / t_flow = 0.000187 ...", real)
     assert not _is_excerpt("step 28 -> 29 deg (erosion): claim HOLDS: max t_e / t_flow = 0.0002 ...", real)
     assert not _is_excerpt("... threshold 0.01 ... claim HOLDS", real)  # out of order
+    assert _number("3.6·10⁻⁴") == (pytest.approx(3.6e-4), pytest.approx(0.5e-5))
+    assert _number("0.0074") == (0.0074, pytest.approx(0.00005))
 
 
 def _is_excerpt(quoted: str, real: str) -> bool:
@@ -83,3 +93,54 @@ def test_the_quoted_verdict_is_the_default_run(page, default_verdict):
         real = [r for r in default_verdict if r.split(":")[0] == head]
         assert real, f"{page}: no scene of the default study prints {head!r}"
         assert _is_excerpt(line, real[0]), f"{page} quotes\n  {line}\nbut the default study prints\n  {real[0]}"
+
+
+# The table of the largest total-order indices in docs/study.md: "| scene | output | S 0.997 ± 0.04, ... |".
+SYMBOLS = {"ĉ": "c_hat", "ξ": "xi", "S": "S", "Z": "Z", "e": "e", "φ0": "phi0", "φ1": "phi1"}
+SUPERSCRIPT = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
+ENTRY = re.compile(r"^(\S+) ([0-9.]+(?:·10[⁻⁰-⁹]+)?)(?: ± ([0-9.]+))?$")
+
+
+def _number(text: str) -> tuple[float, float]:
+    """A number as printed and half a unit of its last digit: what rounding the real value may differ by."""
+    mantissa, _, power = text.partition("·10")
+    scale = 10.0 ** int(power.translate(SUPERSCRIPT)) if power else 1.0
+    decimals = len(mantissa.partition(".")[2])
+    return float(mantissa) * scale, 0.5 * 10.0**-decimals * scale * (1 + 1e-9)
+
+
+def _index_table(text: str) -> list[tuple[str, list[str], str, str, str | None]]:
+    """(scene, outputs, parameter, ST as printed, half-width as printed or None) per entry of the table."""
+    rows, scene = [], None
+    table = text.split("| scene | output | largest total-order indices")[1].split("\n\n")[0]
+    for line in table.splitlines()[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        scene = cells[0].split(" (")[0]
+        outputs = [o.strip().replace(" / ", "_over_") for o in cells[1].split(",")]
+        for entry in re.split(r"[,;]", re.sub(r"\([^)]*\)", "", cells[2])):
+            match = ENTRY.match(entry.strip())
+            assert match, f"docs/study.md index table: cannot read {entry.strip()!r} in {line!r}"
+            rows.append((scene, outputs, SYMBOLS[match[1]], match[2], match[3]))
+    return rows
+
+
+def test_the_index_table_is_the_default_run(default_run):
+    """Every ST and half-width of the table is the default run's, rounded as printed."""
+    import xarray as xr
+
+    rows = _index_table((ROOT / "docs" / "study.md").read_text())
+    assert len(rows) > 20
+    wrong = []
+    for scene, outputs, parameter, value, half_width in rows:
+        with xr.open_dataset(default_run / scene / "sobol.nc") as ds:
+            ds = ds.isel(wave_speed=0) if "wave_speed" in ds.dims else ds
+            for output in outputs:
+                pair = ds.sel(output=output, parameter=parameter)
+                real = {"ST": float(pair["ST"]), "ST_conf": float(pair["ST_conf"])}
+                for name, printed in (("ST", value), ("ST_conf", half_width)):
+                    if printed is None:
+                        continue
+                    quoted, tolerance = _number(printed)
+                    if abs(real[name] - quoted) > tolerance:
+                        wrong.append(f"{scene} {output} {parameter}: {name} {printed} quoted, {real[name]:.3g} run")
+    assert not wrong, "docs/study.md index table differs from the default run:\n" + "\n".join(wrong)
