@@ -13,7 +13,10 @@ os.environ.update(GRANULAR_ROOT=workflow.basedir)
 
 
 # The default study, found next to this Snakefile whatever the working directory (-d).
-configfile: os.path.join(workflow.basedir, "config/config.yaml")
+DEFAULT_CONFIGFILE = os.path.join(workflow.basedir, "config/config.yaml")
+
+
+configfile: DEFAULT_CONFIGFILE
 
 
 report: "workflow/report/workflow.rst"

@@ -365,6 +365,38 @@ def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
     return out
 
 
+def drop_inherited_keys(config: Mapping, base: Mapping) -> dict:
+    """``config`` with every distribution that a study file changed cut loose from ``base``'s.
+
+    Snakemake merges a ``--configfile`` onto the default study key by key, so a study file's
+    ``xi: {distribution: constant, value: 0.0}`` would keep the default's ``lower`` and ``upper``
+    beside ``value`` and be refused. Where a parameter (or a scene angle) names another distribution
+    than ``base`` does, the keys the new distribution does not take and that still hold ``base``'s
+    values are dropped: the study file's entry replaces the default's. Everything else is left for
+    :func:`resolve_config` to check.
+    """
+    out = copy.deepcopy(dict(config))
+
+    def cut(spec, base_spec):
+        if not (isinstance(spec, dict) and isinstance(base_spec, Mapping)):
+            return
+        dist = spec.get("distribution")
+        if dist == base_spec.get("distribution") or dist not in DISTRIBUTION_KEYS:
+            return
+        for key in [k for k in spec if k != "distribution" and k not in DISTRIBUTION_KEYS[dist]]:
+            if key in base_spec and spec[key] == base_spec[key]:
+                del spec[key]
+
+    for name, spec in (out.get("parameters") or {}).items():
+        cut(spec, (base.get("parameters") or {}).get(name))
+    for name, scene in (out.get("scenes") or {}).items():
+        base_scene = (base.get("scenes") or {}).get(name)
+        if isinstance(scene, dict) and isinstance(base_scene, Mapping):
+            for angle in ANGLES:
+                cut(scene.get(angle), base_scene.get(angle))
+    return out
+
+
 def make_scene(name: str, spec: Mapping, samples=None) -> Scene:
     """The ``Scene`` of config entry ``scenes.<name>`` (kind step, from_rest or arrest; angles in degrees).
 

@@ -118,6 +118,42 @@ def test_null_removes_a_parameter_and_constant_fixes_one(default):
     assert study.model_parameters(cfg, samples).Z == 6.0
 
 
+def _as_snakemake_merges(default: dict, study_file: dict) -> dict:
+    """A study file merged onto the default the way Snakemake merges ``--configfile``."""
+    from snakemake.utils import update_config
+
+    merged = copy.deepcopy(default)
+    update_config(merged, copy.deepcopy(study_file))
+    return merged
+
+
+def test_a_study_file_distribution_replaces_the_default_one(default):
+    study_file = {
+        "parameters": {"xi": {"distribution": "constant", "value": 0.0}, "S": {"upper": 1.0e10}},
+        "scenes": {"ease": {"phi1": {"distribution": "constant", "value": 25.0}}},
+    }
+    merged = _as_snakemake_merges(default, study_file)
+    with pytest.raises(study.ConfigError, match=r"unknown key scenes\.ease\.phi1\.'lower'"):
+        study.resolve_config(merged)  # the merge alone keeps the default's lower and upper
+    del merged["scenes"]["ease"]
+    with pytest.raises(study.ConfigError, match=r"unknown key parameters\.xi\.'lower'"):
+        study.resolve_config(merged)
+    merged = _as_snakemake_merges(default, study_file)
+    cfg = study.resolve_config(study.drop_inherited_keys(merged, default))
+    assert cfg["parameters"]["xi"] == {"distribution": "constant", "value": 0.0}
+    assert cfg["scenes"]["ease"]["phi1"] == {"distribution": "constant", "value": 25.0}
+    # the same distribution: only the key given changes
+    assert cfg["parameters"]["S"] == {**default["parameters"]["S"], "upper": 1.0e10}
+    assert study.uncertain_inputs(cfg, "ease") == ["c_hat", "S", "Z", "e"]
+
+
+def test_keys_a_study_file_sets_itself_are_still_checked(default):
+    study_file = {"parameters": {"xi": {"distribution": "constant", "value": 0.0, "lower": 0.5}}}
+    merged = study.drop_inherited_keys(_as_snakemake_merges(default, study_file), default)
+    with pytest.raises(study.ConfigError, match=r"unknown key parameters\.xi\.'lower'"):
+        study.resolve_config(merged)
+
+
 def test_user_scene_kinds(default):
     default["scenes"] = {
         "start": {"kind": "from_rest", "phi1": 28.85},

@@ -144,3 +144,29 @@ def test_the_index_table_is_the_default_run(default_run):
                     if abs(real[name] - quoted) > tolerance:
                         wrong.append(f"{scene} {output} {parameter}: {name} {printed} quoted, {real[name]:.3g} run")
     assert not wrong, "docs/study.md index table differs from the default run:\n" + "\n".join(wrong)
+
+
+def _example_study_file() -> dict:
+    """The study file docs/study.md shows under "Writing your own study"."""
+    import yaml
+
+    text = (ROOT / "docs" / "study.md").read_text()
+    blocks = [b for b in _code_blocks(text) if b and b[0].startswith("# my_study.yaml")]
+    assert len(blocks) == 1, "docs/study.md: one my_study.yaml example expected"
+    return yaml.safe_load("\n".join(blocks[0]))
+
+
+def test_the_example_study_file_is_accepted():
+    """Merged onto the default as Snakemake merges it, the page's example is a valid study."""
+    import copy
+
+    from snakemake.utils import update_config
+
+    example = _example_study_file()
+    merged = copy.deepcopy(default_config())
+    update_config(merged, copy.deepcopy(example))
+    cfg = study.resolve_config(study.drop_inherited_keys(merged, default_config()))
+    assert cfg["study"] == "steep"
+    assert set(cfg["scenes"]) == {"deposition", "steepen", "steep", "start"}
+    assert cfg["parameters"]["xi"] == {"distribution": "constant", "value": 0.0}
+    assert "alpha" in study.uncertain_names(cfg)
