@@ -434,7 +434,3 @@ def _ladder_dataset(
             "parameter": ("parameter", names, {"long_name": "uncertain parameter", "units": "1"}),
         },
     )
-
-
-if __name__ == "__main__":
-    print("\n".join(calibration_table()))

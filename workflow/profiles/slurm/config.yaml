@@ -1,8 +1,9 @@
 # SLURM profile (snakemake-executor-plugin-slurm, installed with `pip install -e ".[workflow]"`):
 #   snakemake --workflow-profile workflow/profiles/slurm
-# or, for your account and partition,
+# or, for your account and partition (the command line's default-resources replace these below as a
+# whole, so repeat runtime and mem_mb; a target such as `paper` goes before the option),
 #   snakemake --workflow-profile workflow/profiles/slurm \
-#       --default-resources slurm_account=<account> slurm_partition=<partition>
+#       --default-resources slurm_account=<account> slurm_partition=<partition> runtime=30 mem_mb=2000
 # The unit of distribution is the evaluation shard: raise `shards` in your study config (e.g. 64
 # for N = 2^16 at full fidelity) and each shard becomes one SLURM job (with `shards: 1` a scene is
 # one job, `scene`). Every rule declares
