@@ -2,9 +2,9 @@
 verdict lines, and the table of the largest total-order indices (each value the run's, rounded as printed).
 
 The quoted lines are excerpts: ``(...)`` or ``...`` stands for what was cut, a line wrapped in the page
-continues indented. Every other piece must be the real output, character for character, in order, so a
-change of the design, the model or the verdict's wording that moves a quoted number fails here instead
-of leaving the pages stale.
+continues indented. Every other piece must be the real output, in order: its words character for
+character, its numbers within 0.5 %, so a change of the design, the model or the verdict's wording that
+moves a quoted number fails here instead of leaving the pages stale.
 """
 
 from __future__ import annotations
@@ -70,17 +70,32 @@ def test_the_cut_matcher_can_fail():
     assert _is_excerpt("step 28 -> 29 deg (erosion): claim HOLDS: max t_e / t_flow = 0.000187 ...", real)
     assert not _is_excerpt("step 28 -> 29 deg (erosion): claim HOLDS: max t_e / t_flow = 0.0002 ...", real)
     assert not _is_excerpt("... threshold 0.01 ... claim HOLDS", real)  # out of order
+    assert _is_excerpt("... max t_e / t_flow = 0.0001875 ...", real)  # within RELATIVE
+    assert not _is_excerpt("... max t_e / t_flow = 0.000188 < threshold 0.02", real)
     assert _number("3.6·10⁻⁴") == (pytest.approx(3.6e-4), pytest.approx(0.5e-5))
     assert _number("0.0074") == (0.0074, pytest.approx(0.00005))
 
 
+NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+#: How far a quoted number may lie from the run's: the last digits of the full model's integrator
+#: error (|t_flow full - reduced|) may differ between processors; a design or model change moves the
+#: quoted numbers by more (30.19 % against 29.93 % is 0.9 %).
+RELATIVE = 0.005
+
+
 def _is_excerpt(quoted: str, real: str) -> bool:
+    """Each piece of ``quoted`` between cuts occurs in ``real``, in order: its text exactly, its
+    numbers within :data:`RELATIVE` of the run's."""
     at = 0
     for piece in (p.strip() for p in CUT.split(quoted)):
-        found = real.find(piece, at)
-        if found < 0:
+        texts = [re.escape(t) for t in NUMBER.split(piece)]
+        match = re.compile(f"({NUMBER.pattern})".join(texts)).search(real, at)
+        if match is None:
             return False
-        at = found + len(piece)
+        for q, r in zip(NUMBER.findall(piece), match.groups(), strict=True):
+            if abs(float(q) - float(r)) > RELATIVE * abs(float(r)):
+                return False
+        at = match.end()
     return True
 
 
