@@ -13,10 +13,7 @@ os.environ.update(GRANULAR_ROOT=workflow.basedir)
 
 
 # The default study, found next to this Snakefile whatever the working directory (-d).
-DEFAULT_CONFIGFILE = os.path.join(workflow.basedir, "config/config.yaml")
-
-
-configfile: DEFAULT_CONFIGFILE
+configfile: os.path.join(workflow.basedir, "config/config.yaml")
 
 
 report: "workflow/report/workflow.rst"

@@ -1,8 +1,8 @@
 # The default study (issue 3): are t_e and t_d much shorter than the flux relaxation time t_flow
 # across the parameter space? Run with `snakemake -c2`; write your own study as a file of the same
 # shape and run `snakemake -c2 --configfile my_study.yaml` (it is merged onto this one: set an entry
-# to null to remove it; a distribution of another kind replaces this one's). Every key, its default
-# and its rule: config/README.md.
+# to null to remove it, or a key inside an entry: `xi: {distribution: constant, value: 0.0, lower: null,
+# upper: null}`). Every key, its default and its rule: config/README.md.
 study: default
 seed: 20160524            # scrambled Sobol' sequence, bootstrap and audit subsample; same seed => same numbers
 N: 1024                   # base sample size (a power of two): N (D + 2) = 8192 model runs per scene

@@ -6,8 +6,9 @@
 study: full_fidelity
 fidelity: full
 # The indices of xi, S, Z on t_flow agree to four digits at rtol 1e-8, 1e-10 and 1e-12; but the output
-# t_flow_minus_t_flow_reduced (what the bed transient adds, ~3e-8 after 28 -> 29 deg) needs 1e-10: at
-# the default 1e-8 the integrator's own error in t_flow (~2e-7) is larger than it.
+# t_flow_minus_t_flow_reduced (what the bed transient adds after 28 -> 29 deg: median 3e-8, at most
+# 1.5e-7) needs 1e-10: at the default 1e-8 the integrator's own error in t_flow (median 3e-7, at most
+# 5e-7, against rtol 1e-12) is larger than it.
 rtol: 1.0e-10
 # The paper's two steps only: the scenes that span the slopes (ease, steepen) stay at the default's
 # adaptive fidelity (issue 10); full fidelity over them would run the full model on 18 432 more samples.

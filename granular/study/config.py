@@ -303,7 +303,7 @@ def resolve_config(config: Mapping) -> dict:
     (:data:`OPTIONS`), N not a power of two, more shards than blocks, an unknown parameter or
     distribution, lower >= upper, bad scene angles, and a parameter box that crosses the model's
     validity limits (unless ``invalid_samples: drop``). Parameters or scenes set to ``null`` (e.g. by
-    a user's config merged onto the default) are removed.
+    a user's config merged onto the default) are removed, and so are keys set to ``null`` inside them.
     """
     cfg = _merge(DEFAULTS, config, "")
     for o in OPTIONS:
@@ -326,12 +326,14 @@ def resolve_config(config: Mapping) -> dict:
             f"sobol.replicates = {R} must be a power of two with N / replicates >= {MIN_REPLICATE_ROWS}"
             f" base rows each (N = {cfg['N']}: replicates 2 .. {max(2, cfg['N'] // MIN_REPLICATE_ROWS)})"
         )
-    cfg["scenes"] = {k: v for k, v in cfg["scenes"].items() if v is not None}
+    for section in ("scenes", "parameters"):
+        if not isinstance(cfg[section], Mapping):
+            raise ConfigError(f"{section} must be a mapping of names to entries, got {cfg[section]!r}")
+        cfg[section] = {k: _without_null_keys(v) for k, v in cfg[section].items() if v is not None}
     if not cfg["scenes"]:
         raise ConfigError("scenes: the study needs at least one scene")
     for name, sc in cfg["scenes"].items():
         make_scene(name, sc)
-    cfg["parameters"] = {k: v for k, v in cfg["parameters"].items() if v is not None}
     for name, spec in cfg["parameters"].items():
         check_parameter(name, spec)
     if not uncertain_names(cfg):
@@ -345,6 +347,16 @@ def resolve_config(config: Mapping) -> dict:
                 + ". Change the bound named, or set invalid_samples: drop to drop the Sobol' blocks affected"
             )
     return cfg
+
+
+def _without_null_keys(entry):
+    """A scene or parameter entry without its keys set to null (and an angle's distribution without
+    its null keys): a study file is merged onto the default study key by key (Snakemake's
+    ``--configfile``), so ``null`` is how it drops a key of the default's entry, e.g. the ``lower``
+    and ``upper`` of a uniform parameter it makes constant."""
+    if not isinstance(entry, Mapping):
+        return entry
+    return {k: _without_null_keys(v) for k, v in entry.items() if v is not None}
 
 
 def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
@@ -362,38 +374,6 @@ def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
             out[key] = copy.deepcopy(defaults[key])
         else:
             out[key] = copy.deepcopy(value)
-    return out
-
-
-def drop_inherited_keys(config: Mapping, base: Mapping) -> dict:
-    """``config`` with every distribution that a study file changed cut loose from ``base``'s.
-
-    Snakemake merges a ``--configfile`` onto the default study key by key, so a study file's
-    ``xi: {distribution: constant, value: 0.0}`` would keep the default's ``lower`` and ``upper``
-    beside ``value`` and be refused. Where a parameter (or a scene angle) names another distribution
-    than ``base`` does, the keys the new distribution does not take and that still hold ``base``'s
-    values are dropped: the study file's entry replaces the default's. Everything else is left for
-    :func:`resolve_config` to check.
-    """
-    out = copy.deepcopy(dict(config))
-
-    def cut(spec, base_spec):
-        if not (isinstance(spec, dict) and isinstance(base_spec, Mapping)):
-            return
-        dist = spec.get("distribution")
-        if dist == base_spec.get("distribution") or dist not in DISTRIBUTION_KEYS:
-            return
-        for key in [k for k in spec if k != "distribution" and k not in DISTRIBUTION_KEYS[dist]]:
-            if key in base_spec and spec[key] == base_spec[key]:
-                del spec[key]
-
-    for name, spec in (out.get("parameters") or {}).items():
-        cut(spec, (base.get("parameters") or {}).get(name))
-    for name, scene in (out.get("scenes") or {}).items():
-        base_scene = (base.get("scenes") or {}).get(name)
-        if isinstance(scene, dict) and isinstance(base_scene, Mapping):
-            for angle in ANGLES:
-                cut(scene.get(angle), base_scene.get(angle))
     return out
 
 
@@ -419,7 +399,10 @@ def make_scene(name: str, spec: Mapping, samples=None) -> Scene:
     try:
         if kind == "from_rest":
             if "phi0" in spec:
-                raise ConfigError(f"{where}.phi0: a from_rest scene takes no phi0 (tan phi0 = alpha)")
+                raise ConfigError(
+                    f"{where}.phi0: a from_rest scene takes no phi0 (tan phi0 = alpha; set phi0 to null to drop"
+                    " one merged from the default study)"
+                )
             phi1 = _angle(spec, "phi1", where)
             if samples is not None and "phi1" in angle_specs(spec):
                 phi1 = np.asarray(samples["phi1"], dtype=float)
@@ -490,7 +473,11 @@ def _check_distribution_keys(spec: Mapping, dist: str, where: str, unit: str = "
     if keys != set(DISTRIBUTION_KEYS[dist]):
         extra, missing = sorted(keys - set(DISTRIBUTION_KEYS[dist])), sorted(set(DISTRIBUTION_KEYS[dist]) - keys)
         what = f"unknown key {where}.{extra[0]!r}" if extra else f"missing key {where}.{missing[0]!r}"
-        raise ConfigError(f"{what}: a {dist} distribution takes {', '.join(sorted(DISTRIBUTION_KEYS[dist]))}")
+        hint = f" (a study file is merged onto the default study key by key: set {', '.join(extra)} to null)"
+        raise ConfigError(
+            f"{what}: a {dist} distribution takes {', '.join(sorted(DISTRIBUTION_KEYS[dist]))}"
+            + (hint if extra else "")
+        )
     for key in sorted(keys):
         v = spec[key]
         if not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v):

@@ -43,11 +43,19 @@ def _option_schema(o: Option) -> dict:
     return out
 
 
+def _null_keys(keys) -> dict:
+    """The other distributions' keys, each allowed as null: a study file merged onto the default
+    study drops the keys of the default's entry that way (e.g. lower and upper of a parameter it fixes)."""
+    every = {k for ks in DISTRIBUTION_KEYS.values() for k in ks}
+    return {k: {"type": "null"} for k in sorted(every - set(keys))}
+
+
 def _parameter_schema() -> dict:
     variants = [{"type": "null"}]
     for dists in (("uniform", "loguniform"), ("truncnormal",), ("constant",)):
         keys = DISTRIBUTION_KEYS[dists[0]]
         props: dict = {"distribution": {"enum": list(dists)} if len(dists) > 1 else {"const": dists[0]}}
+        props.update(_null_keys(keys))
         props.update({k: {"type": "number"} for k in keys})
         if "sd" in props:
             props["sd"] = {"type": "number", "exclusiveMinimum": 0}
@@ -68,13 +76,18 @@ def _scene_schema() -> dict:
     for dist in ANGLE_DISTRIBUTIONS:
         keys = DISTRIBUTION_KEYS[dist]
         props: dict = {"distribution": {"const": dist}}
+        props.update(_null_keys(keys))
         props.update({k: dict(number) for k in keys})
         if "sd" in props:
             props["sd"] = {"type": "number", "exclusiveMinimum": 0}
         variants.append(
             {"type": "object", "additionalProperties": False, "required": ["distribution", *keys], "properties": props}
         )
-    angle = {"description": "an angle in degrees, or its distribution (an uncertain input)", "oneOf": variants}
+    angle = {
+        "description": "an angle in degrees, or its distribution (an uncertain input); null drops one merged from"
+        " the default study",
+        "oneOf": [*variants, {"type": "null"}],
+    }
     scene = {
         "type": "object",
         "additionalProperties": False,
@@ -147,8 +160,8 @@ def reference_markdown() -> str:
         "A study is one YAML file. `snakemake -c2` runs `config/config.yaml`, the default study;",
         "`snakemake -c2 --configfile my_study.yaml` merges yours onto it, so yours needs only what differs.",
         "Set an entry to `null` to remove it (a scene, or an uncertain parameter, which then keeps the paper's",
-        "value). A parameter or angle that names another distribution than the default's replaces it (the keys",
-        "of the default's it does not take are dropped); one naming the same distribution changes only the keys given.",
+        "value). The merge is key by key, so an entry keeps the default's keys it does not set; `null` drops one,",
+        "e.g. `xi: {distribution: constant, value: 0.0, lower: null, upper: null}` fixes a uniform parameter.",
         "Every key is checked when the workflow is parsed, before any job runs: a wrong key or value",
         "stops the run with a message that names the key, the value and the allowed range.",
         "",

@@ -127,31 +127,39 @@ def _as_snakemake_merges(default: dict, study_file: dict) -> dict:
     return merged
 
 
-def test_a_study_file_distribution_replaces_the_default_one(default):
+def test_null_drops_a_key_merged_from_the_default(default):
+    """A study file is merged onto the default key by key: fixing a parameter keeps the default's lower
+    and upper, refused with a message that says to null them; nulled, they are gone."""
+    fixed = {"distribution": "constant", "value": 0.0}
+    merged = _as_snakemake_merges(default, {"parameters": {"xi": fixed}})
+    with pytest.raises(study.ConfigError, match=r"parameters\.xi\.'lower'.*set lower, upper to null"):
+        study.resolve_config(merged)
     study_file = {
-        "parameters": {"xi": {"distribution": "constant", "value": 0.0}, "S": {"upper": 1.0e10}},
-        "scenes": {"ease": {"phi1": {"distribution": "constant", "value": 25.0}}},
+        "parameters": {"xi": {**fixed, "lower": None, "upper": None}, "S": {"upper": 1.0e10}},
+        "scenes": {"ease": {"phi1": {"distribution": "constant", "value": 25.0, "lower": None, "upper": None}}},
     }
     merged = _as_snakemake_merges(default, study_file)
-    with pytest.raises(study.ConfigError, match=r"unknown key scenes\.ease\.phi1\.'lower'"):
-        study.resolve_config(merged)  # the merge alone keeps the default's lower and upper
-    del merged["scenes"]["ease"]
-    with pytest.raises(study.ConfigError, match=r"unknown key parameters\.xi\.'lower'"):
-        study.resolve_config(merged)
-    merged = _as_snakemake_merges(default, study_file)
-    cfg = study.resolve_config(study.drop_inherited_keys(merged, default))
-    assert cfg["parameters"]["xi"] == {"distribution": "constant", "value": 0.0}
+    validate(copy.deepcopy(merged), SCHEMA)  # the schema takes the nulls too
+    cfg = study.resolve_config(merged)
+    assert cfg["parameters"]["xi"] == fixed
     assert cfg["scenes"]["ease"]["phi1"] == {"distribution": "constant", "value": 25.0}
-    # the same distribution: only the key given changes
-    assert cfg["parameters"]["S"] == {**default["parameters"]["S"], "upper": 1.0e10}
+    assert cfg["parameters"]["S"] == {**default["parameters"]["S"], "upper": 1.0e10}  # the same kind: merged
     assert study.uncertain_inputs(cfg, "ease") == ["c_hat", "S", "Z", "e"]
 
 
-def test_keys_a_study_file_sets_itself_are_still_checked(default):
-    study_file = {"parameters": {"xi": {"distribution": "constant", "value": 0.0, "lower": 0.5}}}
-    merged = study.drop_inherited_keys(_as_snakemake_merges(default, study_file), default)
-    with pytest.raises(study.ConfigError, match=r"unknown key parameters\.xi\.'lower'"):
-        study.resolve_config(merged)
+def test_a_default_step_becomes_a_start_from_rest_with_phi0_null(default):
+    start = {"kind": "from_rest", "phi1": 28.85}
+    with pytest.raises(study.ConfigError, match=r"scenes\.erosion\.phi0: .*set phi0 to null"):
+        study.resolve_config(_as_snakemake_merges(default, {"scenes": {"erosion": start}}))
+    merged = _as_snakemake_merges(default, {"scenes": {"erosion": {**start, "phi0": None}}})
+    validate(copy.deepcopy(merged), SCHEMA)
+    assert study.make_scene("erosion", study.resolve_config(merged)["scenes"]["erosion"]).kind == "from_rest"
+
+
+@pytest.mark.parametrize("section", ["parameters", "scenes"])
+def test_a_section_that_is_not_a_mapping_is_refused_naming_it(default, section):
+    with pytest.raises(study.ConfigError, match=f"{section} must be a mapping"):
+        study.resolve_config({**default, section: ["xi"]})
 
 
 def test_user_scene_kinds(default):

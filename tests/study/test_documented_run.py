@@ -2,9 +2,9 @@
 verdict lines, and the table of the largest total-order indices (each value the run's, rounded as printed).
 
 The quoted lines are excerpts: ``(...)`` or ``...`` stands for what was cut, a line wrapped in the page
-continues indented. Every other piece must be the real output, in order: its words character for
-character, its numbers within 0.5 %, so a change of the design, the model or the verdict's wording that
-moves a quoted number fails here instead of leaving the pages stale.
+continues indented. Every other piece must be the real output, in order and character for character
+(the full model's integrator error within 1 %), so a change of the design, the model or the verdict's
+wording that moves a quoted number fails here instead of leaving the pages stale.
 """
 
 from __future__ import annotations
@@ -70,30 +70,35 @@ def test_the_cut_matcher_can_fail():
     assert _is_excerpt("step 28 -> 29 deg (erosion): claim HOLDS: max t_e / t_flow = 0.000187 ...", real)
     assert not _is_excerpt("step 28 -> 29 deg (erosion): claim HOLDS: max t_e / t_flow = 0.0002 ...", real)
     assert not _is_excerpt("... threshold 0.01 ... claim HOLDS", real)  # out of order
-    assert _is_excerpt("... max t_e / t_flow = 0.0001875 ...", real)  # within RELATIVE
-    assert not _is_excerpt("... max t_e / t_flow = 0.000188 < threshold 0.02", real)
+    assert not _is_excerpt("... max t_e / t_flow = 0.0001875 ...", real)
+    audit = "full model on 88/8192 samples, max |t_flow full - reduced| = 4.64e-07 (relative 3.49e-09), t_bed"
+    assert _is_excerpt("... max |t_flow full - reduced| = 4.66e-07 (relative 3.47e-09), t_bed", audit)
+    assert not _is_excerpt("... max |t_flow full - reduced| = 4.54e-07 ...", audit)
+    assert not _is_excerpt("full model on 88/8200 samples ...", audit)
     assert _number("3.6·10⁻⁴") == (pytest.approx(3.6e-4), pytest.approx(0.5e-5))
     assert _number("0.0074") == (0.0074, pytest.approx(0.00005))
 
 
 NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?")
-#: How far a quoted number may lie from the run's: the last digits of the full model's integrator
-#: error (|t_flow full - reduced|) may differ between processors; a design or model change moves the
-#: quoted numbers by more (30.19 % against 29.93 % is 0.9 %).
-RELATIVE = 0.005
+#: The numbers that are the full model's integrator error, max |t_flow full - reduced| and its relative
+#: size: their last digits may differ between processors, so they agree within 1 %. Every other
+#: number (counts, angles, ratios, t_bed, made of closed forms or located events) must be the run's.
+LOOSE_AFTER = re.compile(r"(?:reduced\| = |\(relative )$")
+LOOSE = 0.01
 
 
 def _is_excerpt(quoted: str, real: str) -> bool:
-    """Each piece of ``quoted`` between cuts occurs in ``real``, in order: its text exactly, its
-    numbers within :data:`RELATIVE` of the run's."""
+    """Each piece of ``quoted`` between cuts occurs in ``real``, in order: its words and numbers as the
+    run prints them, but for the integrator's error (:data:`LOOSE_AFTER`), within :data:`LOOSE`."""
     at = 0
     for piece in (p.strip() for p in CUT.split(quoted)):
-        texts = [re.escape(t) for t in NUMBER.split(piece)]
-        match = re.compile(f"({NUMBER.pattern})".join(texts)).search(real, at)
+        texts = NUMBER.split(piece)
+        match = re.compile(f"({NUMBER.pattern})".join(re.escape(t) for t in texts)).search(real, at)
         if match is None:
             return False
-        for q, r in zip(NUMBER.findall(piece), match.groups(), strict=True):
-            if abs(float(q) - float(r)) > RELATIVE * abs(float(r)):
+        for before, q, r in zip(texts, NUMBER.findall(piece), match.groups(), strict=False):
+            loose = LOOSE_AFTER.search(before) is not None
+            if (abs(float(q) - float(r)) > LOOSE * abs(float(r))) if loose else q != r:
                 return False
         at = match.end()
     return True
@@ -175,12 +180,13 @@ def test_the_example_study_file_is_accepted():
     """Merged onto the default as Snakemake merges it, the page's example is a valid study."""
     import copy
 
-    from snakemake.utils import update_config
+    from snakemake.utils import update_config, validate
 
     example = _example_study_file()
     merged = copy.deepcopy(default_config())
     update_config(merged, copy.deepcopy(example))
-    cfg = study.resolve_config(study.drop_inherited_keys(merged, default_config()))
+    validate(copy.deepcopy(merged), str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    cfg = study.resolve_config(merged)
     assert cfg["study"] == "steep"
     assert set(cfg["scenes"]) == {"deposition", "steepen", "steep", "start"}
     assert cfg["parameters"]["xi"] == {"distribution": "constant", "value": 0.0}

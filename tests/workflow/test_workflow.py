@@ -127,10 +127,15 @@ def test_dry_run_lists_the_study(tmp_path, shards, rules, absent):
     assert counts.get("scene" if shards == 1 else "analyse") == str(len(TINY_SCENES))
 
 
-def test_a_study_file_that_changes_a_distribution_is_run(tmp_path):
-    """Snakemake merges a --configfile onto the default key by key; a changed distribution still
-    replaces the default's (granular.study.drop_inherited_keys in workflow/rules/common.smk)."""
-    study_file = {**TINY, "shards": 1, "parameters": {"xi": {"distribution": "constant", "value": 0.0}}}
+def test_a_study_file_drops_merged_keys_with_null(tmp_path):
+    """Snakemake merges a --configfile onto the default key by key; null drops a key the default's
+    entry brings (a parameter made constant, a step made a start from rest)."""
+    study_file = {
+        **TINY,
+        "shards": 1,
+        "parameters": {"xi": {"distribution": "constant", "value": 0.0, "lower": None, "upper": None}},
+        "scenes": {"ease": {"kind": "from_rest", "phi0": None, "phi1": 28.85}},
+    }
     proc = run(tmp_path, study_file, "-n", "--quiet", "rules")
     counts = {line.split()[0]: line.split()[1] for line in proc.stdout.splitlines() if len(line.split()) == 2}
     assert counts.get("scene") == str(len(TINY_SCENES)), proc.stdout + proc.stderr

@@ -5,22 +5,16 @@ import re
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-import yaml
-
 from granular.kernels import build_missing as build_kernels
-from granular.study import ConfigError, drop_inherited_keys, resolve_config, shard_slice
+from granular.study import ConfigError, resolve_config, shard_slice
 
-# A study file's distribution replaces the default's instead of inheriting its keys (Snakemake
-# merges --configfile onto the default key by key).
-with open(DEFAULT_CONFIGFILE) as f:
-    config_given = drop_inherited_keys(config, yaml.safe_load(f))
 # granular's own checks first: their messages name the key in plain words; the schema then
 # guards the structure (and documents it) for tools that read schemas.
 try:
-    STUDY = resolve_config(config_given)
+    STUDY = resolve_config(config)
 except ConfigError as err:
     raise WorkflowError(f"config: {err}") from None
-validate(config_given, "../schemas/config.schema.yaml", set_default=False)
+validate(config, "../schemas/config.schema.yaml", set_default=False)
 config.clear()
 config.update(STUDY)
 

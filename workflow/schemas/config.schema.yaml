@@ -202,7 +202,8 @@ properties:
             - from_rest
             - arrest
           phi0:
-            description: an angle in degrees, or its distribution (an uncertain input)
+            description: an angle in degrees, or its distribution (an uncertain input); null drops one
+              merged from the default study
             oneOf:
             - type: number
               exclusiveMinimum: 0
@@ -216,6 +217,13 @@ properties:
               properties:
                 distribution:
                   const: uniform
+                mean:
+                  type: 'null'
+                sd:
+                  type: number
+                  exclusiveMinimum: 0
+                value:
+                  type: 'null'
                 lower:
                   type: number
                   exclusiveMinimum: 0
@@ -235,6 +243,8 @@ properties:
               properties:
                 distribution:
                   const: truncnormal
+                value:
+                  type: 'null'
                 lower:
                   type: number
                   exclusiveMinimum: 0
@@ -258,12 +268,23 @@ properties:
               properties:
                 distribution:
                   const: constant
+                lower:
+                  type: 'null'
+                mean:
+                  type: 'null'
+                sd:
+                  type: number
+                  exclusiveMinimum: 0
+                upper:
+                  type: 'null'
                 value:
                   type: number
                   exclusiveMinimum: 0
                   exclusiveMaximum: 90
+            - type: 'null'
           phi1:
-            description: an angle in degrees, or its distribution (an uncertain input)
+            description: an angle in degrees, or its distribution (an uncertain input); null drops one
+              merged from the default study
             oneOf:
             - type: number
               exclusiveMinimum: 0
@@ -277,6 +298,13 @@ properties:
               properties:
                 distribution:
                   const: uniform
+                mean:
+                  type: 'null'
+                sd:
+                  type: number
+                  exclusiveMinimum: 0
+                value:
+                  type: 'null'
                 lower:
                   type: number
                   exclusiveMinimum: 0
@@ -296,6 +324,8 @@ properties:
               properties:
                 distribution:
                   const: truncnormal
+                value:
+                  type: 'null'
                 lower:
                   type: number
                   exclusiveMinimum: 0
@@ -319,10 +349,20 @@ properties:
               properties:
                 distribution:
                   const: constant
+                lower:
+                  type: 'null'
+                mean:
+                  type: 'null'
+                sd:
+                  type: number
+                  exclusiveMinimum: 0
+                upper:
+                  type: 'null'
                 value:
                   type: number
                   exclusiveMinimum: 0
                   exclusiveMaximum: 90
+            - type: 'null'
   parameters:
     type: object
     description: 'the uncertain parameters (the others keep the paper''s values): name -> distribution'
@@ -352,6 +392,13 @@ properties:
             enum:
             - uniform
             - loguniform
+          mean:
+            type: 'null'
+          sd:
+            type: number
+            exclusiveMinimum: 0
+          value:
+            type: 'null'
           lower:
             type: number
           upper:
@@ -367,6 +414,8 @@ properties:
         properties:
           distribution:
             const: truncnormal
+          value:
+            type: 'null'
           lower:
             type: number
           upper:
@@ -384,6 +433,15 @@ properties:
         properties:
           distribution:
             const: constant
+          lower:
+            type: 'null'
+          mean:
+            type: 'null'
+          sd:
+            type: number
+            exclusiveMinimum: 0
+          upper:
+            type: 'null'
           value:
             type: number
 required:
