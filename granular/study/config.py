@@ -400,8 +400,8 @@ def make_scene(name: str, spec: Mapping, samples=None) -> Scene:
         if kind == "from_rest":
             if "phi0" in spec:
                 raise ConfigError(
-                    f"{where}.phi0: a from_rest scene takes no phi0 (tan phi0 = alpha; set phi0 to null to drop"
-                    " one merged from the default study)"
+                    f"{where}.phi0: a from_rest scene takes no phi0 (tan phi0 = alpha; if merged from the default"
+                    " study, which a study file extends key by key, set phi0 to null)"
                 )
             phi1 = _angle(spec, "phi1", where)
             if samples is not None and "phi1" in angle_specs(spec):
@@ -473,7 +473,7 @@ def _check_distribution_keys(spec: Mapping, dist: str, where: str, unit: str = "
     if keys != set(DISTRIBUTION_KEYS[dist]):
         extra, missing = sorted(keys - set(DISTRIBUTION_KEYS[dist])), sorted(set(DISTRIBUTION_KEYS[dist]) - keys)
         what = f"unknown key {where}.{extra[0]!r}" if extra else f"missing key {where}.{missing[0]!r}"
-        hint = f" (a study file is merged onto the default study key by key: set {', '.join(extra)} to null)"
+        hint = f" (if merged from the default study, which a study file extends key by key, set {', '.join(extra)} to null)"
         raise ConfigError(
             f"{what}: a {dist} distribution takes {', '.join(sorted(DISTRIBUTION_KEYS[dist]))}"
             + (hint if extra else "")
