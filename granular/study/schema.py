@@ -57,7 +57,7 @@ def _parameter_schema() -> dict:
         props: dict = {"distribution": {"enum": list(dists)} if len(dists) > 1 else {"const": dists[0]}}
         props.update(_null_keys(keys))
         props.update({k: {"type": "number"} for k in keys})
-        if "sd" in props:
+        if "sd" in keys:
             props["sd"] = {"type": "number", "exclusiveMinimum": 0}
         variants.append(
             {"type": "object", "additionalProperties": False, "required": ["distribution", *keys], "properties": props}
@@ -78,7 +78,7 @@ def _scene_schema() -> dict:
         props: dict = {"distribution": {"const": dist}}
         props.update(_null_keys(keys))
         props.update({k: dict(number) for k in keys})
-        if "sd" in props:
+        if "sd" in keys:
             props["sd"] = {"type": "number", "exclusiveMinimum": 0}
         variants.append(
             {"type": "object", "additionalProperties": False, "required": ["distribution", *keys], "properties": props}

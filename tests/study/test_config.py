@@ -140,6 +140,11 @@ def test_null_drops_a_key_merged_from_the_default(default):
     }
     merged = _as_snakemake_merges(default, study_file)
     validate(copy.deepcopy(merged), SCHEMA)  # the schema takes the nulls too
+    for dist, key in (("uniform", "sd"), ("constant", "lower")):
+        spec = dict(default["parameters"]["xi"]) if dist == "uniform" else dict(fixed)
+        validate({**default, "parameters": {"xi": {**spec, key: None}}}, SCHEMA)
+        with pytest.raises(WorkflowError):  # another distribution's key, as a number
+            validate({**default, "parameters": {"xi": {**spec, key: 0.1}}}, SCHEMA)
     cfg = study.resolve_config(merged)
     assert cfg["parameters"]["xi"] == fixed
     assert cfg["scenes"]["ease"]["phi1"] == {"distribution": "constant", "value": 25.0}

@@ -220,8 +220,7 @@ properties:
                 mean:
                   type: 'null'
                 sd:
-                  type: number
-                  exclusiveMinimum: 0
+                  type: 'null'
                 value:
                   type: 'null'
                 lower:
@@ -273,8 +272,7 @@ properties:
                 mean:
                   type: 'null'
                 sd:
-                  type: number
-                  exclusiveMinimum: 0
+                  type: 'null'
                 upper:
                   type: 'null'
                 value:
@@ -301,8 +299,7 @@ properties:
                 mean:
                   type: 'null'
                 sd:
-                  type: number
-                  exclusiveMinimum: 0
+                  type: 'null'
                 value:
                   type: 'null'
                 lower:
@@ -354,8 +351,7 @@ properties:
                 mean:
                   type: 'null'
                 sd:
-                  type: number
-                  exclusiveMinimum: 0
+                  type: 'null'
                 upper:
                   type: 'null'
                 value:
@@ -395,8 +391,7 @@ properties:
           mean:
             type: 'null'
           sd:
-            type: number
-            exclusiveMinimum: 0
+            type: 'null'
           value:
             type: 'null'
           lower:
@@ -438,8 +433,7 @@ properties:
           mean:
             type: 'null'
           sd:
-            type: number
-            exclusiveMinimum: 0
+            type: 'null'
           upper:
             type: 'null'
           value:
