@@ -44,6 +44,15 @@ def merged(base: dict, changes: dict) -> dict:
     return cfg
 
 
+def snakemake_merged(base: dict, study_file: dict) -> dict:
+    """``study_file`` merged onto ``base`` the way Snakemake merges ``--configfile``: key by key, at every depth."""
+    from snakemake.utils import update_config
+
+    cfg = copy.deepcopy(base)
+    update_config(cfg, copy.deepcopy(study_file))
+    return cfg
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import snakemake_merged
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
@@ -118,27 +119,18 @@ def test_null_removes_a_parameter_and_constant_fixes_one(default):
     assert study.model_parameters(cfg, samples).Z == 6.0
 
 
-def _as_snakemake_merges(default: dict, study_file: dict) -> dict:
-    """A study file merged onto the default the way Snakemake merges ``--configfile``."""
-    from snakemake.utils import update_config
-
-    merged = copy.deepcopy(default)
-    update_config(merged, copy.deepcopy(study_file))
-    return merged
-
-
 def test_null_drops_a_key_merged_from_the_default(default):
     """A study file is merged onto the default key by key: fixing a parameter keeps the default's lower
     and upper, refused with a message that says to null them; nulled, they are gone."""
     fixed = {"distribution": "constant", "value": 0.0}
-    merged = _as_snakemake_merges(default, {"parameters": {"xi": fixed}})
+    merged = snakemake_merged(default, {"parameters": {"xi": fixed}})
     with pytest.raises(study.ConfigError, match=r"parameters\.xi\.'lower'.*set lower, upper to null"):
         study.resolve_config(merged)
     study_file = {
         "parameters": {"xi": {**fixed, "lower": None, "upper": None}, "S": {"upper": 1.0e10}},
         "scenes": {"ease": {"phi1": {"distribution": "constant", "value": 25.0, "lower": None, "upper": None}}},
     }
-    merged = _as_snakemake_merges(default, study_file)
+    merged = snakemake_merged(default, study_file)
     validate(copy.deepcopy(merged), SCHEMA)  # the schema takes the nulls too
     for dist, key in (("uniform", "sd"), ("constant", "lower")):
         spec = dict(default["parameters"]["xi"]) if dist == "uniform" else dict(fixed)
@@ -155,8 +147,8 @@ def test_null_drops_a_key_merged_from_the_default(default):
 def test_a_default_step_becomes_a_start_from_rest_with_phi0_null(default):
     start = {"kind": "from_rest", "phi1": 28.85}
     with pytest.raises(study.ConfigError, match=r"scenes\.erosion\.phi0: .*set phi0 to null"):
-        study.resolve_config(_as_snakemake_merges(default, {"scenes": {"erosion": start}}))
-    merged = _as_snakemake_merges(default, {"scenes": {"erosion": {**start, "phi0": None}}})
+        study.resolve_config(snakemake_merged(default, {"scenes": {"erosion": start}}))
+    merged = snakemake_merged(default, {"scenes": {"erosion": {**start, "phi0": None}}})
     validate(copy.deepcopy(merged), SCHEMA)
     assert study.make_scene("erosion", study.resolve_config(merged)["scenes"]["erosion"]).kind == "from_rest"
 

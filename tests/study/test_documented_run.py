@@ -13,7 +13,7 @@ import re
 from pathlib import Path
 
 import pytest
-from conftest import ROOT, default_config, run_scene_steps
+from conftest import ROOT, default_config, run_scene_steps, snakemake_merged
 
 from granular import steps, study
 
@@ -180,11 +180,9 @@ def test_the_example_study_file_is_accepted():
     """Merged onto the default as Snakemake merges it, the page's example is a valid study."""
     import copy
 
-    from snakemake.utils import update_config, validate
+    from snakemake.utils import validate
 
-    example = _example_study_file()
-    merged = copy.deepcopy(default_config())
-    update_config(merged, copy.deepcopy(example))
+    merged = snakemake_merged(default_config(), _example_study_file())
     validate(copy.deepcopy(merged), str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
     cfg = study.resolve_config(merged)
     assert cfg["study"] == "steep"

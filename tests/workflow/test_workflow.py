@@ -31,6 +31,12 @@ def run(workdir: Path, config: dict, *args, check=True):
     return proc
 
 
+def rule_counts(proc) -> dict[str, str]:
+    """Jobs per rule from the table of ``snakemake -n --quiet rules``."""
+    out = proc.stdout + proc.stderr
+    return {line.split()[0]: line.split()[1] for line in out.splitlines() if len(line.split()) == 2}
+
+
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     workdir = tmp_path_factory.mktemp("tiny")
@@ -119,7 +125,7 @@ def test_dry_run_lists_the_study(tmp_path, shards, rules, absent):
     proc = run(tmp_path, {**TINY, "shards": shards}, "-n", "--quiet", "rules")
     assert proc.returncode == 0
     out = proc.stdout + proc.stderr
-    counts = {line.split()[0]: line.split()[1] for line in out.splitlines() if len(line.split()) == 2}
+    counts = rule_counts(proc)
     for rule in rules:
         assert rule in counts, out
     for rule in absent:
@@ -137,8 +143,7 @@ def test_a_study_file_drops_merged_keys_with_null(tmp_path):
         "scenes": {"ease": {"kind": "from_rest", "phi0": None, "phi1": 28.85}},
     }
     proc = run(tmp_path, study_file, "-n", "--quiet", "rules")
-    counts = {line.split()[0]: line.split()[1] for line in proc.stdout.splitlines() if len(line.split()) == 2}
-    assert counts.get("scene") == str(len(TINY_SCENES)), proc.stdout + proc.stderr
+    assert rule_counts(proc).get("scene") == str(len(TINY_SCENES)), proc.stdout + proc.stderr
 
 
 def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny):
