@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 
 import xarray as xr
 
-from . import io, study
+from . import io
+from . import study as st
+from .study import Study
 
 Log = Callable[[str], None]
 
@@ -33,24 +35,24 @@ class SceneFiles:
     figures: Mapping[str, str] = field(default_factory=dict)
 
 
-def sample(cfg: Mapping, scene: str, out_path: str, log: Log = print) -> xr.Dataset:
+def sample(study: Study, scene: str, out_path: str, log: Log = print) -> xr.Dataset:
     """The Sobol' design of one scene (config -> samples.nc); returns it."""
-    ds = study.sample(cfg, scene)
+    ds = st.sample(study, scene)
     ds.attrs["scene_name"] = scene
-    io.write_netcdf(ds, out_path, provenance=study.provenance(cfg, scene))
-    log(f"{scene}: {ds.sizes['sample']} samples ({cfg['N']} blocks of {ds.attrs['block_size']}) -> {out_path}")
+    io.write_netcdf(ds, out_path, provenance=st.provenance(study, scene))
+    log(f"{scene}: {ds.sizes['sample']} samples ({study.N} blocks of {ds.attrs['block_size']}) -> {out_path}")
     return ds
 
 
-def evaluate_shard(cfg: Mapping, scene: str, shard: int, samples_path: str, out_path: str, log: Log = print) -> None:
+def evaluate_shard(study: Study, scene: str, shard: int, samples_path: str, out_path: str, log: Log = print) -> None:
     """The model over one shard of the samples (samples.nc -> shards/NNN.nc)."""
     samples = io.read_netcdf(samples_path)
-    io.write_netcdf(_evaluate(cfg, scene, shard, samples, log), out_path, provenance=study.provenance(cfg, scene))
-    log(f"{scene} shard {shard + 1}/{cfg['shards']} -> {out_path}")
+    io.write_netcdf(_evaluate(study, scene, shard, samples, log), out_path, provenance=st.provenance(study, scene))
+    log(f"{scene} shard {shard + 1}/{study.shards} -> {out_path}")
 
 
 def gather(
-    cfg: Mapping, scene: str, samples_path: str, shard_paths: list[str], out_path: str, log: Log = print
+    study: Study, scene: str, samples_path: str, shard_paths: list[str], out_path: str, log: Log = print
 ) -> None:
     """The shards of one scene into one ensemble (shards/*.nc -> ensemble.nc)."""
     with contextlib.ExitStack() as stack:
@@ -58,52 +60,52 @@ def gather(
         # ensemble once rather than the shards and their concatenation (2^19 x 14 rows: ~1 GB, not 2)
         n_samples = stack.enter_context(io.open_netcdf(samples_path)).sizes["sample"]
         shards = [stack.enter_context(io.open_netcdf(p)) for p in shard_paths]
-        _write_ensemble(cfg, scene, study.gather(shards, n_samples).load(), out_path, log)
+        _write_ensemble(study, scene, st.gather(shards, n_samples).load(), out_path, log)
 
 
-def analyse(cfg: Mapping, scene: str, files: SceneFiles, log: Log = print) -> None:
+def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None:
     """Everything after the ensemble: Sobol' indices (sobol.nc), the separation check (separation.nc)
     and the figures, from the files: each stage reads only what it needs, so the job holds one stage's
     data at a time (at N = 2^19 with S2 the gather alone holds ~1.8 GB: it is a job of its own)."""
     t0 = time.perf_counter()
-    ens = io.read_netcdf(files.ensemble, variables=study.sobol_variables(cfg, scene))
+    ens = io.read_netcdf(files.ensemble, variables=st.sobol_variables(study, scene))
 
     def progress(line):
         log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
 
-    ds = study.sobol_indices(cfg, scene, ens, progress=progress)
+    ds = st.sobol_indices(study, scene, ens, progress=progress)
     del ens
-    io.write_netcdf(ds, files.sobol, provenance=study.provenance(cfg, scene))
+    io.write_netcdf(ds, files.sobol, provenance=st.provenance(study, scene))
     log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
     with io.open_netcdf(files.ensemble) as ens:
-        wanted = study.separation_variables(cfg, scene, ens.data_vars)
-    inputs = io.read_netcdf(files.samples, variables=study.uncertain_inputs(cfg, scene))
-    sep = study.separation(cfg, scene, inputs, io.read_netcdf(files.ensemble, variables=wanted))
+        wanted = st.separation_variables(study, scene, ens.data_vars)
+    inputs = io.read_netcdf(files.samples, variables=list(study.inputs(scene)))
+    sep = st.separation(study, scene, inputs, io.read_netcdf(files.ensemble, variables=wanted))
     del inputs
-    io.write_netcdf(sep, files.separation, provenance=study.provenance(cfg, scene))
-    log(study.verdict(sep))
+    io.write_netcdf(sep, files.separation, provenance=st.provenance(study, scene))
+    log(st.verdict(sep))
     del sep
     if files.figures:
         _figures(files, log)
 
 
-def scene(cfg: Mapping, scene: str, files: SceneFiles, log: Log = print) -> None:
+def scene(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None:
     """One scene in one job: the design, the model over all of it, the ensemble, then :func:`analyse`."""
-    samples = sample(cfg, scene, files.samples, log)
-    ds = study.gather([_evaluate(cfg, scene, 0, samples, log)], samples.sizes["sample"])
-    _write_ensemble(cfg, scene, ds, files.ensemble, log)
+    samples = sample(study, scene, files.samples, log)
+    ds = st.gather([_evaluate(study, scene, 0, samples, log)], samples.sizes["sample"])
+    _write_ensemble(study, scene, ds, files.ensemble, log)
     del samples, ds
-    analyse(cfg, scene, files, log)
+    analyse(study, scene, files, log)
 
 
 def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = print) -> bool:
     """The one-line verdict of every scene (verdict.txt); raises SystemExit if ``fail`` and the claim fails."""
     datasets = [io.read_netcdf(p, variables=["claim_holds"]) for p in separation_paths]  # and the attributes
-    lines = [study.verdict(ds) for ds in datasets]
-    holds = all(study.claim_holds(ds) for ds in datasets)
+    lines = [st.verdict(ds) for ds in datasets]
+    holds = all(st.claim_holds(ds) for ds in datasets)
     summary = f"separation claim {'holds in every scene' if holds else 'FAILS in some scene'}"
     if not holds:
-        failed = [ds.attrs.get("scene_name", "?") for ds in datasets if not study.claim_holds(ds)]
+        failed = [ds.attrs.get("scene_name", "?") for ds in datasets if not st.claim_holds(ds)]
         summary += f" ({', '.join(failed)}; holds in {len(datasets) - len(failed)} of {len(datasets)})"
     for line in [*lines, summary]:
         log(line)
@@ -113,20 +115,20 @@ def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = p
     return holds
 
 
-def _evaluate(cfg: Mapping, scene: str, shard: int, samples: xr.Dataset, log: Log) -> xr.Dataset:
-    rows = study.shard_slice(cfg, shard, scene)
+def _evaluate(study: Study, scene: str, shard: int, samples: xr.Dataset, log: Log) -> xr.Dataset:
+    rows = st.shard_slice(study, shard, scene)
     part = samples.isel(sample=rows)
-    label = f"{scene} shard {shard + 1}/{cfg['shards']}: "
+    label = f"{scene} shard {shard + 1}/{study.shards}: "
     # the audit is decided on the whole design, so every shard takes the same decision
-    ds = study.evaluate(cfg, scene, part, audit_samples=samples, progress=log, label=label)
+    ds = st.evaluate(study, scene, part, audit_samples=samples, progress=log, label=label)
     ds.attrs["shard"] = shard
     log(f"{label}{part.sizes['sample']} samples (rows {rows.start}..{rows.stop - 1}) evaluated")
     return ds
 
 
-def _write_ensemble(cfg: Mapping, scene: str, ds: xr.Dataset, path: str, log: Log) -> None:
+def _write_ensemble(study: Study, scene: str, ds: xr.Dataset, path: str, log: Log) -> None:
     ds.attrs.pop("shard", None)
-    io.write_netcdf(ds, path, provenance=study.provenance(cfg, scene))
+    io.write_netcdf(ds, path, provenance=st.provenance(study, scene))
     n_bad = int((~ds["valid"].values.astype(bool)).sum())
     log(f"{scene}: gathered {ds.attrs['shards']} shards, {ds.sizes['sample']} samples, {n_bad} invalid -> {path}")
 

@@ -74,12 +74,12 @@ def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = Non
     cfg = study.resolve_config(cfg)
     files = steps.SceneFiles(*(str(out / f"{n}.nc") for n in ("samples", "ensemble", "sobol", "separation")),
                              figures=figures or {})  # fmt: skip
-    if cfg["shards"] == 1:
+    if cfg.shards == 1:
         steps.scene(cfg, scene, files, log=quiet)
         shards = []
     else:
         steps.sample(cfg, scene, files.samples, log=quiet)
-        shards = [out / f"shards/{i:03d}.nc" for i in range(cfg["shards"])]
+        shards = [out / f"shards/{i:03d}.nc" for i in range(cfg.shards)]
         for i, path in enumerate(shards):
             steps.evaluate_shard(cfg, scene, i, files.samples, str(path), log=quiet)
         steps.gather(cfg, scene, files.samples, [str(p) for p in shards], files.ensemble, log=quiet)

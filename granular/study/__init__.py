@@ -1,10 +1,10 @@
 """The uncertainty-quantification study: config, Sobol' design, ensemble evaluation, Sobol' indices, separation.
 
-Pure functions over dicts and ``xarray.Dataset`` objects; no Snakemake and no files here (files go
+Pure functions over a frozen :class:`Study` and ``xarray.Dataset`` objects; no Snakemake and no files here (files go
 through :mod:`granular.io`; the workflow's thin scripts glue the two). The data flow, one module a stage:
 
-    config.py      config --resolve_config--> cfg  (every key's default and rule: OPTIONS)
-    design.py      cfg --problem, sample--> samples;  shard_slice
+    config.py      config --resolve_config--> Study  (every key's default and rule: OPTIONS; spec.py: the Study)
+    design.py      Study --problem, sample--> samples;  shard_slice
     evaluation.py  samples --evaluate (per shard, adaptive fidelity)--> shards --gather--> ensemble
     sobol.py       ensemble --sobol_indices--> sobol  (indices_dataset, salib_indices)
     separation_check.py  ensemble --separation--> separation (+ audit, verdict)
@@ -22,11 +22,8 @@ from .config import (
     default_study,
     make_scene,
     parameter_box,
-    parameter_range,
     resolve_config,
-    uncertain_angles,
-    uncertain_inputs,
-    uncertain_names,
+    unnamed_study_name,
     validity_problems,
 )
 from .design import (
@@ -52,6 +49,7 @@ from .sobol import (
     sobol_indices,
     sobol_variables,
 )
+from .spec import PARAMETER_ORDER, Study, StudyScene
 
 __all__ = [
     "DEFAULTS",
@@ -61,8 +59,11 @@ __all__ = [
     "FIDELITY_CODES",
     "FULL_REASONS",
     "OPTIONS",
+    "PARAMETER_ORDER",
     "SAMPLER",
     "STUDY_FIDELITIES",
+    "Study",
+    "StudyScene",
     "ConfigError",
     "audit_escalates",
     "bed_lags",
@@ -79,7 +80,6 @@ __all__ = [
     "model_parameters",
     "output_values",
     "parameter_box",
-    "parameter_range",
     "problem",
     "provenance",
     "replicate_indices",
@@ -97,10 +97,8 @@ __all__ = [
     "sobol_indices",
     "sobol_variables",
     "transform",
-    "uncertain_angles",
-    "uncertain_inputs",
-    "uncertain_names",
     "unit_design",
+    "unnamed_study_name",
     "validity_problems",
     "verdict",
 ]

@@ -6,9 +6,8 @@ separation.nc describe the design, the fidelity and the codes in the same words.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 from ..scenes import Scene
+from .spec import Study
 
 #: The parameter the model never sees; its indices are the noise floor.
 DUMMY = "dummy"
@@ -44,44 +43,43 @@ def effect_order(effects) -> list[str]:
     return sorted(set(effects), key=lambda e: (EFFECT_ORDER.index(e.split("[")[0]), e))
 
 
-def design_attrs(cfg: Mapping, scene: Scene, scene_name: str, effects: str) -> dict:
+def design_attrs(study: Study, scene: Scene, scene_name: str, effects: str) -> dict:
     """The attributes sobol.nc and separation.nc share: scene, fidelity, effects and the design."""
     return dict(
         scene=scene.label(),
         scene_name=scene_name,
         regime=scene.regime,
-        fidelity=cfg["fidelity"],
+        fidelity=study.fidelity,
         effects=effects,
-        N=cfg["N"],
-        seed=cfg["seed"],
+        N=study.N,
+        seed=study.seed,
         sampler=SAMPLER,
     )
 
 
-def provenance(cfg: Mapping, scene_name: str | None = None) -> dict:
+def provenance(study: Study, scene_name: str | None = None) -> dict:
     """Provenance global attributes of every study file (see :func:`granular.io.provenance`)."""
     from .. import io
-    from .config import make_scene
 
     extra = {
-        "study": cfg["study"],
-        "seed": cfg["seed"],
+        "study": study.name,
+        "seed": study.seed,
         "sampler": SAMPLER,
-        "N": cfg["N"],
-        "second_order": cfg["second_order"],
+        "N": study.N,
+        "second_order": study.second_order,
         "estimator": ESTIMATOR,
-        "confidence_level": cfg["sobol"]["confidence_level"],
-        "interval": cfg["sobol"]["interval"],
-        "replicates": cfg["sobol"]["replicates"] if cfg["sobol"]["interval"] == "replicates" else 1,
-        "bootstrap_resamples": cfg["sobol"]["bootstrap"],
-        "fidelity": cfg["fidelity"],
-        "wave_speed": ", ".join(cfg["wave_speed"]),
+        "confidence_level": study.sobol.confidence_level,
+        "interval": study.sobol.interval,
+        "replicates": study.sobol.R,
+        "bootstrap_resamples": study.sobol.bootstrap,
+        "fidelity": study.fidelity,
+        "wave_speed": ", ".join(study.wave_speed),
     }
     if scene_name is not None:
-        scene = make_scene(scene_name, cfg["scenes"][scene_name])
-        extra.update(scene_name=scene_name, scene=scene.label(), regime=scene.regime)
-        if scene.regime == "erosion":
+        sc = study.scene(scene_name)
+        extra.update(scene_name=scene_name, scene=sc.scene.label(), regime=sc.regime)
+        if sc.wave_speeds is None:
             del extra["wave_speed"]  # the option does not apply: it appears only where deposition happens
-    if cfg["fidelity"] in ("adaptive", "full"):
-        extra["rtol"] = cfg["rtol"]
-    return io.provenance(cfg, **extra)
+    if study.fidelity in ("adaptive", "full"):
+        extra["rtol"] = study.rtol
+    return io.provenance(study.config(), **extra)

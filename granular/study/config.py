@@ -15,12 +15,25 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
-from .. import closures
 from ..parameters import Parameters
 from ..scenes import FIDELITIES, KINDS, RTOL_RANGE, WAVE_SPEEDS, Scene
+from .spec import (
+    PARAMETER_ORDER,
+    SCENE_KEY_ORDER,
+    AdaptiveOptions,
+    FigureOptions,
+    SeparationOptions,
+    SobolOptions,
+    Study,
+    StudyScene,
+    canonical_entry,
+    frozen_mapping,
+)
+from .validity import validity_problems
 
 DISTRIBUTIONS = ("uniform", "loguniform", "truncnormal", "constant")
 STUDY_FIDELITIES = (*FIDELITIES, "adaptive")
@@ -296,15 +309,26 @@ def _nested_defaults() -> dict:
 DEFAULTS: dict = _nested_defaults()
 
 
-def resolve_config(config: Mapping) -> dict:
-    """Fill defaults into ``config`` and check it; return the resolved copy.
+def resolve_config(config: Mapping | Study) -> Study:
+    """Fill defaults into ``config``, check it and return the :class:`Study` it describes.
 
     Raises ConfigError naming the key for: unknown keys, a value outside its option's rule
     (:data:`OPTIONS`), N not a power of two, more shards than blocks, an unknown parameter or
-    distribution, lower >= upper, bad scene angles, and a parameter box that crosses the model's
-    validity limits (unless ``invalid_samples: drop``). Parameters or scenes set to ``null`` (e.g. by
-    a user's config merged onto the default) are removed, and so are keys set to ``null`` inside them.
+    distribution, lower >= upper, bad scene angles, a scene without an uncertain input, and a
+    parameter box that crosses the model's validity limits (unless ``invalid_samples: drop``).
+    Parameters or scenes set to ``null`` (e.g. by a user's config merged onto the default) are
+    removed, and so are keys set to ``null`` inside them. The result does not depend on the order in
+    which the file lists its keys: parameters in :data:`PARAMETER_ORDER`, scenes by name, every
+    entry's keys in one order. A Study passes through unchanged.
     """
+    if isinstance(config, Study):
+        return config
+    cfg = resolved_config(config)
+    return _study(cfg)
+
+
+def resolved_config(config: Mapping) -> dict:
+    """The checked config as a plain dict in canonical order (what :meth:`Study.config` returns)."""
     cfg = _merge(DEFAULTS, config, "")
     for o in OPTIONS:
         *sections, name = o.key.split(".")
@@ -336,9 +360,18 @@ def resolve_config(config: Mapping) -> dict:
         make_scene(name, sc)
     for name, spec in cfg["parameters"].items():
         check_parameter(name, spec)
-    if not uncertain_names(cfg):
-        raise ConfigError("parameters: the study needs at least one uncertain (non-constant) parameter")
-    for name in cfg["scenes"]:
+    written = list(cfg["scenes"])  # errors follow the file's order; the study, the canonical one
+    order = {n: i for i, n in enumerate(PARAMETER_ORDER)}
+    cfg["parameters"] = {n: canonical_entry(cfg["parameters"][n]) for n in sorted(cfg["parameters"], key=order.get)}
+    cfg["scenes"] = {n: canonical_entry(cfg["scenes"][n], SCENE_KEY_ORDER) for n in sorted(cfg["scenes"])}
+    cfg["separation"]["quantiles"] = [float(q) for q in cfg["separation"]["quantiles"]]
+    for name in written:
+        if not _uncertain_inputs(cfg, name):
+            raise ConfigError(
+                f"scenes.{name}: nothing is uncertain in this scene: give a parameter under parameters: or"
+                f" the scene's phi1 (or phi0) a distribution"
+            )
+    for name in written:
         problems = validity_problems(cfg, name)
         if problems and cfg["invalid_samples"] == "refuse":
             raise ConfigError(
@@ -347,6 +380,62 @@ def resolve_config(config: Mapping) -> dict:
                 + ". Change the bound named, or set invalid_samples: drop to drop the Sobol' blocks affected"
             )
     return cfg
+
+
+def _study(cfg: dict) -> Study:
+    """The :class:`Study` of a resolved config dict (canonical order)."""
+    scenes = {}
+    for name, entry in cfg["scenes"].items():
+        scene = make_scene(name, entry)
+        speeds = None if scene.regime == "erosion" else tuple(cfg["wave_speed"])
+        scenes[name] = StudyScene(name, frozen_mapping(entry), scene, tuple(_uncertain_angles(cfg, name)), speeds)
+    sec = {k: cfg[k] for k in ("sobol", "separation", "figures", "adaptive")}
+    return Study(
+        name=cfg["study"],
+        seed=cfg["seed"],
+        N=cfg["N"],
+        second_order=cfg["second_order"],
+        fidelity=cfg["fidelity"],
+        rtol=float(cfg["rtol"]),
+        wave_speed=tuple(cfg["wave_speed"]),
+        shards=cfg["shards"],
+        invalid_samples=cfg["invalid_samples"],
+        dummy_parameter=cfg["dummy_parameter"],
+        progress_seconds=float(cfg["progress_seconds"]),
+        sobol=SobolOptions(**sec["sobol"]),
+        separation=SeparationOptions(**{**sec["separation"], "quantiles": tuple(sec["separation"]["quantiles"])}),
+        figures=FigureOptions(**sec["figures"]),
+        adaptive=AdaptiveOptions(**sec["adaptive"]),
+        parameters=frozen_mapping(cfg["parameters"]),
+        scenes=MappingProxyType(scenes),
+        resolved=frozen_mapping(cfg),
+    )
+
+
+def unnamed_study_name(user_config: Mapping, files: list[str]) -> str | None:
+    """The name of a run whose own settings (``user_config``: what its study files and ``--config``
+    set, before the default study is merged in) do not set ``study``; None when they do, or when they
+    set nothing (the default study itself).
+
+    Such a study is named after its last study file (``my_study.yaml`` -> ``my_study``), so it never
+    writes into the default study's ``results/default/``; ``--config`` settings without a file and
+    without ``study`` are refused (ConfigError), there being no file to name the study after.
+    """
+    if not user_config or "study" in user_config:
+        return None
+    if not files:
+        raise ConfigError(
+            "study: --config changes the default study but does not name it, so it would replace"
+            " results/default/; add study=NAME (a name of letters, digits, '_', '-' and '.')"
+        )
+    stem = Path(files[-1]).name.split(".")[0]
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", stem).lstrip(".") or "study"
+    if name == DEFAULTS["study"]:
+        raise ConfigError(
+            f"study: the study file {files[-1]} sets no study name and is named {stem!r}, the default"
+            " study's: set study: NAME in it so that it does not replace results/default/"
+        )
+    return name
 
 
 def _without_null_keys(entry):
@@ -433,21 +522,14 @@ def angle_specs(spec: Mapping) -> dict[str, dict]:
     }
 
 
-def uncertain_angles(cfg: Mapping, scene_name: str) -> list[str]:
+def _uncertain_angles(cfg: Mapping, scene_name: str) -> list[str]:
     """The names of a scene's uncertain angles (``phi0``, ``phi1``) in design order."""
     return list(angle_specs(cfg["scenes"][scene_name]))
 
 
-def uncertain_inputs(cfg: Mapping, scene_name: str | None = None) -> list[str]:
+def _uncertain_inputs(cfg: Mapping, scene_name: str | None = None) -> list[str]:
     """The uncertain inputs of a scene: the uncertain parameters, then its uncertain angles."""
-    return uncertain_names(cfg) + ([] if scene_name is None else uncertain_angles(cfg, scene_name))
-
-
-def input_spec(cfg: Mapping, scene_name: str | None, name: str) -> dict:
-    """The distribution of uncertain input ``name`` (a parameter, or an angle of scene ``scene_name``)."""
-    if name in ANGLES:
-        return dict(cfg["scenes"][scene_name][name])
-    return dict(cfg["parameters"][name])
+    return _uncertain_names(cfg) + ([] if scene_name is None else _uncertain_angles(cfg, scene_name))
 
 
 def _angle(spec, key, where):
@@ -543,128 +625,38 @@ def check_parameter(name: str, spec) -> None:
             raise ConfigError(f"{where}.{key}: {err}") from err
 
 
-def uncertain_names(cfg: Mapping) -> list[str]:
-    """Names of the uncertain parameters in config order (constants excluded, dummy excluded)."""
+def _uncertain_names(cfg: Mapping) -> list[str]:
+    """Names of the uncertain parameters of a config dict in its order (constants and dummy excluded)."""
     return [n for n, s in cfg["parameters"].items() if s["distribution"] != "constant"]
 
 
-def parameter_range(cfg: Mapping, name: str) -> tuple[float, float]:
-    """(lowest, highest) value parameter ``name`` takes in the study (paper value if not in the config)."""
-    spec = cfg["parameters"].get(name)
-    if spec is None:
-        v = getattr(Parameters(), name)
-        return v, v
-    if spec["distribution"] == "constant":
-        return spec["value"], spec["value"]
-    return spec["lower"], spec["upper"]
+def parameter_box(study: Study | Mapping) -> dict[str, dict]:
+    """The uncertain parameters' distributions ``{name: spec}`` of a study (or of a config it resolves
+    to), in canonical order: the box the study samples. The accuracy study and the benchmark use the
+    same box; map unit-cube points with :func:`granular.study.transform`."""
+    return resolve_config(study).parameter_box()
 
 
-def parameter_box(cfg: Mapping) -> dict[str, dict]:
-    """The uncertain parameters' distributions ``{name: spec}`` (config order): the box the study samples.
-
-    The accuracy study and the benchmark use the same box; map unit-cube points with :func:`transform`.
-    """
-    return {name: dict(cfg["parameters"][name]) for name in uncertain_names(cfg)}
+#: The default study: config/config.yaml of the repository (the workflow's configfile), shipped
+#: inside the package as ``default_study.yaml`` so that an installed package has it too
+#: (``python -m granular.study.schema`` writes the copy; a test fails when the two differ).
+DEFAULT_STUDY_FILE = "default_study.yaml"
 
 
-#: The default study shipped with the repository (the workflow's configfile).
-DEFAULT_STUDY_PATH = Path(__file__).resolve().parents[2] / "config" / "config.yaml"
+def default_study_text() -> str:
+    """The text of the default study file shipped with the package."""
+    from importlib import resources
+
+    return resources.files("granular.study").joinpath(DEFAULT_STUDY_FILE).read_text()
 
 
-def default_study(path: str | Path | None = None) -> dict:
-    """The resolved default study, ``config/config.yaml`` of the repository (or ``path``)."""
+def default_study(path: str | Path | None = None) -> Study:
+    """The default study (the package's copy of config/config.yaml), or the study file at ``path``."""
     import yaml
 
-    path = Path(DEFAULT_STUDY_PATH if path is None else path)
+    if path is None:
+        return resolve_config(yaml.safe_load(default_study_text()) or {})
+    path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"default study config {path} not found (run from a clone of the repository)")
+        raise FileNotFoundError(f"study file {path} not found")
     return resolve_config(yaml.safe_load(path.read_text()) or {})
-
-
-def _bound_key(cfg, name, side):
-    spec = cfg["parameters"].get(name)
-    if spec is None:
-        return f"parameters.{name} (paper value {getattr(Parameters(), name):g}, not in the config)"
-    if spec["distribution"] == "constant":
-        return f"parameters.{name}.value"
-    return f"parameters.{name}.{side}"
-
-
-def _angle_end(cfg, scene_name, key, side) -> tuple[float, str]:
-    """(angle, text) at the ``lower`` or ``upper`` end of a scene angle's range; text names the key to
-    change where the angle is uncertain (empty for a fixed angle)."""
-    v = cfg["scenes"][scene_name][key]
-    where = f"scenes.{scene_name}.{key}"
-    if isinstance(v, Mapping):
-        if v["distribution"] == "constant":
-            return float(v["value"]), f"{where}.value"
-        return float(v[side]), f"{where}.{side}"
-    return float(v), ""
-
-
-def _or_angle(key_text: str, bound: str, limit_deg: float) -> str:
-    return f" or {key_text} to {bound} {limit_deg:.3f} deg" if key_text else ""
-
-
-def validity_problems(cfg: Mapping, scene_name: str) -> list[str]:
-    """Where the parameter box of a scene crosses the model's validity limits (empty list: inside).
-
-    Checked before sampling, over the whole box (material parameters and the scene's angle ranges):
-    tan phi1 and tan phi0 below the dense limit k(e) of Eq. (16) for every e in the box (k falls
-    with e; checked on a fine grid, not assumed), a flow before the step (tan phi0 > alpha), a flow
-    after a step (tan phi1 > alpha) or an arrest for an arrest scene (tan phi1 <= alpha). Where an
-    angle is uncertain the message also names ``scenes.<name>.phi1.upper`` (or the end concerned).
-    """
-    scene = make_scene(scene_name, cfg["scenes"][scene_name])
-    e_lo, e_hi = parameter_range(cfg, "e")
-    a_lo, a_hi = parameter_range(cfg, "alpha")
-    e_grid = np.linspace(e_lo, e_hi, 401)
-    k = closures.dense_limit_slope(e_grid)
-    k_min, e_at_min = float(k.min()), float(e_grid[np.argmin(k)])
-    out = []
-    side = "upper" if e_at_min >= 0.5 * (e_lo + e_hi) else "lower"
-    key_e = _bound_key(cfg, "e", side)
-    deg_k, deg_a_hi, deg_a_lo = (math.degrees(math.atan(t)) for t in (k_min, a_hi, a_lo))
-
-    def e_limit(t):
-        grid = np.linspace(0.0, 1.0, 100001)[1:-1]
-        ok = grid[closures.dense_limit_slope(grid) > t]
-        return f"; k(e) > {t:.4f} needs e < {ok.max():.4f}" if ok.size else ""
-
-    phi1_hi, key1_hi = _angle_end(cfg, scene_name, "phi1", "upper")
-    phi1_lo, key1_lo = _angle_end(cfg, scene_name, "phi1", "lower")
-    tan1_hi, tan1_lo = math.tan(math.radians(phi1_hi)), math.tan(math.radians(phi1_lo))
-    if tan1_hi >= k_min:
-        out.append(
-            f"tan(phi1 = {phi1_hi:g} deg) = {tan1_hi:.4f} >= k(e = {e_at_min:.4g}) = {k_min:.4f}, the dense limit of"
-            f" Eq. (16): change {key_e}{e_limit(tan1_hi)}{_or_angle(key1_hi, 'below', deg_k)}"
-        )
-    if scene.kind != "from_rest":
-        phi0_hi, key0_hi = _angle_end(cfg, scene_name, "phi0", "upper")
-        phi0_lo, key0_lo = _angle_end(cfg, scene_name, "phi0", "lower")
-        tan0_hi, tan0_lo = math.tan(math.radians(phi0_hi)), math.tan(math.radians(phi0_lo))
-        if tan0_hi >= k_min:
-            out.append(
-                f"tan(phi0 = {phi0_hi:g} deg) = {tan0_hi:.4f} >= k(e = {e_at_min:.4g}) = {k_min:.4f}: change"
-                f" {key_e}{e_limit(tan0_hi)}{_or_angle(key0_hi, 'below', deg_k)}"
-            )
-        if tan0_lo <= a_hi:
-            out.append(
-                f"tan(phi0 = {phi0_lo:g} deg) = {tan0_lo:.4f} <= alpha = {a_hi:g}: no flow before the step;"
-                f" change {_bound_key(cfg, 'alpha', 'upper')} to below {tan0_lo:.4f}"
-                f"{_or_angle(key0_lo, 'above', deg_a_hi)}"
-            )
-    if scene.kind == "arrest":
-        if tan1_hi > a_lo:
-            out.append(
-                f"tan(phi1 = {phi1_hi:g} deg) = {tan1_hi:.4f} > alpha = {a_lo:g}: the flow does not arrest;"
-                f" change {_bound_key(cfg, 'alpha', 'lower')} to at least {tan1_hi:.4f}"
-                f"{_or_angle(key1_hi, 'at most', deg_a_lo)}"
-            )
-    elif tan1_lo <= a_hi:
-        out.append(
-            f"tan(phi1 = {phi1_lo:g} deg) = {tan1_lo:.4f} <= alpha = {a_hi:g}: the flow arrests in part of the box;"
-            f" change {_bound_key(cfg, 'alpha', 'upper')} to below {tan1_lo:.4f}"
-            f"{_or_angle(key1_lo, 'above', deg_a_hi)} or use kind: arrest"
-        )
-    return out

@@ -20,7 +20,8 @@ import xarray as xr
 from .. import units
 from ..parameters import Parameters
 from .attrs import DUMMY, SAMPLER
-from .config import ConfigError, input_spec, uncertain_inputs, uncertain_names
+from .config import ConfigError
+from .spec import Study
 
 #: What an uncertain angle of a scene is (samples.nc), in degrees.
 ANGLE_ATTRS = {
@@ -29,16 +30,15 @@ ANGLE_ATTRS = {
 }
 
 
-def problem(cfg: Mapping, scene_name: str | None = None) -> dict:
+def problem(study: Study, scene_name: str | None = None) -> dict:
     """The SALib problem on the unit hypercube: uncertain parameters, the scene's uncertain angles
     (``phi0``, ``phi1``, when ``scene_name`` is given), then the dummy (if enabled)."""
-    names = uncertain_inputs(cfg, scene_name) + ([DUMMY] if cfg["dummy_parameter"] else [])
+    names = list(study.design_names(scene_name))
     return {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}
 
 
-def block_size(cfg: Mapping, scene_name: str | None = None) -> int:
-    D = problem(cfg, scene_name)["num_vars"]
-    return 2 * D + 2 if cfg["second_order"] else D + 2
+def block_size(study: Study, scene_name: str | None = None) -> int:
+    return study.block_size(scene_name)
 
 
 def transform(spec: Mapping, u: np.ndarray) -> np.ndarray:
@@ -92,12 +92,12 @@ def replicate_seeds(seed: int, replicates: int) -> list[int]:
     return [int(s) for s in state]
 
 
-def replicates(cfg: Mapping) -> int:
+def replicates(study: Study) -> int:
     """Independent scramblings R of the study's design: ``sobol.replicates`` with replicate intervals, else 1."""
-    return cfg["sobol"]["replicates"] if cfg["sobol"]["interval"] == "replicates" else 1
+    return study.sobol.R
 
 
-def sample(cfg: Mapping, scene_name: str | None = None) -> xr.Dataset:
+def sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
     """The Sobol' design of a study as a Dataset with dim ``sample`` (N x block size rows).
 
     Variables: one per uncertain parameter (in its units), ``dummy`` (uniform on [0, 1), never
@@ -108,11 +108,11 @@ def sample(cfg: Mapping, scene_name: str | None = None) -> xr.Dataset:
     same bits. With ``scene_name``, the scene's uncertain angles (``phi0``, ``phi1``, degrees) are
     inputs of the design too; a scene without them gets the same design as ``scene_name=None``.
     """
-    prob = problem(cfg, scene_name)
-    N = cfg["N"]
-    R = replicates(cfg)
-    U = unit_design(prob["names"], N, second_order=cfg["second_order"], seed=cfg["seed"], replicates=R)
-    n, step = U.shape[0], block_size(cfg, scene_name)
+    prob = problem(study, scene_name)
+    N = study.N
+    R = study.sobol.R
+    U = unit_design(prob["names"], N, second_order=study.second_order, seed=study.seed, replicates=R)
+    n, step = U.shape[0], study.block_size(scene_name)
     ds = xr.Dataset(coords={"sample": ("sample", np.arange(n), {"long_name": "sample index", "units": "1"})})
     for j, name in enumerate(prob["names"]):
         if name == DUMMY:
@@ -122,7 +122,7 @@ def sample(cfg: Mapping, scene_name: str | None = None) -> xr.Dataset:
                 {"long_name": "dummy parameter the model ignores (noise floor)", "units": "1"},
             )
             continue
-        spec = input_spec(cfg, scene_name, name)
+        spec = study.input_spec(scene_name, name)
         if name in ANGLE_ATTRS:
             ds[name] = ("sample", transform(spec, U[:, j]), {**ANGLE_ATTRS[name], "distribution": _dist(spec)})
             continue
@@ -152,24 +152,23 @@ def sample(cfg: Mapping, scene_name: str | None = None) -> xr.Dataset:
     )
     # ceil(audit_fraction N) whole Sobol' blocks drawn with the seed (at least one when the fraction
     # is positive), so no index compares a reduced row with a full one of the same block
-    rng = np.random.default_rng(np.random.SeedSequence([cfg["seed"], 0xA0D17]))
+    rng = np.random.default_rng(np.random.SeedSequence([study.seed, 0xA0D17]))
     audit = np.zeros(N, dtype=bool)
-    audit[rng.permutation(N)[: math.ceil(cfg["adaptive"]["audit_fraction"] * N - 1e-9)]] = True
+    audit[rng.permutation(N)[: math.ceil(study.adaptive.audit_fraction * N - 1e-9)]] = True
     ds["audit"] = (
         "sample",
         np.repeat(audit, step),
         {"long_name": "member of the seeded audit subsample of whole Sobol' blocks (adaptive fidelity)", "units": "1"},
     )
-    constants = {n: s["value"] for n, s in cfg["parameters"].items() if s["distribution"] == "constant"}
     ds.attrs.update(
         parameters=", ".join(prob["names"]),
-        constant_parameters=", ".join(f"{k} = {v:g}" for k, v in constants.items()) or "none",
-        dummy_parameter=DUMMY if cfg["dummy_parameter"] else "none",
+        constant_parameters=", ".join(f"{k} = {v:g}" for k, v in study.constants.items()) or "none",
+        dummy_parameter=DUMMY if study.dummy_parameter else "none",
         N=N,
         D=prob["num_vars"],
         block_size=step,
-        second_order=cfg["second_order"],
-        seed=cfg["seed"],
+        second_order=study.second_order,
+        seed=study.seed,
         replicates=R,
         sampler=SAMPLER,
     )
@@ -180,19 +179,19 @@ def _dist(spec):
     return ", ".join(f"{k} = {v}" for k, v in spec.items())
 
 
-def model_parameters(cfg: Mapping, samples: xr.Dataset) -> Parameters:
+def model_parameters(study: Study, samples: xr.Dataset) -> Parameters:
     """The ``Parameters`` of the samples: sampled fields, config constants, paper values for the rest."""
-    fields = {n: s["value"] for n, s in cfg["parameters"].items() if s["distribution"] == "constant"}
-    for name in uncertain_names(cfg):
+    fields = study.constants
+    for name in study.uncertain_parameters:
         fields[name] = np.ascontiguousarray(samples[name].values, dtype=float)
     return Parameters(**fields)
 
 
-def shard_slice(cfg: Mapping, shard: int, scene_name: str | None = None) -> slice:
+def shard_slice(study: Study, shard: int, scene_name: str | None = None) -> slice:
     """Rows of shard ``shard`` (0-based): a contiguous run of whole Sobol' blocks."""
-    n_shards = cfg["shards"]
+    n_shards = study.shards
     if not 0 <= shard < n_shards:
         raise ValueError(f"shard = {shard} is outside 0 <= shard < shards = {n_shards}")
-    edges = np.linspace(0, cfg["N"], n_shards + 1).round().astype(int)
-    step = block_size(cfg, scene_name)
+    edges = np.linspace(0, study.N, n_shards + 1).round().astype(int)
+    step = study.block_size(scene_name)
     return slice(int(edges[shard]) * step, int(edges[shard + 1]) * step)

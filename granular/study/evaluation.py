@@ -8,7 +8,7 @@ the reduced results, the one place where the two meet.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 
 import numpy as np
 import xarray as xr
@@ -18,13 +18,13 @@ from ..model import DEFINITIONS, VALID_STATUS, timescales
 from ..parameters import Parameters
 from ..scenes import Scene
 from .attrs import COUNTERS, FIDELITY_CODES, FULL_REASONS, effect_order
-from .config import make_scene, uncertain_angles
-from .design import block_size, model_parameters
-from .outputs import scene_effects, scene_variables, scene_wave_speeds
+from .design import model_parameters
+from .outputs import scene_effects, scene_variables
+from .spec import Study
 
 
 def evaluate(
-    cfg: Mapping,
+    study: Study,
     scene_name: str,
     samples: xr.Dataset,
     *,
@@ -48,36 +48,35 @@ def evaluate(
     ``samples``), so every shard of a design takes the same decision. ``progress`` (if given)
     receives a line every ``progress_seconds``.
     """
-    scene = make_scene(scene_name, cfg["scenes"][scene_name], samples)
-    speeds = scene_wave_speeds(cfg, scene)
-    params = model_parameters(cfg, samples)
+    sc = study.scene(scene_name)
+    scene = sc.sampled(samples)
+    speeds = None if sc.wave_speeds is None else list(sc.wave_speeds)
+    params = model_parameters(study, samples)
     audit_from = samples if audit_samples is None else audit_samples
     n = params.size
     # chunks of whole blocks: the full model runs on whole Sobol' blocks
-    step = block_size(cfg, scene_name)
+    step = study.block_size(scene_name)
     chunk = max(1, chunk // step) * step
     t0 = last = time.perf_counter()
     total = n * (len(speeds) if speeds else 1)
     done = 0
     parts, escalated, counts = [], [], dict.fromkeys(COUNTERS, 0)
     for ws in speeds or ["isothermal"]:
-        escalate = cfg["fidelity"] == "adaptive" and audit_escalates(
-            cfg, make_scene(scene_name, cfg["scenes"][scene_name], audit_from), audit_from, ws
-        )
+        escalate = study.fidelity == "adaptive" and audit_escalates(study, sc.sampled(audit_from), audit_from, ws)
         escalated.append(int(escalate))
         chunks = []
         for start in range(0, n, chunk):
             sub = take_parameters(params, slice(start, min(start + chunk, n)))
             rows = slice(start, start + chunk)
             ds, c = _evaluate_chunk(
-                cfg, scene.take(rows), sub, ws, samples["audit"].values[rows], samples["block"].values[rows], escalate
+                study, scene.take(rows), sub, ws, samples["audit"].values[rows], samples["block"].values[rows], escalate
             )
             chunks.append(ds)
             for k in counts:
                 counts[k] += c[k]
             done += sub.size
             now = time.perf_counter()
-            if progress is not None and (now - last >= cfg["progress_seconds"] or done == total) and now - t0 > 1.0:
+            if progress is not None and (now - last >= study.progress_seconds or done == total) and now - t0 > 1.0:
                 rate = done / (now - t0)
                 progress(
                     f"{label}{done}/{total} samples ({100 * done / total:.0f} %), {now - t0:.1f} s,"
@@ -93,44 +92,44 @@ def evaluate(
         out = out.assign_coords(wave_speed=("wave_speed", speeds, {"long_name": "flow wave speed model", "units": "1"}))
     out = out.assign_coords(sample=samples["sample"].values)
     out["sample"].attrs.update(long_name="sample index", units="1")
-    for name in uncertain_angles(cfg, scene_name):  # the scene's uncertain slopes, beside the results
+    for name in sc.angles:  # the scene's uncertain slopes, beside the results
         out[name] = ("sample", samples[name].values, dict(samples[name].attrs))
     for name in out.data_vars:
         out[name].attrs.setdefault("units", "1")
         out[name].attrs.setdefault("long_name", name)
     used = {FIDELITY_CODES[int(c)] for c in np.unique(out["fidelity_used"].values)}
-    if cfg["fidelity"] in ("adaptive", "full"):
+    if study.fidelity in ("adaptive", "full"):
         used.add("reduced")  # t_flow_reduced: the slow manifold ran on every sample
     out.attrs = {
-        "scene": make_scene(scene_name, cfg["scenes"][scene_name]).label(),  # the box's label, not the shard's
+        "scene": sc.scene.label(),  # the box's label, not the shard's
         "scene_name": scene_name,
         "scene_kind": scene.kind,
         "regime": scene.regime,
-        "fidelity": cfg["fidelity"],
-        "effects": ", ".join(scene_effects(scene, cfg, used)),
+        "fidelity": study.fidelity,
+        "effects": ", ".join(scene_effects(scene, study, used)),
         "time_units": units.TIME_SCALE,
     }
-    if cfg["fidelity"] in ("adaptive", "full"):
-        out.attrs["rtol"] = float(cfg["rtol"])
+    if study.fidelity in ("adaptive", "full"):
+        out.attrs["rtol"] = study.rtol
         out.attrs.update(counts)
-    if cfg["fidelity"] == "adaptive":
+    if study.fidelity == "adaptive":
         out.attrs["escalated"] = escalated if speeds is not None and len(speeds) > 1 else escalated[0]
     if speeds is not None:
         out.attrs["wave_speed"] = ", ".join(speeds)
     return out
 
 
-def audit_escalates(cfg: Mapping, scene: Scene, samples: xr.Dataset, wave_speed: str) -> bool:
+def audit_escalates(study: Study, scene: Scene, samples: xr.Dataset, wave_speed: str) -> bool:
     """True when the full model, on an audit sample whose ratio is at or below ``adaptive.threshold``,
     shows the bed not keeping up with the slow manifold (:func:`bed_lags`). ``scene`` carries the
     angles of every row of ``samples`` (or fixed angles)."""
     idx = np.flatnonzero(samples["audit"].values)
     if not idx.size:
         return False
-    params = model_parameters(cfg, samples.isel(sample=idx))
+    params = model_parameters(study, samples.isel(sample=idx))
     scene = scene.take(idx)
     red = timescales(scene, params, wave_speed=wave_speed, fidelity="reduced")
-    thr = cfg["adaptive"]["threshold"]
+    thr = study.adaptive.threshold
     wave = red["t_e"] if scene.regime == "erosion" else red["t_d"]
     with np.errstate(invalid="ignore"):
         quiet = red["valid"].values & ((wave / red["t_flow"]).values <= thr)
@@ -138,7 +137,7 @@ def audit_escalates(cfg: Mapping, scene: Scene, samples: xr.Dataset, wave_speed:
         return False
     quiet = np.flatnonzero(quiet)
     full = timescales(
-        scene.take(quiet), take_parameters(params, quiet), wave_speed=wave_speed, fidelity="full", rtol=cfg["rtol"]
+        scene.take(quiet), take_parameters(params, quiet), wave_speed=wave_speed, fidelity="full", rtol=study.rtol
     )
     return bool(bed_lags(scene, full, thr).any())
 
@@ -193,7 +192,7 @@ def take_parameters(params: Parameters, rows: slice | np.ndarray) -> Parameters:
     )
 
 
-def full_reasons(cfg: Mapping, scene: Scene, reduced: xr.Dataset, audit, blocks, escalate: bool) -> np.ndarray:
+def full_reasons(study: Study, scene: Scene, reduced: xr.Dataset, audit, blocks, escalate: bool) -> np.ndarray:
     """Why the full model runs on each sample (bits of :data:`FULL_REASONS`; 0: it does not).
 
     Fidelity full: every valid sample. Adaptive: a ratio above ``adaptive.threshold``, the audit
@@ -202,12 +201,12 @@ def full_reasons(cfg: Mapping, scene: Scene, reduced: xr.Dataset, audit, blocks,
     """
     valid = reduced["valid"].values.astype(bool)
     reason = np.zeros(valid.size, dtype=np.int8)
-    if cfg["fidelity"] == "full":
+    if study.fidelity == "full":
         reason[valid] |= 8
         return reason
     wave = reduced["t_e"] if scene.regime == "erosion" else reduced["t_d"]
     with np.errstate(invalid="ignore"):
-        reason[valid & ((wave / reduced["t_flow"]).values > cfg["adaptive"]["threshold"])] |= 1
+        reason[valid & ((wave / reduced["t_flow"]).values > study.adaptive.threshold)] |= 1
     reason[valid & audit] |= 2
     if escalate:
         reason[valid] |= 4
@@ -229,8 +228,8 @@ def splice_full(ds: xr.Dataset, full: xr.Dataset, idx: np.ndarray, scene: Scene)
     ds["valid"] = ("sample", np.isin(status, VALID_STATUS), ds["valid"].attrs)
 
 
-def _evaluate_chunk(cfg, scene, params, wave_speed, audit, blocks, escalate) -> tuple[xr.Dataset, dict]:
-    fidelity = cfg["fidelity"]
+def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -> tuple[xr.Dataset, dict]:
+    fidelity = study.fidelity
     base = "closed_form" if fidelity == "closed_form" else "reduced"
     ds = timescales(scene, params, wave_speed=wave_speed, fidelity=base)
     code = {v: k for k, v in FIDELITY_CODES.items()}
@@ -238,7 +237,7 @@ def _evaluate_chunk(cfg, scene, params, wave_speed, audit, blocks, escalate) -> 
     counts = dict.fromkeys(COUNTERS, 0)
     used = np.full(n, code["full" if fidelity == "full" else base], dtype=np.int8)
     if fidelity in ("adaptive", "full"):
-        reason = full_reasons(cfg, scene, ds, audit, blocks, escalate)
+        reason = full_reasons(study, scene, ds, audit, blocks, escalate)
         ds["t_flow_reduced"] = ds["t_flow"].copy()
         ds["t_flow_reduced"].attrs["long_name"] = "flux relaxation time of the reduced model"
         t_bed = np.full(n, np.nan)
@@ -247,12 +246,12 @@ def _evaluate_chunk(cfg, scene, params, wave_speed, audit, blocks, escalate) -> 
         idx = np.flatnonzero(reason)
         if idx.size:
             full = timescales(
-                scene.take(idx), take_parameters(params, idx), wave_speed=wave_speed, fidelity="full", rtol=cfg["rtol"]
+                scene.take(idx), take_parameters(params, idx), wave_speed=wave_speed, fidelity="full", rtol=study.rtol
             )
             splice_full(ds, full, idx, scene)
             t_bed[idx] = full["t_bed"].values
             n_switch[idx] = full["n_switch"].values
-            lags[idx] = bed_lags(scene, full, cfg["adaptive"]["threshold"])
+            lags[idx] = bed_lags(scene, full, study.adaptive.threshold)
             used[idx] = code["full"]
             for k in COUNTERS:
                 counts[k] = int(full[k].values.sum())

@@ -7,12 +7,11 @@ the fidelities that run it.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import xarray as xr
 
 from ..scenes import Scene
 from .attrs import effect_order
+from .spec import Study
 
 
 def scene_outputs(scene: Scene, fidelity: str = "reduced", transform: str = "none") -> list[str]:
@@ -48,9 +47,9 @@ def scene_variables(scene: Scene, fidelity: str) -> list[str]:
     return [*out, "status", "valid", "fidelity_used"]
 
 
-def scene_wave_speeds(cfg: Mapping, scene: Scene) -> list[str] | None:
+def scene_wave_speeds(study: Study, scene: Scene) -> list[str] | None:
     """The wave speeds a scene is evaluated at; None for erosion scenes (the option does not apply)."""
-    return None if scene.regime == "erosion" else list(cfg["wave_speed"])
+    return None if scene.regime == "erosion" else list(study.wave_speed)
 
 
 def output_values(ensemble: xr.Dataset, output: str) -> xr.DataArray:
@@ -68,9 +67,9 @@ def output_values(ensemble: xr.Dataset, output: str) -> xr.DataArray:
     return ensemble[output]
 
 
-def scene_effects(scene: Scene, cfg: Mapping, used=None) -> list[str]:
+def scene_effects(scene: Scene, study: Study, used=None) -> list[str]:
     """The effects of the fidelities that produced the samples (``used``; default: those the config asks for)."""
     if used is None:
-        used = {"reduced", "full"} if cfg["fidelity"] == "adaptive" else {cfg["fidelity"]}
-    speeds = scene_wave_speeds(cfg, scene) or ["isothermal"]
+        used = {"reduced", "full"} if study.fidelity == "adaptive" else {study.fidelity}
+    speeds = scene_wave_speeds(study, scene) or ["isothermal"]
     return effect_order({e for f in used for w in speeds for e in scene.effects(f, w)})

@@ -4,15 +4,13 @@ lie in parameter space, the audit of the full model's runs, and the one-line ver
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 import xarray as xr
 
 from .. import units
 from .attrs import FULL_REASONS, design_attrs
-from .config import make_scene, uncertain_inputs
 from .outputs import output_values
+from .spec import Study
 
 #: What the check reads of the ensemble beside the wave time: the ratio's denominator, validity, and
 #: the audit's evidence where the full model could run (absent at fidelity reduced or closed_form).
@@ -28,14 +26,14 @@ ENSEMBLE_VARIABLES = (
 )
 
 
-def separation_variables(cfg: Mapping, scene_name: str, available) -> list[str]:
+def separation_variables(study: Study, scene_name: str, available) -> list[str]:
     """The ensemble variables :func:`separation` reads, of those ``available`` in the ensemble."""
-    scene = make_scene(scene_name, cfg["scenes"][scene_name])
+    scene = study.scene(scene_name).scene
     wanted = ("t_e" if scene.regime == "erosion" else "t_d", *ENSEMBLE_VARIABLES)
     return [name for name in wanted if name in set(available)]
 
 
-def separation(cfg: Mapping, scene_name: str, samples: xr.Dataset, ensemble: xr.Dataset) -> xr.Dataset:
+def separation(study: Study, scene_name: str, samples: xr.Dataset, ensemble: xr.Dataset) -> xr.Dataset:
     """The paper's claim per sample: the wave time t_e or t_d over the flux relaxation time t_flow.
 
     Holds the ratio of every valid sample (NaN elsewhere, with ``valid`` and ``status`` saying why),
@@ -44,10 +42,10 @@ def separation(cfg: Mapping, scene_name: str, samples: xr.Dataset, ensemble: xr.
     equal-count bins (where in parameter space the worst cases lie). ``claim_holds`` is 1 when the
     maximum ratio is below the threshold; the one-line ``verdict`` attribute says so.
     """
-    scene = make_scene(scene_name, cfg["scenes"][scene_name])
+    scene = study.scene(scene_name).scene
     if "wave_speed" in ensemble.dims:
         parts = [
-            _separation_1d(cfg, scene, scene_name, samples, ensemble.sel(wave_speed=w, drop=True), w)
+            _separation_1d(study, scene, scene_name, samples, ensemble.sel(wave_speed=w, drop=True), w)
             for w in ensemble["wave_speed"].values.tolist()
         ]
         ds = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
@@ -58,26 +56,26 @@ def separation(cfg: Mapping, scene_name: str, samples: xr.Dataset, ensemble: xr.
             ds.attrs["audit"] = " | ".join(p.attrs["audit"] for p in parts)
         ds.attrs["wave_speed"] = ", ".join(ensemble["wave_speed"].values.tolist())
     else:
-        ds = _separation_1d(cfg, scene, scene_name, samples, ensemble, None)
+        ds = _separation_1d(study, scene, scene_name, samples, ensemble, None)
     ds.attrs.update(
-        **design_attrs(cfg, scene, scene_name, ensemble.attrs.get("effects", "")),
-        threshold=cfg["separation"]["threshold"],
+        **design_attrs(study, scene, scene_name, ensemble.attrs.get("effects", "")),
+        threshold=study.separation.threshold,
     )
     return ds
 
 
-def _separation_1d(cfg, scene, scene_name, samples, ens, wave_speed) -> xr.Dataset:
-    sep = cfg["separation"]
-    thr = sep["threshold"]
+def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dataset:
+    sep = study.separation
+    thr = sep.threshold
     wave = "t_e" if scene.regime == "erosion" else "t_d"
     ratio = output_values(ens, f"{wave}_over_t_flow").values.astype(float)
     valid = ens["valid"].values.astype(bool) & np.isfinite(ratio)
     ratio = np.where(valid, ratio, np.nan)
     r = ratio[valid]
-    names = uncertain_inputs(cfg, scene_name)
+    names = list(study.inputs(scene_name))
     if r.size == 0:
         raise RuntimeError(f"{scene.label()}: no valid sample; nothing to check")
-    qs = np.asarray(sep["quantiles"], dtype=float)
+    qs = np.asarray(sep.quantiles, dtype=float)
     ds = xr.Dataset(
         coords={
             "sample": ("sample", samples["sample"].values, {"long_name": "sample index", "units": "1"}),
@@ -90,7 +88,7 @@ def _separation_1d(cfg, scene, scene_name, samples, ens, wave_speed) -> xr.Datas
     ds["valid"] = ("sample", valid, {"long_name": "sample inside the model with finite ratio", "units": "1"})
     ds["status"] = ("sample", ens["status"].values, {**ens["status"].attrs, "units": "1"})
     # the slopes of every sample (fixed or sampled), so the ratio can be read against them
-    angles = make_scene(scene_name, cfg["scenes"][scene_name], samples)
+    angles = study.scene(scene_name).sampled(samples)
     n = ratio.size
     for key in ("phi0", "phi1") if scene.kind != "from_rest" else ("phi1",):
         what = "before" if key == "phi0" else "after"
@@ -112,7 +110,7 @@ def _separation_1d(cfg, scene, scene_name, samples, ens, wave_speed) -> xr.Datas
     ds["n_invalid"] = ((), int((~valid).sum()), {"long_name": "samples outside the model or failed", "units": "1"})
     holds = bool(r.max() < thr)
     ds["claim_holds"] = ((), holds, {"long_name": f"{label} < threshold in every valid sample", "units": "1"})
-    k = min(sep["n_worst"], r.size)
+    k = min(sep.n_worst, r.size)
     order = np.argsort(np.where(valid, ratio, -np.inf))[::-1][:k]
     ds = ds.assign_coords(
         worst=("worst", np.arange(k), {"long_name": "rank of the worst case (0 = largest ratio)", "units": "1"})
@@ -128,7 +126,7 @@ def _separation_1d(cfg, scene, scene_name, samples, ens, wave_speed) -> xr.Datas
         np.stack([samples[n].values[order] for n in names], axis=1),
         {"long_name": "parameter values of the worst cases", "units": "1", "scale": _PER_PARAMETER},
     )
-    nb = sep["bins"]
+    nb = sep.bins
     ds = ds.assign_coords(bin=("bin", np.arange(nb), {"long_name": "equal-count bin of the parameter", "units": "1"}))
     lo = np.empty((len(names), nb))
     hi = np.empty((len(names), nb))
@@ -181,7 +179,7 @@ def _separation_1d(cfg, scene, scene_name, samples, ens, wave_speed) -> xr.Datas
         f" ({100 * frac:.2f} % above; worst at {worst})"
     )
     if "full_reason" in ens:
-        ds = _audit(cfg, scene, samples, ens, ds, names)
+        ds = _audit(scene, samples, ens, ds, names)
     return ds
 
 
@@ -216,7 +214,7 @@ _PER_PARAMETER = "that of each parameter (see samples.nc)"
 _EXTREMES = ("max_abs_difference_t_flow", "max_rel_difference_t_flow", "min_t_bed_over_t_wave", "max_t_bed_over_t_wave")
 
 
-def _audit(cfg, scene, samples, ens, ds, names) -> xr.Dataset:
+def _audit(scene, samples, ens, ds, names) -> xr.Dataset:
     """The audit of fidelity adaptive or full, added to a separation dataset (in place and returned).
 
     Over every sample the full model ran on: the share of samples, the count per reason, the

@@ -16,9 +16,8 @@ import xarray as xr
 
 from ..model import STATUS
 from .attrs import BLOCK_TEXT, DUMMY, ESTIMATOR, INDEX_TEXT, design_attrs
-from .config import make_scene
-from .design import block_size, problem, replicates
 from .outputs import output_values, scene_outputs
+from .spec import Study
 
 
 def bootstrap_seed(seed: int) -> np.random.Generator:
@@ -223,11 +222,11 @@ def replicate_indices(
     return out
 
 
-def sobol_variables(cfg: Mapping, scene_name: str) -> list[str]:
+def sobol_variables(study: Study, scene_name: str) -> list[str]:
     """The ensemble variables :func:`sobol_indices` reads for a scene (its outputs' parts, status, valid)."""
-    scene = make_scene(scene_name, cfg["scenes"][scene_name])
+    scene = study.scene(scene_name).scene
     parts = []
-    for name in scene_outputs(scene, cfg["fidelity"], cfg["sobol"]["transform"]):
+    for name in scene_outputs(scene, study.fidelity, study.sobol.transform):
         for sep in ("_over_", "_minus_"):
             if sep in name:
                 parts += name.split(sep)
@@ -245,7 +244,7 @@ def kept_blocks(ensemble_1d: xr.Dataset, outputs: list[str], N: int, step: int) 
     return ok.reshape(N, step).all(axis=1)
 
 
-def sobol_indices(cfg: Mapping, scene_name: str, ensemble: xr.Dataset, progress=None) -> xr.Dataset:
+def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=None) -> xr.Dataset:
     """Sobol' indices of the scene's outputs, with CIs (``sobol.interval``), a convergence record and the dummy's noise floor.
 
     Dims ``output``, ``parameter`` (uncertain parameters then ``dummy``), ``parameter_2`` for S2,
@@ -253,10 +252,10 @@ def sobol_indices(cfg: Mapping, scene_name: str, ensemble: xr.Dataset, progress=
     ``wave_speed``. An index is *above the noise* when its lower confidence bound exceeds the
     dummy's upper confidence bound of the same kind (S1, ST or S2).
     """
-    scene = make_scene(scene_name, cfg["scenes"][scene_name])
+    scene = study.scene(scene_name).scene
     if "wave_speed" in ensemble.dims:
         parts = [
-            _sobol_1d(cfg, scene, ensemble.sel(wave_speed=w, drop=True), progress)
+            _sobol_1d(study, scene, scene_name, ensemble.sel(wave_speed=w, drop=True), progress)
             for w in ensemble["wave_speed"].values.tolist()
         ]
         ds = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
@@ -267,19 +266,19 @@ def sobol_indices(cfg: Mapping, scene_name: str, ensemble: xr.Dataset, progress=
         for name in ("n_blocks_dropped", "n_blocks_used"):
             ds.attrs[name] = [p.attrs[name] for p in parts]
     else:
-        ds = _sobol_1d(cfg, scene, ensemble, progress)
+        ds = _sobol_1d(study, scene, scene_name, ensemble, progress)
         for name in ("n_blocks_dropped", "n_blocks_used"):
             ds[name] = ((), ds.attrs[name], {"long_name": BLOCK_TEXT[name], "units": "1"})
     ds.attrs.update(
-        **design_attrs(cfg, scene, scene_name, ensemble.attrs.get("effects", "")),
+        **design_attrs(study, scene, scene_name, ensemble.attrs.get("effects", "")),
         estimator=ESTIMATOR,
-        confidence_level=cfg["sobol"]["confidence_level"],
-        interval=cfg["sobol"]["interval"],
-        replicates=replicates(cfg),
-        bootstrap_resamples=cfg["sobol"]["bootstrap"],
-        transform=cfg["sobol"]["transform"],
-        second_order=cfg["second_order"],
-        invalid_samples=cfg["invalid_samples"],
+        confidence_level=study.sobol.confidence_level,
+        interval=study.sobol.interval,
+        replicates=study.sobol.R,
+        bootstrap_resamples=study.sobol.bootstrap,
+        transform=study.sobol.transform,
+        second_order=study.second_order,
+        invalid_samples=study.invalid_samples,
         noise_floor_rule="index above noise iff index - conf > dummy index + dummy conf (same kind)",
     )
     if "wave_speed" in ensemble.dims:
@@ -287,14 +286,13 @@ def sobol_indices(cfg: Mapping, scene_name: str, ensemble: xr.Dataset, progress=
     return ds
 
 
-def _sobol_1d(cfg, scene, ens, progress=None) -> xr.Dataset:
-    scene_name = ens.attrs.get("scene_name")  # its uncertain angles are inputs of the design too
-    names = problem(cfg, scene_name)["names"]
-    N, step = cfg["N"], block_size(cfg, scene_name)
-    outputs = scene_outputs(scene, cfg["fidelity"], cfg["sobol"]["transform"])
+def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
+    names = list(study.design_names(scene_name))  # its uncertain angles are inputs of the design too
+    N, step = study.N, study.block_size(scene_name)
+    outputs = scene_outputs(scene, study.fidelity, study.sobol.transform)
     keep = kept_blocks(ens, outputs, N, step)
     dropped = int(N - keep.sum())
-    if dropped and cfg["invalid_samples"] == "refuse":
+    if dropped and study.invalid_samples == "refuse":
         bad = ~ens["valid"].values.astype(bool)
         codes, counts = np.unique(ens["status"].values[bad], return_counts=True)
         why = (
@@ -308,7 +306,7 @@ def _sobol_1d(cfg, scene, ens, progress=None) -> xr.Dataset:
     values = {}
     for name in outputs:
         y = output_values(ens, name).values
-        if cfg["sobol"]["transform"] == "log10":
+        if study.sobol.transform == "log10":
             with np.errstate(divide="ignore", invalid="ignore"):
                 y = np.log10(y)
             bad = ~np.isfinite(y.reshape(N, step)[keep])
@@ -320,13 +318,13 @@ def _sobol_1d(cfg, scene, ens, progress=None) -> xr.Dataset:
             values,
             names,
             N,
-            second_order=cfg["second_order"],
-            bootstrap=cfg["sobol"]["bootstrap"],
-            confidence_level=cfg["sobol"]["confidence_level"],
-            seed=cfg["seed"],
+            second_order=study.second_order,
+            bootstrap=study.sobol.bootstrap,
+            confidence_level=study.sobol.confidence_level,
+            seed=study.seed,
             keep=keep,
-            interval=cfg["sobol"]["interval"],
-            replicates=replicates(cfg),
+            interval=study.sobol.interval,
+            replicates=study.sobol.R,
             progress=progress,
         )
     except ValueError as err:

@@ -136,7 +136,7 @@ def test_the_accuracy_box_is_the_default_studys():
     assert box == study.parameter_box(study.default_study())
     cfg = study.default_study()
     for name, spec in box.items():
-        assert spec == cfg["parameters"][name]
+        assert spec == cfg.parameters[name]
     # the points map as the study maps them (its inverse CDFs), column by column in box order
     u = np.random.default_rng(1).random((16, len(box)))
     p = accuracy.box_unit_to_params(box, u)

@@ -193,7 +193,7 @@ def test_table_lists_every_n_method_and_n_needed(ladder):
 
 
 def test_script_writes_the_study_cf_clean(script, tmp_path, cf_check):
-    cfg = study.default_study()
+    cfg = study.default_study().config()  # what Snakemake hands the script
     nc, png = tmp_path / "sobol_cost_deposition.nc", tmp_path / "figures" / "sobol_cost_deposition.png"
     lines = []
     script("accuracy_sobol").main(

@@ -137,5 +137,5 @@ def test_bootstrap_interval_samples_one_scrambling(tiny_config):
     assert study.replicates(cfg) == 1
     samples = study.sample(cfg)
     assert samples.attrs["replicates"] == 1 and np.all(samples["replicate"].values == 0)
-    U = study.unit_design(study.problem(cfg)["names"], cfg["N"], seed=cfg["seed"])
+    U = study.unit_design(study.problem(cfg)["names"], cfg.N, seed=cfg.seed)
     np.testing.assert_array_equal(samples["dummy"].values, U[:, -1])  # the bootstrap's design is unchanged

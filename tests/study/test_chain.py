@@ -1,5 +1,6 @@
 """The study chain on the physics: design, sharded evaluation, indices, separation; reproducibility."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,7 @@ def config(**changes):
 
 def chain(cfg, scene):
     samples = study.sample(cfg)
-    shards = [study.evaluate(cfg, scene, samples.isel(sample=study.shard_slice(cfg, i))) for i in range(cfg["shards"])]
+    shards = [study.evaluate(cfg, scene, samples.isel(sample=study.shard_slice(cfg, i))) for i in range(cfg.shards)]
     ensemble = study.gather(shards, samples.sizes["sample"])
     return (
         samples,
@@ -50,10 +51,10 @@ def test_design_is_seeded_and_distributed(erosion):
     again = study.sample(cfg)
     for name in samples.data_vars:
         np.testing.assert_array_equal(samples[name].values, again[name].values)
-    other = study.sample({**cfg, "seed": cfg["seed"] + 1})
+    other = study.sample(cfg.replace(seed=cfg.seed + 1))
     assert not np.array_equal(samples["S"].values, other["S"].values)
-    assert samples.sizes["sample"] == cfg["N"] * (len(study.problem(cfg)["names"]) + 2)
-    spec = cfg["parameters"]["S"]
+    assert samples.sizes["sample"] == cfg.N * (len(study.problem(cfg)["names"]) + 2)
+    spec = cfg.parameters["S"]
     logS = np.log10(samples["S"].values)
     assert np.log10(spec["lower"]) <= logS.min() and logS.max() <= np.log10(spec["upper"])
     # log-uniform: the decades are about equally populated
@@ -64,7 +65,7 @@ def test_design_is_seeded_and_distributed(erosion):
 def test_shards_are_whole_blocks_and_cover_the_design(erosion):
     cfg, samples, *_ = erosion
     step = study.block_size(cfg)
-    rows = [study.shard_slice(cfg, i) for i in range(cfg["shards"])]
+    rows = [study.shard_slice(cfg, i) for i in range(cfg.shards)]
     assert rows[0].start == 0 and rows[-1].stop == samples.sizes["sample"]
     assert all(a.stop == b.start for a, b in zip(rows, rows[1:], strict=False))
     assert all(r.start % step == 0 and r.stop % step == 0 for r in rows)
@@ -93,14 +94,14 @@ def test_separation_invariants(erosion):
     ratio = (ensemble["t_e"] / ensemble["t_flow"]).values
     np.testing.assert_array_equal(sep["ratio"].values, ratio)
     assert float(sep["max_ratio"]) == ratio.max()
-    assert float(sep["fraction_above_threshold"]) == np.mean(ratio > cfg["separation"]["threshold"])
+    assert float(sep["fraction_above_threshold"]) == np.mean(ratio > cfg.separation.threshold)
     worst = sep["worst_ratio"].values
     assert worst[0] == ratio.max() and np.all(np.diff(worst) <= 0)
     i = int(sep["worst_sample"][0])
     for j, name in enumerate(sep["parameter"].values):
         assert sep["worst_parameters"].values[0, j] == samples[name].values[i]
     assert float(sep["max_ratio_in_bin"].max()) == ratio.max()
-    assert bool(sep["claim_holds"]) == (ratio.max() < cfg["separation"]["threshold"])
+    assert bool(sep["claim_holds"]) == (ratio.max() < cfg.separation.threshold)
     assert "HOLDS" in study.verdict(sep)
 
 
@@ -127,7 +128,7 @@ def test_wave_speeds_kept_apart_in_deposition():
 def test_dropping_blocks_outside_the_dense_limit():
     cfg = config(invalid_samples="drop", parameters={"e": {"distribution": "uniform", "lower": 0.55, "upper": 0.68}})
     samples, ens, sob, sep = chain(cfg, "erosion")
-    invalid = ~ens["valid"].values.reshape(cfg["N"], -1)
+    invalid = ~ens["valid"].values.reshape(cfg.N, -1)
     assert invalid.any()
     assert int(sob["n_blocks_dropped"]) == invalid.any(axis=1).sum() == sob.attrs["n_blocks_dropped"]
     assert np.all(np.isfinite(sob["ST"].values))  # never a NaN index
@@ -141,7 +142,8 @@ def test_invalid_samples_refused_at_analysis_if_they_appear():
     samples = study.sample(cfg)
     ens = study.evaluate(cfg, "erosion", samples)
     with pytest.raises(RuntimeError, match="Sobol' blocks hold invalid samples.*final_slope_at_or_above"):
-        study.sobol_indices({**cfg, "invalid_samples": "refuse"}, "erosion", ens)
+        # invalid samples the config check did not foresee (the check is bypassed here)
+        study.sobol_indices(dataclasses.replace(cfg, invalid_samples="refuse"), "erosion", ens)
 
 
 def test_same_config_same_numbers(erosion, tmp_path):
@@ -153,12 +155,12 @@ def test_same_config_same_numbers(erosion, tmp_path):
     io.write_netcdf(sob, tmp_path / "a.nc", provenance=study.provenance(cfg, "erosion"))
     back = io.read_netcdf(tmp_path / "a.nc")
     np.testing.assert_array_equal(back["ST"].values, sob["ST"].values)
-    assert back.attrs["seed"] == cfg["seed"] and back.attrs["N"] == cfg["N"]
+    assert back.attrs["seed"] == cfg.seed and back.attrs["N"] == cfg.N
     for key in ("sampler", "estimator", "confidence_level", "bootstrap_resamples", "fidelity", "created"):
         assert key in back.attrs
     assert "wave_speed" not in back.attrs  # an erosion scene: the option does not apply
     assert study.provenance(cfg, "deposition")["wave_speed"] == "isothermal"
-    assert io.config_from_attrs(back) == cfg
+    assert io.config_from_attrs(back) == cfg.config()
 
 
 def test_adaptive_fidelity_runs_full_model_on_audit_and_flagged_blocks():
@@ -231,8 +233,8 @@ def test_audit_summary_equals_an_independent_full_run():
     samples, ens, _, sep = chain(cfg, "erosion")
     idx = np.flatnonzero(samples["audit"].values)
     params = study.model_parameters(cfg, samples.isel(sample=idx))
-    scene = study.make_scene("erosion", cfg["scenes"]["erosion"])
-    full = timescales(scene, params, fidelity="full", rtol=cfg["rtol"])
+    scene = cfg.scene("erosion").scene
+    full = timescales(scene, params, fidelity="full", rtol=cfg.rtol)
     red = timescales(scene, params, fidelity="reduced")
     diff = np.abs(full["t_flow"].values - red["t_flow"].values)
     ext = sep["audit_extreme_value"]

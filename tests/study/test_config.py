@@ -27,11 +27,11 @@ def default():
 def test_default_config_is_valid(default):
     validate(copy.deepcopy(default), SCHEMA)
     cfg = study.resolve_config(default)
-    assert cfg["study"] == "default"
-    assert set(cfg["scenes"]) == {"erosion", "deposition", "ease", "steepen"}
-    assert study.uncertain_angles(cfg, "ease") == study.uncertain_angles(cfg, "steepen") == ["phi1"]
-    assert cfg["N"] & (cfg["N"] - 1) == 0
-    assert set(study.uncertain_names(cfg)) == {"c_hat", "xi", "S", "Z", "e"}
+    assert cfg.name == "default"
+    assert set(cfg.scenes) == {"erosion", "deposition", "ease", "steepen"}
+    assert cfg.scene("ease").angles == cfg.scene("steepen").angles == ("phi1",)
+    assert cfg.N & (cfg.N - 1) == 0
+    assert cfg.uncertain_parameters == ("c_hat", "xi", "S", "Z", "e")
 
 
 def test_default_box_lies_inside_the_dense_limit(default):
@@ -44,7 +44,8 @@ def test_default_box_lies_inside_the_dense_limit(default):
 
 def test_resolve_is_idempotent(default):
     cfg = study.resolve_config(default)
-    assert study.resolve_config(cfg) == cfg
+    assert study.resolve_config(cfg) is cfg
+    assert study.resolve_config(cfg.config()) == cfg
 
 
 @pytest.mark.parametrize(
@@ -114,8 +115,10 @@ def test_null_removes_a_parameter_and_constant_fixes_one(default):
     default["parameters"]["xi"] = None
     default["parameters"]["Z"] = {"distribution": "constant", "value": 6.0}
     cfg = study.resolve_config(default)
-    assert study.uncertain_names(cfg) == ["c_hat", "S", "e"]
-    samples = study.sample({**cfg, "N": 4, "sobol": {**cfg["sobol"], "interval": "bootstrap"}})
+    assert cfg.uncertain_parameters == ("c_hat", "S", "e")
+    samples = study.sample(
+        study.resolve_config({**default, "N": 4, "sobol": {**default["sobol"], "interval": "bootstrap"}})
+    )
     assert study.model_parameters(cfg, samples).Z == 6.0
 
 
@@ -138,10 +141,10 @@ def test_null_drops_a_key_merged_from_the_default(default):
         with pytest.raises(WorkflowError):  # another distribution's key, as a number
             validate({**default, "parameters": {"xi": {**spec, key: 0.1}}}, SCHEMA)
     cfg = study.resolve_config(merged)
-    assert cfg["parameters"]["xi"] == fixed
-    assert cfg["scenes"]["ease"]["phi1"] == {"distribution": "constant", "value": 25.0}
-    assert cfg["parameters"]["S"] == {**default["parameters"]["S"], "upper": 1.0e10}  # the same kind: merged
-    assert study.uncertain_inputs(cfg, "ease") == ["c_hat", "S", "Z", "e"]
+    assert cfg.parameters["xi"] == fixed
+    assert cfg.scene("ease").entry["phi1"] == {"distribution": "constant", "value": 25.0}
+    assert cfg.parameters["S"] == {**default["parameters"]["S"], "upper": 1.0e10}  # the same kind: merged
+    assert cfg.inputs("ease") == ("c_hat", "S", "Z", "e")
 
 
 def test_a_default_step_becomes_a_start_from_rest_with_phi0_null(default):
@@ -150,7 +153,7 @@ def test_a_default_step_becomes_a_start_from_rest_with_phi0_null(default):
         study.resolve_config(snakemake_merged(default, {"scenes": {"erosion": start}}))
     merged = snakemake_merged(default, {"scenes": {"erosion": {**start, "phi0": None}}})
     validate(copy.deepcopy(merged), SCHEMA)
-    assert study.make_scene("erosion", study.resolve_config(merged)["scenes"]["erosion"]).kind == "from_rest"
+    assert study.resolve_config(merged).scene("erosion").scene.kind == "from_rest"
 
 
 @pytest.mark.parametrize("section", ["parameters", "scenes"])
@@ -166,7 +169,7 @@ def test_user_scene_kinds(default):
     }
     default["parameters"]["alpha"] = {"distribution": "uniform", "lower": 0.37, "upper": 0.42}
     cfg = study.resolve_config(default)
-    assert study.scene_outputs(study.make_scene("stop", cfg["scenes"]["stop"]))[-2] == "t_arrest"
+    assert study.scene_outputs(cfg.scene("stop").scene)[-2] == "t_arrest"
 
 
 # ------------------------------------------------------------------ one source: granular.study.config.OPTIONS
@@ -177,7 +180,7 @@ def test_generated_schema_and_reference_are_committed_as_generated():
     `python -m granular.study.schema`)."""
     from granular.study import schema
 
-    for rel, text in schema.generated_files().items():
+    for rel, text in schema.generated_files(ROOT).items():
         assert (ROOT / rel).read_text() == text, f"{rel} differs from OPTIONS: run python -m granular.study.schema"
 
 
@@ -256,5 +259,5 @@ def test_ordinary_names_are_accepted(default):
     cfg = copy.deepcopy(default)
     cfg["study"] = "run-2.1_b"
     cfg["scenes"]["steep.er-1"] = cfg["scenes"].pop("erosion")
-    assert "steep.er-1" in study.resolve_config(cfg)["scenes"]
+    assert "steep.er-1" in study.resolve_config(cfg).scenes
     validate(copy.deepcopy(cfg), SCHEMA)

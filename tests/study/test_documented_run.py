@@ -53,7 +53,7 @@ def default_run(tmp_path_factory) -> Path:
     cfg = default_config()
     out = tmp_path_factory.mktemp("default")
     paths = []
-    for name in study.resolve_config(cfg)["scenes"]:
+    for name in study.resolve_config(cfg).scenes:
         (out / name).mkdir()
         paths.append(str(run_scene_steps(cfg, name, out / name)[-1]))
     steps.verdict(paths, str(out / "verdict.txt"), fail=False, log=lambda line: None)
@@ -185,7 +185,7 @@ def test_the_example_study_file_is_accepted():
     merged = snakemake_merged(default_config(), _example_study_file())
     validate(copy.deepcopy(merged), str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
     cfg = study.resolve_config(merged)
-    assert cfg["study"] == "steep"
-    assert set(cfg["scenes"]) == {"deposition", "steepen", "steep", "start"}
-    assert cfg["parameters"]["xi"] == {"distribution": "constant", "value": 0.0}
-    assert "alpha" in study.uncertain_names(cfg)
+    assert cfg.name == "steep"
+    assert set(cfg.scenes) == {"deposition", "steepen", "steep", "start"}
+    assert cfg.parameters["xi"] == {"distribution": "constant", "value": 0.0}
+    assert "alpha" in cfg.uncertain_parameters

@@ -46,9 +46,9 @@ def results(tmp_path_factory, scene_steps):
 
 def test_every_kind_is_read_and_checked(results):
     cfg = study.resolve_config(base())
-    kinds = {name: study.make_scene(name, spec).kind for name, spec in cfg["scenes"].items()}
+    kinds = {name: sc.scene.kind for name, sc in cfg.scenes.items()}
     assert kinds == {"steepen": "step", "start": "from_rest", "stop": "arrest"}
-    assert all(study.validity_problems(cfg, name) == [] for name in cfg["scenes"])
+    assert all(study.validity_problems(cfg, name) == [] for name in cfg.scenes)
 
 
 @pytest.mark.parametrize(

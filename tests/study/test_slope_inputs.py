@@ -31,7 +31,7 @@ def chain(cfg, scene):
     samples = study.sample(cfg, scene)
     shards = [
         study.evaluate(cfg, scene, samples.isel(sample=study.shard_slice(cfg, i, scene)), audit_samples=samples)
-        for i in range(cfg["shards"])
+        for i in range(cfg.shards)
     ]
     ensemble = study.gather(shards, samples.sizes["sample"])
     return samples, ensemble, study.sobol_indices(cfg, scene, ensemble), study.separation(cfg, scene, samples, ensemble)

@@ -8,7 +8,7 @@ def both(tmp_path_factory, tiny_config, scene_steps):
     out = tmp_path_factory.mktemp("steps")
     cfg = tiny_config(N=32, fidelity="adaptive")
     figures = {"ratio_distribution": str(out / "one" / "ratio_distribution.png")}
-    one = scene_steps({**cfg, "shards": 1}, "deposition", out / "one", figures=figures)
+    one = scene_steps({**cfg, "shards": 1}, "deposition", out / "one", figures=figures)  # cfg: the unresolved dict
     sharded = scene_steps({**cfg, "shards": 3}, "deposition", out / "sharded")
     return one, sharded, figures
 

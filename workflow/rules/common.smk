@@ -3,24 +3,30 @@
 import re
 
 from snakemake.exceptions import WorkflowError
+from snakemake.logging import logger
 from snakemake.utils import validate
 
 from granular.kernels import build_missing as build_kernels
-from granular.study import ConfigError, resolve_config, shard_slice
+from granular.study import ConfigError, resolve_config, shard_slice, unnamed_study_name
 
 # granular's own checks first: their messages name the key in plain words; the schema then
-# guards the structure (and documents it) for tools that read schemas.
+# guards the structure (and documents it) for tools that read schemas. STUDY is the typed, frozen
+# study (granular.study.Study); the rules read it, and the scripts get its canonical config.
 try:
+    _name = unnamed_study_name(workflow.config_settings.overwrite_config, list(workflow.overwrite_configfiles))
+    if _name is not None:
+        logger.warning(f"study: the study file sets no study name; it is named {_name!r}, after the file")
+        config["study"] = _name
     STUDY = resolve_config(config)
 except ConfigError as err:
     raise WorkflowError(f"config: {err}") from None
 validate(config, "../schemas/config.schema.yaml", set_default=False)
 config.clear()
-config.update(STUDY)
+config.update(STUDY.config())
 
-RESULTS = f"results/{STUDY['study']}"
-SCENES = list(STUDY["scenes"])
-SHARDS = [f"{i:03d}" for i in range(STUDY["shards"])]
+RESULTS = f"results/{STUDY.name}"
+SCENES = list(STUDY.scenes)
+SHARDS = [f"{i:03d}" for i in range(STUDY.shards)]
 
 
 wildcard_constraints:
@@ -29,20 +35,11 @@ wildcard_constraints:
     shard=r"\d{3}",
 
 
-def _entry(key):
-    """A config entry by key, dotted for a section's entry (``sobol.interval``)."""
-    node = STUDY
-    for part in key.split("."):
-        node = node[part]
-    return node
-
-
-def depends_on(*keys, scene=None):
-    """The config entries a rule depends on, as a params value (Snakemake reruns a job when they change)."""
-    out = {key: _entry(key) for key in keys}
-    if scene is not None:
-        out["scene"] = STUDY["scenes"][scene]
-    return out
+def depends_on(stage):
+    """What of the config a stage's job depends on, per scene (``Study.effective``), as a params
+    function: Snakemake reruns a job when it changes, and only then (an erosion scene does not
+    depend on wave_speed)."""
+    return lambda w: STUDY.effective(w.scene, stage)
 
 
 def study_targets():
@@ -57,12 +54,12 @@ def study_targets():
 FIGURES = {
     "indices": "Sobol' indices",
     "convergence": "Sobol' indices",
-    **({"second_order": "Sobol' indices"} if STUDY["second_order"] else {}),
+    **({"second_order": "Sobol' indices"} if STUDY.second_order else {}),
     "ratio_distribution": "Separation of time scales",
     "worst_ratio": "Separation of time scales",
     "ratio_angle": "Separation of time scales",
 }
-FIGURE_FORMAT = STUDY["figures"]["format"]
+FIGURE_FORMAT = STUDY.figures.format
 
 
 def figure_outputs():

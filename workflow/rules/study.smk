@@ -1,25 +1,9 @@
 # The study (issue 3): config -> samples -> shards -> ensemble -> Sobol' indices and the separation
 # check -> figures and the verdict. Each rule's script is one call of granular.steps.
 
-# The config entries each stage depends on: a change reruns the jobs that hold the stage (the scripts
-# read snakemake.config, so Snakemake sees a change only through these params).
-SAMPLE_KEYS = (
-    "N",
-    "seed",
-    "second_order",
-    "dummy_parameter",
-    "parameters",
-    "adaptive",
-    "sobol.interval",
-    "sobol.replicates",
-)
-EVALUATE_KEYS = ("fidelity", "rtol", "wave_speed", "shards")
-ANALYSE_KEYS = ("sobol", "separation", "invalid_samples")
-
-
 # A scene is one job unless the model runs are sharded: every job pays ~1 s of imports, against a
 # fraction of a second of work per stage at the default N (granular.steps).
-if STUDY["shards"] == 1:
+if STUDY.shards == 1:
 
     rule scene:
         output:
@@ -40,8 +24,8 @@ if STUDY["shards"] == 1:
             runtime=60,
         params:
             figures=list(FIGURES),
-            # the config entries this step depends on: a change reruns it (the scripts read snakemake.config)
-            depends_on=lambda w: depends_on(*SAMPLE_KEYS, *EVALUATE_KEYS, *ANALYSE_KEYS, scene=w.scene),
+            # what of the config this scene's files depend on: a change reruns it (the scripts read snakemake.config)
+            depends_on=depends_on("scene"),
         script:
             "../scripts/scene.py"
 
@@ -60,7 +44,7 @@ else:
             mem_mb=1500,
             runtime=10,
         params:
-            depends_on=lambda w: depends_on(*SAMPLE_KEYS, scene=w.scene),
+            depends_on=depends_on("sample"),
         script:
             "../scripts/sample.py"
 
@@ -79,7 +63,7 @@ else:
             mem_mb=2000,
             runtime=60,
         params:
-            depends_on=lambda w: depends_on(*SAMPLE_KEYS, *EVALUATE_KEYS, scene=w.scene),
+            depends_on=depends_on("evaluate"),
         script:
             "../scripts/evaluate.py"
 
@@ -99,7 +83,7 @@ else:
             mem_mb=2500,
             runtime=10,
         params:
-            depends_on=depends_on("shards"),
+            shards=STUDY.shards,
         script:
             "../scripts/gather.py"
 
@@ -122,7 +106,7 @@ else:
             runtime=60,
         params:
             figures=list(FIGURES),
-            depends_on=depends_on(*ANALYSE_KEYS),
+            depends_on=depends_on("analyse"),
         script:
             "../scripts/analyse.py"
 
@@ -142,6 +126,6 @@ rule verdict:
         mem_mb=1000,
         runtime=5,
     params:
-        fail=STUDY["separation"]["fail"],
+        fail=STUDY.separation.fail,
     script:
         "../scripts/verdict.py"
