@@ -11,6 +11,8 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
+from .study.attrs import dropped_text
+
 
 def _variants(ds: xr.Dataset):
     """(label, 1-D dataset) per wave speed, or one unlabelled entry."""
@@ -22,14 +24,14 @@ def _variants(ds: xr.Dataset):
 def _dropped_note(ds: xr.Dataset) -> str:
     if "n_blocks_dropped" not in ds:
         return ""
-    dropped = np.atleast_1d(ds["n_blocks_dropped"].values)
-    if not dropped.any():
-        return ""
-    return f" - {int(dropped.max())} of {ds.attrs['N']} Sobol' blocks dropped (samples outside the model)"
+    dropped = int(np.atleast_1d(ds["n_blocks_dropped"].values).max())
+    return f"\n{dropped_text(dropped, ds.attrs['N'])}" if dropped else ""
 
 
 def _title(ds: xr.Dataset, what: str) -> str:
-    return f"{what}: {ds.attrs.get('scene', '')}, {ds.attrs.get('fidelity', '')} fidelity{_dropped_note(ds)}"
+    transform = ds.attrs.get("transform", "none")
+    of = f" of {transform} of each output" if transform != "none" else ""
+    return f"{what}{of}: {ds.attrs.get('scene', '')}, {ds.attrs.get('fidelity', '')} fidelity{_dropped_note(ds)}"
 
 
 _INDEX_COLORS = {"S1": "C0", "ST": "C1"}

@@ -79,7 +79,7 @@ def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print) -> No
     log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
     with io.open_netcdf(files.ensemble) as ens:
         wanted = st.separation_variables(study, scene, ens.data_vars)
-    inputs = io.read_netcdf(files.samples, variables=list(study.inputs(scene)))
+    inputs = io.read_netcdf(files.samples, variables=[*study.inputs(scene), "block", "replicate"])
     sep = st.separation(study, scene, inputs, io.read_netcdf(files.ensemble, variables=wanted))
     del inputs
     io.write_netcdf(sep, files.separation, provenance=st.provenance(study, scene))

@@ -32,10 +32,34 @@ INDEX_TEXT = {
     "ST": "total-order Sobol' index",
     "S2": "second-order Sobol' index",
 }
+#: Above this fraction of dropped Sobol' blocks the indices are flagged as biased (``indices_biased``):
+#: dropping blocks conditions the inputs on the model's validity region, which couples them (a box
+#: cut by tan phi1 < k(e) is no longer a product of independent ranges), and the Sobol' decomposition
+#: assumes independent inputs; below 5 % the indices of the cut box stay within a few of their
+#: half-widths of the whole box's in the cases tried (docs/study.md), above it S1 > ST and sums
+#: above 1 appear.
+DROPPED_BIAS_THRESHOLD = 0.05
 BLOCK_TEXT = {
     "n_blocks_dropped": "Sobol' blocks dropped (a sample outside the model's validity or failed)",
     "n_blocks_used": "Sobol' blocks (base rows) used in the indices",
+    "dropped_fraction": "fraction of the Sobol' blocks dropped (n_blocks_dropped / N)",
+    "indices_biased": f"more than {100 * DROPPED_BIAS_THRESHOLD:g} % of the Sobol' blocks dropped: the indices"
+    " describe the valid part of the box with its inputs coupled, not the box (S1 > ST can occur)",
 }
+
+
+def dropped_text(n_dropped: int, N: int) -> str:
+    """``423 of 1024 Sobol' blocks dropped (41.3 %: indices biased)``, or empty when none was."""
+    if not n_dropped:
+        return ""
+    frac = n_dropped / N
+    biased = ": indices biased" if frac > DROPPED_BIAS_THRESHOLD else ""
+    return f"{n_dropped} of {N} Sobol' blocks dropped ({100 * frac:.1f} %{biased})"
+
+
+def transformed(output: str, transform: str) -> str:
+    """The name of an analysed output: ``log10_t_flow`` under ``sobol.transform: log10``."""
+    return output if transform == "none" else f"{transform}_{output}"
 
 
 def effect_order(effects) -> list[str]:

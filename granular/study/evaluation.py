@@ -53,7 +53,7 @@ def evaluate(
     speeds = None if sc.wave_speeds is None else list(sc.wave_speeds)
     params = model_parameters(study, samples)
     audit_from = samples if audit_samples is None else audit_samples
-    n = params.size
+    n = samples.sizes["sample"]  # not params.size: a study whose only uncertain input is a slope has scalar parameters
     # chunks of whole blocks: the full model runs on whole Sobol' blocks
     step = study.block_size(scene_name)
     chunk = max(1, chunk // step) * step
@@ -74,7 +74,7 @@ def evaluate(
             chunks.append(ds)
             for k in counts:
                 counts[k] += c[k]
-            done += sub.size
+            done += len(samples["block"].values[rows])
             now = time.perf_counter()
             if progress is not None and (now - last >= study.progress_seconds or done == total) and now - t0 > 1.0:
                 rate = done / (now - t0)
@@ -233,7 +233,7 @@ def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -
     base = "closed_form" if fidelity == "closed_form" else "reduced"
     ds = timescales(scene, params, wave_speed=wave_speed, fidelity=base)
     code = {v: k for k, v in FIDELITY_CODES.items()}
-    n = params.size
+    n = len(audit)
     counts = dict.fromkeys(COUNTERS, 0)
     used = np.full(n, code["full" if fidelity == "full" else base], dtype=np.int8)
     if fidelity in ("adaptive", "full"):

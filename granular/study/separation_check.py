@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from .. import units
-from .attrs import FULL_REASONS, design_attrs
+from .attrs import BLOCK_TEXT, FULL_REASONS, design_attrs, dropped_text
 from .outputs import output_values
 from .spec import Study
 
@@ -100,12 +100,7 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     ds["threshold"] = ((), float(thr), {"long_name": "threshold of the separation claim on the ratio", "units": "1"})
     ds["max_ratio"] = ((), float(r.max()), {"long_name": f"largest {label}", "units": "1"})
     ds["ratio_quantile"] = ("quantile_level", np.quantile(r, qs), {"long_name": f"quantiles of {label}", "units": "1"})
-    frac = float(np.mean(r > thr))
-    ds["fraction_above_threshold"] = (
-        (),
-        frac,
-        {"long_name": f"fraction of valid samples with {label} > threshold", "units": "1"},
-    )
+    _add_shares(ds, study, ratio, valid, samples, label)
     ds["n_valid"] = ((), int(r.size), {"long_name": "valid samples", "units": "1"})
     ds["n_invalid"] = ((), int((~valid).sum()), {"long_name": "samples outside the model or failed", "units": "1"})
     holds = bool(r.max() < thr)
@@ -168,19 +163,90 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
             "scale": _PER_PARAMETER,
         },
     )
-    worst = ", ".join(f"{n} = {v:.4g}" for n, v in zip(names, ds["worst_parameters"].values[0], strict=True))
     tag = f"{scene.label()}" + (f" [{wave_speed}]" if wave_speed else "")
-    region = ""
-    if not holds:
-        region = f" {region_text(names, ex_lo, ex_hi, samples)}" + f" ({100 * frac:.2f} % of the valid samples);"
-    ds.attrs["verdict"] = (
-        f"{tag}: claim {'HOLDS' if holds else 'FAILS'}:{region} max {label} = {r.max():.3g}"
-        f" {'<' if holds else '>='} threshold {thr:g} over {r.size} valid samples"
-        f" ({100 * frac:.2f} % above; worst at {worst})"
-    )
+    ds.attrs["verdict"] = verdict_line(ds, tag, label, names, samples, study.N)
     if "full_reason" in ens:
         ds = _audit(scene, samples, ens, ds, names)
     return ds
+
+
+def _add_shares(ds, study, ratio, valid, samples, label) -> None:
+    """The fraction above the threshold with its interval, and the Sobol' blocks with an invalid sample (in place)."""
+    thr = study.separation.threshold
+    frac, half = fraction_above(ratio, valid, thr, samples, study.sobol.confidence_level)
+    ds["fraction_above_threshold"] = (
+        (),
+        frac,
+        {"long_name": f"fraction of valid samples with {label} > threshold", "units": "1"},
+    )
+    level = f"{100 * study.sobol.confidence_level:g} %"
+    ds["fraction_above_threshold_conf"] = (
+        (),
+        half,
+        {
+            "long_name": f"half-width of the {level} Student-t interval of fraction_above_threshold over the"
+            " independent scramblings (NaN with one scrambling)",
+            "units": "1",
+        },
+    )
+    n_dropped = dropped_blocks(valid, samples)
+    ds["n_blocks_dropped"] = ((), n_dropped, {"long_name": BLOCK_TEXT["n_blocks_dropped"], "units": "1"})
+    ds["dropped_fraction"] = ((), n_dropped / study.N, {"long_name": BLOCK_TEXT["dropped_fraction"], "units": "1"})
+
+
+def verdict_line(ds: xr.Dataset, tag: str, label: str, names: list[str], samples: xr.Dataset, N: int) -> str:
+    """The one-line verdict of a 1-D separation dataset: holds or fails, where it fails and on what share
+    of the samples (with its interval), the largest ratio, the samples it rests on, the worst case."""
+    holds, frac, half = (
+        bool(ds["claim_holds"]),
+        float(ds["fraction_above_threshold"]),
+        float(ds["fraction_above_threshold_conf"]),
+    )
+    n_valid, thr = int(ds["n_valid"]), float(ds["threshold"])
+    worst = ", ".join(f"{n} = {v:.4g}" for n, v in zip(names, ds["worst_parameters"].values[0], strict=True))
+    share = f"{100 * frac:.2f}" + (f" ± {100 * half:.2f}" if np.isfinite(half) else "") + " %"
+    region = ""
+    if not holds and frac == 1.0:
+        region = f" fails everywhere (in all {n_valid} valid samples);"
+    elif not holds:
+        where = region_text(names, ds["exceed_min"].values, ds["exceed_max"].values, samples)
+        region = f" {where} ({share} of the valid samples);"
+    dropped = dropped_text(int(ds["n_blocks_dropped"]), N)
+    return (
+        f"{tag}: claim {'HOLDS' if holds else 'FAILS'}:{region} max {label} = {float(ds['max_ratio']):.3g}"
+        f" {'<' if holds else '>='} threshold {thr:g} over {n_valid} valid samples{', ' + dropped if dropped else ''}"
+        f" ({share} above; worst at {worst})"
+    )
+
+
+def fraction_above(ratio, valid, threshold: float, samples: xr.Dataset, confidence_level: float) -> tuple[float, float]:
+    """The fraction of valid samples whose ratio exceeds ``threshold`` (an estimate of the probability
+    that a point of the box breaks the claim) and the half-width of its Student-t interval over the
+    design's independent scramblings (``samples["replicate"]``; NaN with one). Each row of a scrambled
+    Sobol' design is uniform on the box, so each replicate's fraction is unbiased and the R fractions
+    are i.i.d.; the estimate pools them (above / valid over all rows), its interval is the replicate
+    spread of the linearised ratio, as for the indices (:func:`granular.study.replicate_indices`)."""
+    from scipy import stats
+
+    above = (valid & (np.nan_to_num(ratio, nan=-np.inf) > threshold)).astype(float)
+    est = float(above.sum() / valid.sum())
+    rep = samples["replicate"].values if "replicate" in samples else np.zeros(valid.size, dtype=int)
+    R = int(rep.max()) + 1
+    if R < 2:
+        return est, float("nan")
+    a = np.bincount(rep, weights=above, minlength=R)
+    v = np.bincount(rep, weights=valid.astype(float), minlength=R)
+    resid = (a - est * v) / v.mean()
+    t = stats.t.ppf(0.5 + confidence_level / 2, R - 1)
+    return est, float(t * resid.std(ddof=1) / np.sqrt(R))
+
+
+def dropped_blocks(valid: np.ndarray, samples: xr.Dataset) -> int:
+    """Sobol' blocks with a sample that is not valid (what ``invalid_samples: drop`` drops from the indices)."""
+    if "block" not in samples:
+        return 0
+    bad = np.bincount(samples["block"].values, weights=(~valid).astype(float))
+    return int(np.count_nonzero(bad))
 
 
 def exceedance_region(samples: xr.Dataset, names: list[str], above: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -15,7 +15,7 @@ import numpy as np
 import xarray as xr
 
 from ..model import STATUS
-from .attrs import BLOCK_TEXT, DUMMY, ESTIMATOR, INDEX_TEXT, design_attrs
+from .attrs import BLOCK_TEXT, DROPPED_BIAS_THRESHOLD, DUMMY, ESTIMATOR, INDEX_TEXT, design_attrs, transformed
 from .outputs import output_values, scene_outputs
 from .spec import Study
 
@@ -260,15 +260,23 @@ def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=
         ]
         ds = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
         ds = ds.assign_coords(wave_speed=ensemble["wave_speed"])
-        for name in ("n_blocks_dropped", "n_blocks_used"):
-            ds[name] = ("wave_speed", [p.attrs[name] for p in parts], {"long_name": BLOCK_TEXT[name], "units": "1"})
+        dropped = [p.attrs["n_blocks_dropped"] for p in parts]
         ds.attrs = dict(parts[0].attrs)
         for name in ("n_blocks_dropped", "n_blocks_used"):
             ds.attrs[name] = [p.attrs[name] for p in parts]
     else:
         ds = _sobol_1d(study, scene, scene_name, ensemble, progress)
-        for name in ("n_blocks_dropped", "n_blocks_used"):
-            ds[name] = ((), ds.attrs[name], {"long_name": BLOCK_TEXT[name], "units": "1"})
+        dropped = ds.attrs["n_blocks_dropped"]
+    dims = "wave_speed" if "wave_speed" in ensemble.dims else ()
+    n_dropped = np.asarray(dropped)
+    fraction = n_dropped / study.N
+    for name, values in (
+        ("n_blocks_dropped", n_dropped),
+        ("n_blocks_used", study.N - n_dropped),
+        ("dropped_fraction", fraction),
+        ("indices_biased", fraction > DROPPED_BIAS_THRESHOLD),
+    ):
+        ds[name] = (dims, values, {"long_name": BLOCK_TEXT[name], "units": "1"})
     ds.attrs.update(
         **design_attrs(study, scene, scene_name, ensemble.attrs.get("effects", "")),
         estimator=ESTIMATOR,
@@ -279,10 +287,13 @@ def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=
         transform=study.sobol.transform,
         second_order=study.second_order,
         invalid_samples=study.invalid_samples,
+        dropped_bias_threshold=DROPPED_BIAS_THRESHOLD,
         noise_floor_rule="index above noise iff index - conf > dummy index + dummy conf (same kind)",
     )
     if "wave_speed" in ensemble.dims:
         ds.attrs["wave_speed"] = ", ".join(ensemble["wave_speed"].values.tolist())
+    if study.sobol.transform != "none":
+        ds["output"].attrs["long_name"] = f"model output, {study.sobol.transform} of it analysed (sobol.transform)"
     return ds
 
 
@@ -312,7 +323,7 @@ def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
             bad = ~np.isfinite(y.reshape(N, step)[keep])
             if bad.any():
                 raise RuntimeError(f"{scene.label()}: log10 of {name} is not finite in {int(bad.sum())} samples")
-        values[name] = y
+        values[transformed(name, study.sobol.transform)] = y
     try:
         return indices_dataset(
             values,

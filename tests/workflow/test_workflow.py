@@ -62,7 +62,7 @@ def test_tiny_study_writes_every_result(tiny):
     verdict = (res / "verdict.txt").read_text()
     assert "claim HOLDS" in verdict and "erosion" in verdict and "deposition" in verdict
     # the slopes the default study spans: the claim fails towards a thin deposit (separation.fail is false)
-    lines = dict(zip(("erosion", "deposition", "ease", "steepen"), verdict.splitlines(), strict=False))
+    lines = dict(zip(("deposition", "ease", "erosion", "steepen"), verdict.splitlines(), strict=False))  # by name
     assert "claim FAILS: fails for phi1 in [22" in lines["ease"] and "claim HOLDS" in lines["steepen"]
     assert "separation claim FAILS in some scene" in proc.stdout + proc.stderr
 
