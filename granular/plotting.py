@@ -69,8 +69,9 @@ def _index_legend(fig: Figure, ncol: int = 4) -> None:
 def sobol_indices(sobol: xr.Dataset) -> Figure:
     """S1 and ST with their confidence bars, one panel per output (rows: wave speeds).
 
-    An index not distinguishable from zero (below the dummy's noise floor) is drawn as an open,
-    hatched bar and marked with an open triangle below the axis, so it shows however small the bar.
+    An index not distinguishable from zero (``*_above_noise`` false: its lower bound does not clear the
+    dummy's noise floor or the round-off floor) is drawn as an open, hatched bar and marked with an open
+    triangle below the axis, so it shows however small the bar.
     """
     variants = _variants(sobol)
     outputs = sobol["output"].values.tolist()
@@ -148,9 +149,7 @@ def second_order(sobol: xr.Dataset) -> Figure:
             ax.set_yticks(range(D), params, fontsize=7)
             ax.set_title(f"{out}" + (f"\n{label}" if label else ""), fontsize=9)
     fig.colorbar(im, ax=axes, shrink=0.8, label="S2")
-    fig.suptitle(
-        _title(sobol, "Second-order Sobol' indices") + "\nbold: above the dummy's noise floor; grey: not", fontsize=9
-    )
+    fig.suptitle(_title(sobol, "Second-order Sobol' indices") + "\nbold: above the noise floor; grey: not", fontsize=9)
     return fig
 
 

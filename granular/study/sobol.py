@@ -20,6 +20,17 @@ from .config import make_scene
 from .design import block_size, problem, replicates
 from .outputs import output_values, scene_outputs
 
+#: Relative accuracy assumed of an output computed in closed form: a few hundred roundings of eps / 2,
+#: accumulated in the worst case. The round-off floor of an index scales with it (see :func:`_noise`).
+ROUNDOFF_RTOL = 256 * np.finfo(float).eps
+
+NOISE_FLOOR_RULE = (
+    "index above noise iff index - conf > dummy index + dummy conf (same kind) and index - conf >"
+    " roundoff_floor, the largest index that an input the output does not depend on can show when each"
+    " output is off by output_rtol (relative): ST 2 rtol^2 q, S1 2 rtol sqrt(q), S2 4 rtol sqrt(q),"
+    " q = mean(Y^2) / var(Y)"
+)
+
 
 def bootstrap_seed(seed: int) -> np.random.Generator:
     """The generator for SALib's bootstrap. SALib's ``analyze`` skips seeding when ``seed`` is falsy,
@@ -280,7 +291,7 @@ def sobol_indices(cfg: Mapping, scene_name: str, ensemble: xr.Dataset, progress=
         transform=cfg["sobol"]["transform"],
         second_order=cfg["second_order"],
         invalid_samples=cfg["invalid_samples"],
-        noise_floor_rule="index above noise iff index - conf > dummy index + dummy conf (same kind)",
+        noise_floor_rule=NOISE_FLOOR_RULE,
     )
     if "wave_speed" in ensemble.dims:
         ds.attrs["wave_speed"] = ", ".join(ensemble["wave_speed"].values.tolist())
@@ -346,6 +357,7 @@ def indices_dataset(
     interval: str = "bootstrap",
     replicates: int = 1,
     progress=None,
+    output_rtol: float | None = None,
 ) -> xr.Dataset:
     """Sobol' indices of several outputs of one Saltelli design, as a Dataset (the core of sobol.nc).
 
@@ -367,12 +379,15 @@ def indices_dataset(
         each prefix of the convergence record takes the first rows of every replicate.
     progress : callable, optional
         Receives a line per output analysed.
+    output_rtol : float, optional
+        Relative accuracy of the outputs (e.g. an integrator's ``rtol``); default and lower limit
+        :data:`ROUNDOFF_RTOL`. Sets the round-off floor of the indices (:func:`_noise`).
 
     Returns
     -------
     Dataset with S1, S1_conf, ST, ST_conf (output, parameter), S2, S2_conf (output, parameter,
     parameter_2) when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim
-    ``n_base``), the dummy's noise floors and the ``*_above_noise`` flags.
+    ``n_base``), the dummy's noise floors, the round-off floors and the ``*_above_noise`` flags.
     """
     D = len(names)
     keep = np.ones(N, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
@@ -423,7 +438,10 @@ def indices_dataset(
         {"long_name": "output does not vary over the design (all indices set to 0)", "units": "1"},
     )
     _output_moments(ds, res)
-    _noise(ds, names, second_order)
+    rtol = max(ROUNDOFF_RTOL, ROUNDOFF_RTOL if output_rtol is None else float(output_rtol))
+    _noise(ds, names, second_order, rtol)
+    ds.attrs["noise_floor_rule"] = NOISE_FLOOR_RULE
+    ds.attrs["output_rtol"] = rtol
     ds.attrs["interval"] = interval
     ds.attrs["replicates"] = R
     ds.attrs["n_blocks_dropped"] = int(N - keep.sum())
@@ -547,10 +565,29 @@ def _output_moments(ds, res) -> None:
     )
 
 
-def _noise(ds: xr.Dataset, names: list[str], second_order: bool) -> None:
-    """Noise floor from the dummy parameter and the above-noise flags (in place)."""
+def _noise(ds: xr.Dataset, names: list[str], second_order: bool, rtol: float) -> None:
+    """Noise floors and the above-noise flags (in place).
+
+    An index is above the noise when its lower confidence bound exceeds both floors of its kind:
+
+    * the dummy's, |dummy index| + its half-width (S2: the largest over pairs with the dummy). The
+      model never sees the dummy, so f(A_B^dummy) = f(A) bit for bit and this floor is exactly 0 for
+      S1 and ST: it adds nothing to "the interval excludes zero".
+    * the round-off floor: the largest index an input the output does not depend on can show when
+      every output is off by at most ``rtol`` relative. Then |f(A_B^j) - f(A)| <= 2 rtol |f(A)| row by
+      row, and with q = mean(Y^2) / var(Y) = 1 + mean(Y)^2 / var(Y): Jansen's ST_j = mean((A - A_B^j)^2)
+      / (2 var) <= 2 rtol^2 q; S1_j = mean(B_c (A_B^j - A)) / var <= 2 rtol sqrt(q) by Cauchy-Schwarz
+      (B_c the centred B rows); S2 with such an input, mean((B_A^j - B) A_B^k) / var - S1_j, at most twice
+      that. Round-off scales with |Y|, not with its spread: hence q, large for an output whose mean
+      dwarfs its standard deviation. Without it a structurally zero ST of 1e-32 with a half-width of
+      1e-33 reads as a sensitivity. A constant output has q = inf: nothing is above the noise.
+    """
     has_dummy = DUMMY in names
     kinds = ["S1", "ST"] + (["S2"] if second_order else [])
+    var = ds["output_variance"].values
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(var > 0, 1.0 + ds["output_mean"].values ** 2 / var, np.inf)
+    roundoff = {"S1": 2 * rtol * np.sqrt(q), "ST": 2 * rtol**2 * q, "S2": 4 * rtol * np.sqrt(q)}
     for k in kinds:
         idx, conf = ds[k], ds[f"{k}_conf"]
         if not has_dummy:
@@ -568,14 +605,25 @@ def _noise(ds: xr.Dataset, names: list[str], second_order: bool) -> None:
             floor.values,
             {"long_name": f"noise floor of {k}: |dummy index| + its confidence half-width", "units": "1"},
         )
-        above = (idx - conf) > floor
+        ds[f"roundoff_floor_{k}"] = (
+            "output",
+            roundoff[k],
+            {
+                "long_name": f"round-off floor of {k}: the largest {k} of an input the output does not depend on,"
+                " each output being off by output_rtol (relative)",
+                "units": "1",
+            },
+        )
+        lower = idx - conf
+        above = (lower > floor) & (lower > ds[f"roundoff_floor_{k}"])
         if k == "S2":
             above = above & idx.notnull()
         ds[f"{k}_above_noise"] = (
             idx.dims,
             above.values,
             {
-                "long_name": f"{k} distinguishable from zero (lower CI bound above the dummy's noise floor)",
+                "long_name": f"{k} distinguishable from zero (lower CI bound above the dummy's noise floor"
+                " and the round-off floor)",
                 "units": "1",
             },
         )
