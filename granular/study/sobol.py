@@ -339,6 +339,7 @@ def _sobol_1d(cfg, scene, ens, progress=None) -> xr.Dataset:
             interval=cfg["sobol"]["interval"],
             replicates=replicates(cfg),
             progress=progress,
+            output_rtol=cfg["rtol"] if cfg["fidelity"] in ("full", "adaptive") else None,
         )
     except ValueError as err:
         raise RuntimeError(f"{scene.label()}: {err}") from err

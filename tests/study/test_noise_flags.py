@@ -82,3 +82,21 @@ def test_a_constant_output_has_no_index_above_the_noise():
     ds = study.indices_dataset({"c": np.full(N * 7, 2.5)}, NAMES, N, bootstrap=20)
     for k in ("S1", "ST"):
         assert not ds[f"{k}_above_noise"].values.any()
+
+
+def test_default_erosion_scene_t_flow_does_not_see_s():
+    """The default erosion scene (adaptive fidelity, N = 1024): t_flow's ST(S) is ~7e-21. On the slow
+    manifold t_flow ignores S; the full model, run on the 11 audited blocks, adds the bed transient,
+    a relative change of ~2e-9 of t_flow, below the integrator's rtol (1e-8). One run at that rtol
+    cannot tell such an effect from integrator error, so it is not flagged; c_hat (ST ~ 1) is."""
+    cfg = study.default_study()
+    samples = study.sample(cfg, "erosion")
+    ensemble = study.gather([study.evaluate(cfg, "erosion", samples)], samples.sizes["sample"])
+    sob = study.sobol_indices(cfg, "erosion", ensemble).sel(output="t_flow")
+    assert 0.0 < float(sob["ST"].sel(parameter="S")) < 1e-15  # not exactly zero: the audited blocks
+    assert float(sob["noise_floor_ST"]) == 0.0  # the dummy's floor alone cannot catch it
+    assert not bool(sob["ST_above_noise"].sel(parameter="S"))
+    assert not sob["S1_above_noise"].sel(parameter=["xi", "S", "Z", "dummy"]).values.any()
+    assert not sob["ST_above_noise"].sel(parameter=["xi", "S", "Z", "dummy"]).values.any()
+    assert bool(sob["ST_above_noise"].sel(parameter="c_hat")) and bool(sob["S1_above_noise"].sel(parameter="c_hat"))
+    assert bool(sob["ST_above_noise"].sel(parameter="e"))
