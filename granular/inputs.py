@@ -4,20 +4,23 @@
 parameters plus ``tan0, cos0, tan1, cos1`` of the slopes before and after the step), the form the
 compiled kernels of :mod:`granular.reduced` and :mod:`granular.full` read. On those arrays:
 :func:`validity_status` (the codes of :data:`granular.model.STATUS` that are decided before any
-integration), :func:`steady_states` (Eqs. 24 and A4, tau_lin) and :func:`wave_scales` (t_e of
-Eq. 28 or t_d of Eq. 32 with their coefficients).
+integration, one per rule of :mod:`granular.checks`) and :func:`refuse_broken_regime`,
+:func:`steady_states` (Eqs. 24 and A4, tau_lin) and :func:`wave_scales` (t_e of Eq. 28 or t_d of
+Eq. 32 with their coefficients).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from . import checks
 from . import closures as cl
 from .parameters import Parameters
 from .scenes import Scene
 
 # validity codes decided here (the others come from the integrators; see granular.model.STATUS)
 FLOWING, ARRESTS, FINAL_AT_DENSE_LIMIT, INITIAL_AT_DENSE_LIMIT, NO_INITIAL_FLOW = range(5)
+DOES_NOT_ARREST, NO_FLOW_FROM_REST = 10, 11
 
 
 def flatten(params: Parameters, scene: Scene) -> dict[str, np.ndarray]:
@@ -47,16 +50,49 @@ def ensemble_shape(params: Parameters, scene: Scene) -> tuple:
 
 
 def validity_status(a: dict[str, np.ndarray], scene: Scene) -> np.ndarray:
-    """Per sample: 0 flowing, 1 arrests (tan phi1 <= alpha), 2/3 a slope at or above the dense limit
-    k(e) of Eq. (16), 4 no flow before the step (tan phi0 <= alpha); int8."""
-    k = cl.dense_limit_slope(a["e"])
+    """Per sample, int8: 0 flowing, 1 arrests (tan phi1 <= alpha), 2/3 a slope at or above the dense
+    limit k(e) of Eq. (16), 4 no flow before the step (tan phi0 <= alpha), 10 an arrest scene whose
+    flow does not arrest (tan phi1 > alpha), 11 no flow after a start from rest (tan phi1 <= alpha).
+
+    Each code is one rule of :mod:`granular.checks`; a later rule overrides an earlier one.
+    """
     status = np.zeros(a["e"].shape, dtype=np.int8)
-    status[a["tan1"] <= a["alpha"]] = ARRESTS
-    if scene.kind != "from_rest":
-        status[a["tan0"] <= a["alpha"]] = NO_INITIAL_FLOW
-        status[a["tan0"] >= k] = INITIAL_AT_DENSE_LIMIT
-    status[a["tan1"] >= k] = FINAL_AT_DENSE_LIMIT
+    status[checks.no_flow_after(a["tan1"], a["alpha"])] = ARRESTS
+    if scene.kind == "arrest":
+        status[checks.does_not_arrest(a["tan1"], a["alpha"])] = DOES_NOT_ARREST
+    if scene.kind == "from_rest":
+        status[checks.no_flow_after(a["tan1"], a["alpha"])] = NO_FLOW_FROM_REST
+    else:
+        status[checks.no_flow_before(a["tan0"], a["alpha"])] = NO_INITIAL_FLOW
+        status[checks.at_or_above_dense_limit(a["tan0"], a["e"])] = INITIAL_AT_DENSE_LIMIT
+    status[checks.at_or_above_dense_limit(a["tan1"], a["e"])] = FINAL_AT_DENSE_LIMIT
     return status
+
+
+def refuse_broken_regime(a: dict[str, np.ndarray], scene: Scene, status: np.ndarray, where: str = "") -> None:
+    """ValueError when every sample breaks the regime of its scene kind (status 10 or 11): a call that
+    could only return NaN is a mistake in the call, not a result. Names phi1, tan phi1 and alpha."""
+    if not status.size or not (np.all(status == DOES_NOT_ARREST) or np.all(status == NO_FLOW_FROM_REST)):
+        return
+    tan1, alpha = a["tan1"], a["alpha"]
+    phi1 = np.rad2deg(np.arctan(tan1))
+    every = "" if status.size == 1 else f" in all {status.size} samples"
+    values = f"phi1 = {_span(phi1)} deg, tan phi1 = {_span(tan1, '.4f')}, alpha = {_span(alpha)}{every}"
+    repose = _span(np.rad2deg(np.arctan(alpha)), ".4g")
+    if status.flat[0] == DOES_NOT_ARREST:
+        raise ValueError(
+            f"{where}the flow does not arrest: an arrest scene needs tan phi1 <= alpha, but {values};"
+            f" use Scene.step(phi0, phi1) for a flow that keeps going at phi1, or phi1 <= atan(alpha) = {repose} deg"
+        )
+    raise ValueError(
+        f"{where}no flow starts from rest: Scene.from_rest needs tan phi1 > alpha, but {values};"
+        f" choose phi1 > atan(alpha) = {repose} deg"
+    )
+
+
+def _span(x: np.ndarray, fmt: str = "g") -> str:
+    lo, hi = float(np.min(x)), float(np.max(x))
+    return f"{lo:{fmt}}" if f"{lo:{fmt}}" == f"{hi:{fmt}}" else f"{lo:{fmt}}..{hi:{fmt}}"
 
 
 def subset(a: dict[str, np.ndarray], idx: np.ndarray) -> dict[str, np.ndarray]:

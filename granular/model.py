@@ -19,16 +19,19 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import full, inputs, reduced, units
+from . import checks, full, inputs, reduced, units
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
-from .scenes import Scene, check_fidelity, check_wave_speed
+from .scenes import RTOL_RANGE, Scene, check_fidelity, check_wave_speed
 from .units import cf as cf_units
 
 # the scales of the nondimensional quantities (CF files: units "1", the scale in its own attribute)
 TIME_UNITS = units.TIME_SCALE
 LENGTH_UNITS = units.LENGTH_SCALE
 FLUX_UNITS = units.FLUX_SCALE
+
+#: Allowed Gauss-Legendre node counts of the reduced model's quadrature.
+QUADRATURE_NODES_RANGE = (2, 1000)
 
 STATUS = {
     0: "flowing",
@@ -41,6 +44,8 @@ STATUS = {
     7: "full_model_needed_an_effect_the_scene_lacks",
     8: "reduced_model_root_not_converged",
     9: "full_model_did_not_relax_before_t_end",
+    10: "flow_does_not_arrest_in_an_arrest_scene_tan_phi1_above_alpha",
+    11: "no_flow_from_rest_tan_phi1_at_or_below_alpha",
 }
 VALID_STATUS = (0, 1)
 
@@ -100,9 +105,9 @@ def timescales(
         ``closed_form``: Eqs. (28)/(32) and tau_lin (t_flow = tau_lin). ``reduced``: Eq. (33) on
         the slow manifold by quadrature. ``full``: the switching bed-flow system.
     rtol : float
-        Relative tolerance of the full-model integrator.
+        Relative tolerance of the full-model integrator (1e-14 to 1e-2).
     quadrature_nodes : int
-        Gauss-Legendre nodes of the reduced-model quadrature.
+        Gauss-Legendre nodes of the reduced-model quadrature (2 to 1000).
 
     Returns
     -------
@@ -112,18 +117,23 @@ def timescales(
         ``valid`` is True where the sample lies inside the model; ``status`` says why not (CF
         flag_values / flag_meanings). Values of invalid samples are NaN and explained there.
         Definitions: see the module docstring and each variable's ``definition`` attribute.
+
+    Raises
+    ------
+    TypeError, ValueError
+        An argument of the wrong type or out of range (the message names it, its value and the
+        allowed range); ValueError also when every sample breaks its scene kind's regime (an arrest
+        scene whose flow does not arrest, tan phi1 > alpha, or a start from rest with
+        tan phi1 <= alpha). Where only some samples break it they get status 10 or 11 (NaN outputs).
     """
+    params = checked_scene_and_parameters("", scene, params)
     check_fidelity(fidelity)
     check_wave_speed(wave_speed)
-    if not isinstance(scene, Scene):
-        raise TypeError(f"scene must be a granular.Scene, got {type(scene).__name__}")
-    params = Parameters() if params is None else params
-    if not (isinstance(rtol, float | int) and 1e-14 <= rtol <= 1e-2):
-        raise ValueError(f"rtol = {rtol!r} is outside the allowed range 1e-14 <= rtol <= 1e-2")
-    if not (isinstance(quadrature_nodes, int) and 2 <= quadrature_nodes <= 1000):
-        raise ValueError(f"quadrature_nodes = {quadrature_nodes!r} is outside the allowed range 2..1000")
+    rtol = checks.real_number("", "rtol", rtol, *RTOL_RANGE)
+    quadrature_nodes = checks.integer("", "quadrature_nodes", quadrature_nodes, *QUADRATURE_NODES_RANGE)
     a = inputs.flatten(params, scene)
     status = inputs.validity_status(a, scene)
+    inputs.refuse_broken_regime(a, scene, status)
     good = np.flatnonzero(status <= 1)
     sub = inputs.subset(a, good)
     values = inputs.wave_scales(sub, scene, wave_speed)
@@ -190,6 +200,20 @@ def timescales(
     if fidelity != "closed_form":
         ds.attrs["quadrature_nodes"] = int(quadrature_nodes)
     return ds
+
+
+def checked_scene_and_parameters(where: str, scene, params) -> Parameters:
+    """TypeError unless ``scene`` is a Scene and ``params`` Parameters or None; the parameters (paper values for None)."""
+    if not isinstance(scene, Scene):
+        raise TypeError(
+            f"{where}scene = {scene!r} must be a granular.Scene (Scene.step, Scene.from_rest or Scene.arrest),"
+            f" got {type(scene).__name__}"
+        )
+    if params is None:
+        return Parameters()
+    if not isinstance(params, Parameters):
+        raise TypeError(f"{where}params = {params!r} must be granular.Parameters or None, got {type(params).__name__}")
+    return params
 
 
 def _dims(shape: tuple) -> tuple[str, ...]:

@@ -64,11 +64,7 @@ class Parameters:
     def __post_init__(self):
         arrays = {}
         for name in _RANGES:
-            value = getattr(self, name)
-            try:
-                arr = np.asarray(value, dtype=float)
-            except (TypeError, ValueError) as err:
-                raise TypeError(f"Parameters: {name} must be a number or array of numbers, got {value!r}") from err
+            arr = _as_numbers(name, getattr(self, name))
             _check_range(name, arr)
             arrays[name] = arr
         try:
@@ -97,7 +93,7 @@ class Parameters:
         """Raise ValueError if ``value`` is outside the allowed range of parameter ``name``."""
         if name not in _RANGES:
             raise KeyError(f"unknown parameter {name!r}; known: {', '.join(_RANGES)}")
-        _check_range(name, np.asarray(value, dtype=float))
+        _check_range(name, _as_numbers(name, value))
 
     @property
     def shape(self) -> tuple:
@@ -121,6 +117,25 @@ class Parameters:
 
     def as_dict(self) -> dict:
         return {name: getattr(self, name) for name in _RANGES}
+
+
+def _as_numbers(name: str, value) -> np.ndarray:
+    """``value`` as a float array if it is a real number or a non-empty array of them, else TypeError.
+
+    Refused: bool (True is not 1.0 here), strings (also "0.6" and lists of them), None, complex,
+    object arrays and empty arrays, each with the field, the value and the allowed range.
+    """
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):  # e.g. a ragged list
+        arr = np.asarray(None)
+    if arr.dtype.kind not in "iuf" or arr.size == 0:
+        kind = "an empty array" if arr.size == 0 else f"of dtype {arr.dtype}"
+        raise TypeError(
+            f"Parameters: {name} must be a number or array of numbers, got {value!r} ({kind});"
+            f" allowed range {_range_text(name)}"
+        )
+    return arr.astype(float)
 
 
 def _check_range(name: str, arr: np.ndarray) -> None:

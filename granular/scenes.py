@@ -40,8 +40,12 @@ class Scene:
     phi0: float | np.ndarray | None = None
 
     def __post_init__(self):
-        if self.kind not in KINDS:
+        if not isinstance(self.kind, str) or self.kind not in KINDS:
             raise ValueError(f"Scene: kind = {self.kind!r} is not one of {KINDS}")
+        # the constructor takes what step/from_rest/arrest take: numbers or arrays of numbers
+        object.__setattr__(self, "phi1", _degrees("phi1", self.phi1))
+        if self.phi0 is not None:
+            object.__setattr__(self, "phi0", _degrees("phi0", self.phi0))
         _check_angle("phi1", self.phi1)
         if self.kind == "from_rest":
             if self.phi0 is not None:
@@ -159,10 +163,15 @@ def _degrees(name: str, value) -> float | np.ndarray:
     if isinstance(value, list | tuple | np.ndarray):
         arr = np.asarray(value)
         if arr.dtype.kind not in "iuf" or arr.size == 0:
-            raise TypeError(f"Scene: {name} = {value!r} must be an angle in degrees (a number or an array of numbers)")
+            raise TypeError(
+                f"Scene: {name} = {value!r} must be an angle in degrees (a number or a non-empty array of numbers),"
+                f" allowed range 0 < {name} < 90 deg"
+            )
         return np.array(arr, dtype=float) if arr.ndim else float(arr)
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise TypeError(f"Scene: {name} = {value!r} must be an angle in degrees (a number)")
+        raise TypeError(
+            f"Scene: {name} = {value!r} must be an angle in degrees (a number), allowed range 0 < {name} < 90 deg"
+        )
     return float(value)
 
 
@@ -176,16 +185,18 @@ def _check_angle(name, value):
             )
         return
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise TypeError(f"Scene: {name} = {value!r} must be an angle in degrees (a number)")
+        raise TypeError(
+            f"Scene: {name} = {value!r} must be an angle in degrees (a number), allowed range 0 < {name} < 90 deg"
+        )
     if value is None or not np.isfinite(value) or not 0.0 < value < 90.0:
         raise ValueError(f"Scene: {name} = {value!r} deg is outside the allowed range 0 < {name} < 90 deg")
 
 
 def check_fidelity(fidelity: str) -> None:
-    if fidelity not in FIDELITIES:
+    if not isinstance(fidelity, str) or fidelity not in FIDELITIES:
         raise ValueError(f"fidelity = {fidelity!r} is not one of {FIDELITIES}")
 
 
 def check_wave_speed(wave_speed: str) -> None:
-    if wave_speed not in WAVE_SPEEDS:
+    if not isinstance(wave_speed, str) or wave_speed not in WAVE_SPEEDS:
         raise ValueError(f"wave_speed = {wave_speed!r} is not one of {WAVE_SPEEDS}")

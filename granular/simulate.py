@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import _full, _reduced, full, inputs, reduced, units
+from . import _full, _reduced, checks, full, inputs, reduced, units
 from . import closures as cl
-from .model import FLUX_UNITS, LENGTH_UNITS, STATUS, TIME_UNITS
+from .model import FLUX_UNITS, LENGTH_UNITS, STATUS, TIME_UNITS, checked_scene_and_parameters
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
-from .scenes import Scene, check_fidelity, check_wave_speed
+from .scenes import RTOL_RANGE, Scene, check_fidelity, check_wave_speed
 
 MODE_NAMES = full.MODE_NAMES
+#: Allowed output point counts (default times) and integrator step limits (an int64 in the kernel).
+N_OUT_RANGE = (2, 100_000_000)
+MAX_STEPS_RANGE = (1, 2**63 - 1)
 
 
 def simulate(
@@ -37,10 +40,17 @@ def simulate(
     mu_b = alpha, 1 erosion). mu_b is undefined (NaN) only where H = 0 (t = 0 from rest).
     At ``reduced`` fidelity the bed sits on the manifold from t = 0+, so the output at t = 0 is the
     state just after that jump (b(0) = H0 - H*(q0), not 0); the full model starts from b = 0.
+
+    Arguments are checked: a wrong type or a value out of range (t_end > 0 finite, 1e-14 <= rtol <=
+    1e-2, integer n_out >= 2 and max_steps >= 1, times finite, non-negative and non-decreasing) is a
+    TypeError or ValueError naming the argument, its value and the allowed range; so is a parameter
+    set outside the model (e.g. an arrest scene whose flow does not arrest, tan phi1 > alpha).
     """
-    params, t_out = _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out)
+    params, t_out, rtol, max_steps = _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out, max_steps)
     a = inputs.flatten(params, scene)
-    code = int(inputs.validity_status(a, scene)[0])
+    status = inputs.validity_status(a, scene)
+    inputs.refuse_broken_regime(a, scene, status, "simulate: ")
+    code = int(status[0])
     if code > 1:
         raise ValueError(f"simulate: this parameter set lies outside the model: {STATUS[code]}")
     red = {k: v[0] for k, v in reduced.evaluate(a, DEFAULT_QUADRATURE_NODES).items()}
@@ -84,25 +94,24 @@ def simulate(
     return ds
 
 
-def _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out):
-    """The arguments of :func:`simulate` checked: (params, output times)."""
+def _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out, max_steps):
+    """The arguments of :func:`simulate` checked: (params, output times, rtol, max_steps)."""
+    where = "simulate: "
+    params = checked_scene_and_parameters(where, scene, params)
     check_fidelity(fidelity)
     check_wave_speed(wave_speed)
     if fidelity == "closed_form":
         raise ValueError("simulate: fidelity = 'closed_form' has no trajectory; use 'reduced' or 'full'")
-    params = Parameters() if params is None else params
     if params.size != 1:
         raise ValueError(f"simulate: needs one parameter set, got shape {params.shape}; use timescales for ensembles")
     if int(np.prod(scene.shape)) != 1:
         raise ValueError(f"simulate: needs one slope, got angles of shape {scene.shape}; use timescales for ensembles")
-    if not (np.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"simulate: t_end = {t_end!r} is outside the allowed range t_end > 0")
-    if not (1e-14 <= rtol <= 1e-2):
-        raise ValueError(f"simulate: rtol = {rtol!r} is outside the allowed range 1e-14 <= rtol <= 1e-2")
-    t_out = np.linspace(0.0, t_end, int(n_out)) if times is None else np.asarray(times, dtype=float)
-    if t_out.ndim != 1 or t_out.size == 0 or np.any(np.diff(t_out) < 0) or t_out[0] < 0:
-        raise ValueError("simulate: times must be a non-empty, non-decreasing 1-D array of t >= 0")
-    return params, t_out
+    t_end = checks.real_number(where, "t_end", t_end, 0.0, np.inf, lo_inc=False)
+    rtol = checks.real_number(where, "rtol", rtol, *RTOL_RANGE)
+    n_out = checks.integer(where, "n_out", n_out, *N_OUT_RANGE)
+    max_steps = checks.integer(where, "max_steps", max_steps, *MAX_STEPS_RANGE)
+    t_out = np.linspace(0.0, t_end, n_out) if times is None else checks.output_times(where, times)
+    return params, t_out, rtol, max_steps
 
 
 def _reduced_problem(a, red, P, t_out, rtol, max_steps):

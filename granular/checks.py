@@ -1,0 +1,106 @@
+"""Checks shared by the Python API and the study config: the regime rules of the scene kinds, and the
+argument checks of :func:`granular.timescales` and :func:`granular.simulate`.
+
+Regime rules, one function per rule. Each is pure and vectorised: it takes tangents of slopes and
+material parameters (numbers or arrays that broadcast) and returns the boolean mask of the samples
+that BREAK the rule (a 0-d array for numbers; ``bool(...)`` or ``.any()`` of it reads as a flag).
+
+==========================  ==========================  =======================================
+rule                        breaks it                   applies to
+==========================  ==========================  =======================================
+:func:`does_not_arrest`     tan phi1 > alpha            arrest scenes (the flow must stop)
+:func:`no_flow_after`       tan phi1 <= alpha           from_rest (and, in the config, steps)
+:func:`no_flow_before`      tan phi0 <= alpha           step and arrest scenes
+:func:`at_or_above_dense_limit`  tan phi >= k(e), Eq. 16  phi1 of every scene, phi0 of step/arrest
+==========================  ==========================  =======================================
+
+A step whose final slope has tan phi1 <= alpha arrests; the Python API evaluates it (status 1,
+"arrests") while the study config asks for ``kind: arrest`` there.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from . import closures as cl
+
+
+def does_not_arrest(tan_phi1, alpha) -> np.ndarray:
+    """Rule of an arrest scene, tan phi1 <= alpha (the flow stops): True where tan phi1 > alpha."""
+    return np.greater(tan_phi1, alpha)
+
+
+def no_flow_after(tan_phi1, alpha) -> np.ndarray:
+    """Rule of a flow after the step, tan phi1 > alpha (Eq. A4 gives H_inf > 0): True where tan phi1 <= alpha."""
+    return np.less_equal(tan_phi1, alpha)
+
+
+def no_flow_before(tan_phi0, alpha) -> np.ndarray:
+    """Rule of a steady flow before the step, tan phi0 > alpha (H0 > 0): True where tan phi0 <= alpha."""
+    return np.less_equal(tan_phi0, alpha)
+
+
+def at_or_above_dense_limit(tan_phi, e) -> np.ndarray:
+    """Rule of a dense flow, tan phi < k(e) of Eq. (16) (Eq. 14 holds): True where tan phi >= k(e).
+
+    ``e`` is the coefficient of restitution; k falls with e, so a box of e is checked at its largest k
+    only if the caller passes the whole range (e.g. a grid of e).
+    """
+    return np.greater_equal(tan_phi, cl.dense_limit_slope(np.asarray(e, dtype=float)))
+
+
+def real_number(where: str, name: str, value, lo: float, hi: float, lo_inc: bool = True, hi_inc: bool = True) -> float:
+    """``value`` as a float if it is a finite real number in the range, else TypeError or ValueError naming it.
+
+    A bool, a string, None, a complex number or an array is a TypeError; NaN, inf or a value out of
+    ``lo .. hi`` (inclusive ends as flagged; ``hi = inf`` means finite) a ValueError.
+    """
+    allowed = _range_text(name, lo, hi, lo_inc, hi_inc)
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{where}{name} = {value!r} must be a real number, allowed range {allowed}")
+    x = float(value)
+    ok = np.isfinite(x) and (x >= lo if lo_inc else x > lo) and (x <= hi if hi_inc else x < hi)
+    if not ok:
+        raise ValueError(f"{where}{name} = {value!r} is outside the allowed range {allowed}")
+    return x
+
+
+def integer(where: str, name: str, value, lo: int, hi: int) -> int:
+    """``value`` as an int if it is an integer in ``lo .. hi``, else TypeError (not an integer, e.g. 16.0
+    or True) or ValueError (out of range), naming it."""
+    allowed = f"{lo} <= {name} <= {hi}"
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{where}{name} = {value!r} must be an integer, allowed range {allowed}")
+    if not lo <= int(value) <= hi:
+        raise ValueError(f"{where}{name} = {value!r} is outside the allowed range {allowed}")
+    return int(value)
+
+
+def output_times(where: str, times) -> np.ndarray:
+    """``times`` as a float array if it is a non-empty 1-D array of finite, non-decreasing t >= 0."""
+    allowed = "a non-empty, non-decreasing 1-D array of finite t >= 0"
+    arr = np.asarray(times) if not isinstance(times, str | bytes) else np.asarray(None)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{where}times = {times!r} must be {allowed} (numbers)")
+    arr = arr.astype(float)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{where}times has shape {arr.shape}; it must be {allowed}")
+    problems = (
+        (~np.isfinite(arr), "is not finite"),
+        (arr < 0, "is negative"),
+        (np.r_[False, np.diff(arr) < 0], "is below the time before it"),
+    )
+    for bad, why in problems:
+        if bad.any():
+            j = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"{where}times[{j}] = {arr[j]!r} {why}; times must be {allowed}")
+    return arr
+
+
+def _range_text(name, lo, hi, lo_inc, hi_inc) -> str:
+    left = f"{lo:g} {'<=' if lo_inc else '<'} {name}"
+    if np.isinf(hi):
+        return f"{left} (finite)"
+    return f"{left} {'<=' if hi_inc else '<'} {hi:g}"
