@@ -80,13 +80,13 @@ def integer(where: str, name: str, value, lo: int, hi: int) -> int:
 
 def output_times(where: str, times) -> np.ndarray:
     """``times`` as a float array if it is a non-empty 1-D array of finite, non-decreasing t >= 0."""
-    allowed = "a non-empty, non-decreasing 1-D array of finite t >= 0"
+    allowed = "allowed range: a non-empty, non-decreasing 1-D array of finite t >= 0"
     arr = np.asarray(times) if not isinstance(times, str | bytes) else np.asarray(None)
     if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{where}times = {times!r} must be {allowed} (numbers)")
+        raise TypeError(f"{where}times = {times!r} must be numbers; {allowed}")
     arr = arr.astype(float)
     if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"{where}times has shape {arr.shape}; it must be {allowed}")
+        raise ValueError(f"{where}times = {times!r} has shape {arr.shape}; {allowed}")
     problems = (
         (~np.isfinite(arr), "is not finite"),
         (arr < 0, "is negative"),
@@ -95,7 +95,7 @@ def output_times(where: str, times) -> np.ndarray:
     for bad, why in problems:
         if bad.any():
             j = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"{where}times[{j}] = {arr[j]!r} {why}; times must be {allowed}")
+            raise ValueError(f"{where}times[{j}] = {float(arr[j])!r} {why}; {allowed}")
     return arr
 
 

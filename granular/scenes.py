@@ -178,10 +178,11 @@ def _degrees(name: str, value) -> float | np.ndarray:
 def _check_angle(name, value):
     if isinstance(value, np.ndarray) and value.ndim:
         bad = ~(np.isfinite(value) & (value > 0.0) & (value < 90.0))
-        if value.dtype.kind != "f" or np.any(bad):
-            first = value[bad].ravel()[0] if np.any(bad) else value.ravel()[0]
+        if np.any(bad):
+            flat = np.flatnonzero(bad.ravel())
             raise ValueError(
-                f"Scene: {name} = {first!r} deg (in an array of angles) is outside the allowed range 0 < {name} < 90 deg"
+                f"Scene: {name} = {float(value.ravel()[flat[0]])!r} deg (in an array of angles, first at flat index"
+                f" {flat[0]}, {flat.size} of {value.size} bad) is outside the allowed range 0 < {name} < 90 deg"
             )
         return
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
