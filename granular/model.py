@@ -90,6 +90,7 @@ def timescales(
     *,
     rtol: float = 1e-8,
     quadrature_nodes: int = DEFAULT_QUADRATURE_NODES,
+    refuse_broken_regime: bool = True,
 ) -> xr.Dataset:
     """Time scales of a scene for one parameter set or a whole ensemble.
 
@@ -108,6 +109,10 @@ def timescales(
         Relative tolerance of the full-model integrator (1e-14 to 1e-2).
     quadrature_nodes : int
         Gauss-Legendre nodes of the reduced-model quadrature (2 to 1000).
+    refuse_broken_regime : bool
+        True (default): ValueError when every sample breaks its scene kind's regime (below). False:
+        those samples get their status all the same, for a caller that drops invalid samples (the
+        study evaluates any subset of a design, e.g. its audit rows, with ``invalid_samples: drop``).
 
     Returns
     -------
@@ -133,7 +138,10 @@ def timescales(
     quadrature_nodes = checks.integer("", "quadrature_nodes", quadrature_nodes, *QUADRATURE_NODES_RANGE)
     a = inputs.flatten(params, scene)
     status = inputs.validity_status(a, scene)
-    inputs.refuse_broken_regime(a, scene, status)
+    if not isinstance(refuse_broken_regime, bool):
+        raise TypeError(f"refuse_broken_regime = {refuse_broken_regime!r} must be True or False")
+    if refuse_broken_regime:
+        inputs.refuse_broken_regime(a, scene, status)
     good = np.flatnonzero(status <= 1)
     sub = inputs.subset(a, good)
     values = inputs.wave_scales(sub, scene, wave_speed)

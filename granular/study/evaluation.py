@@ -128,7 +128,7 @@ def audit_escalates(study: Study, scene: Scene, samples: xr.Dataset, wave_speed:
         return False
     params = model_parameters(study, samples.isel(sample=idx))
     scene = scene.take(idx)
-    red = timescales(scene, params, wave_speed=wave_speed, fidelity="reduced")
+    red = timescales(scene, params, wave_speed=wave_speed, fidelity="reduced", refuse_broken_regime=False)
     thr = study.adaptive.threshold
     wave = red["t_e"] if scene.regime == "erosion" else red["t_d"]
     with np.errstate(invalid="ignore"):
@@ -137,7 +137,12 @@ def audit_escalates(study: Study, scene: Scene, samples: xr.Dataset, wave_speed:
         return False
     quiet = np.flatnonzero(quiet)
     full = timescales(
-        scene.take(quiet), take_parameters(params, quiet), wave_speed=wave_speed, fidelity="full", rtol=study.rtol
+        scene.take(quiet),
+        take_parameters(params, quiet),
+        wave_speed=wave_speed,
+        fidelity="full",
+        rtol=study.rtol,
+        refuse_broken_regime=False,
     )
     return bool(bed_lags(scene, full, thr).any())
 
@@ -231,7 +236,8 @@ def splice_full(ds: xr.Dataset, full: xr.Dataset, idx: np.ndarray, scene: Scene)
 def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -> tuple[xr.Dataset, dict]:
     fidelity = study.fidelity
     base = "closed_form" if fidelity == "closed_form" else "reduced"
-    ds = timescales(scene, params, wave_speed=wave_speed, fidelity=base)
+    # invalid samples are the study's to drop (invalid_samples), not a mistake in the call
+    ds = timescales(scene, params, wave_speed=wave_speed, fidelity=base, refuse_broken_regime=False)
     code = {v: k for k, v in FIDELITY_CODES.items()}
     n = len(audit)
     counts = dict.fromkeys(COUNTERS, 0)
@@ -246,7 +252,12 @@ def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -
         idx = np.flatnonzero(reason)
         if idx.size:
             full = timescales(
-                scene.take(idx), take_parameters(params, idx), wave_speed=wave_speed, fidelity="full", rtol=study.rtol
+                scene.take(idx),
+                take_parameters(params, idx),
+                wave_speed=wave_speed,
+                fidelity="full",
+                rtol=study.rtol,
+                refuse_broken_regime=False,
             )
             splice_full(ds, full, idx, scene)
             t_bed[idx] = full["t_bed"].values

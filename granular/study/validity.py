@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .. import closures
+from .. import checks, closures
 from ..parameters import Parameters
 from .spec import Study
 
@@ -56,7 +56,8 @@ def _or_angle(key_text: str, bound: str, limit_deg: float) -> str:
 def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
     """Where the parameter box of a scene crosses the model's validity limits (empty list: inside).
 
-    Checked before sampling, over the whole box (material parameters and the scene's angle ranges):
+    One rule of :mod:`granular.checks` per check, the same functions the Python API applies per
+    sample (:func:`granular.inputs.validity_status`). Checked before sampling, over the whole box (material parameters and the scene's angle ranges):
     tan phi1 and tan phi0 below the dense limit k(e) of Eq. (16) for every e in the box (k falls
     with e; checked on a fine grid, not assumed), a flow before the step (tan phi0 > alpha), a flow
     after a step (tan phi1 > alpha) or an arrest for an arrest scene (tan phi1 <= alpha). Where an
@@ -83,7 +84,7 @@ def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
     phi1_hi, key1_hi = _angle_end(cfg, scene_name, "phi1", "upper")
     phi1_lo, key1_lo = _angle_end(cfg, scene_name, "phi1", "lower")
     tan1_hi, tan1_lo = math.tan(math.radians(phi1_hi)), math.tan(math.radians(phi1_lo))
-    if tan1_hi >= k_min:
+    if checks.at_or_above_dense_limit(tan1_hi, e_grid).any():
         out.append(
             f"tan(phi1 = {phi1_hi:g} deg) = {tan1_hi:.4f} >= k(e = {e_at_min:.4g}) = {k_min:.4f}, the dense limit of"
             f" Eq. (16): change {key_e}{e_limit(tan1_hi)}{_or_angle(key1_hi, 'below', deg_k)}"
@@ -92,28 +93,29 @@ def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
         phi0_hi, key0_hi = _angle_end(cfg, scene_name, "phi0", "upper")
         phi0_lo, key0_lo = _angle_end(cfg, scene_name, "phi0", "lower")
         tan0_hi, tan0_lo = math.tan(math.radians(phi0_hi)), math.tan(math.radians(phi0_lo))
-        if tan0_hi >= k_min:
+        if checks.at_or_above_dense_limit(tan0_hi, e_grid).any():
             out.append(
                 f"tan(phi0 = {phi0_hi:g} deg) = {tan0_hi:.4f} >= k(e = {e_at_min:.4g}) = {k_min:.4f}: change"
                 f" {key_e}{e_limit(tan0_hi)}{_or_angle(key0_hi, 'below', deg_k)}"
             )
-        if tan0_lo <= a_hi:
+        if checks.no_flow_before(tan0_lo, a_hi):
             out.append(
                 f"tan(phi0 = {phi0_lo:g} deg) = {tan0_lo:.4f} <= alpha = {a_hi:g}: no flow before the step;"
                 f" change {_bound_key(cfg, 'alpha', 'upper')} to below {tan0_lo:.4f}"
                 f"{_or_angle(key0_lo, 'above', deg_a_hi)}"
             )
     if kind == "arrest":
-        if tan1_hi > a_lo:
+        if checks.does_not_arrest(tan1_hi, a_lo):
             out.append(
                 f"tan(phi1 = {phi1_hi:g} deg) = {tan1_hi:.4f} > alpha = {a_lo:g}: the flow does not arrest;"
                 f" change {_bound_key(cfg, 'alpha', 'lower')} to at least {tan1_hi:.4f}"
                 f"{_or_angle(key1_hi, 'at most', deg_a_lo)}"
             )
-    elif tan1_lo <= a_hi:
+    elif checks.no_flow_after(tan1_lo, a_hi):
+        what = "no flow starts from rest" if kind == "from_rest" else "the flow arrests"
         out.append(
-            f"tan(phi1 = {phi1_lo:g} deg) = {tan1_lo:.4f} <= alpha = {a_hi:g}: the flow arrests in part of the box;"
+            f"tan(phi1 = {phi1_lo:g} deg) = {tan1_lo:.4f} <= alpha = {a_hi:g}: {what} in part of the box;"
             f" change {_bound_key(cfg, 'alpha', 'upper')} to below {tan1_lo:.4f}"
-            f"{_or_angle(key1_lo, 'above', deg_a_hi)} or use kind: arrest"
+            f"{_or_angle(key1_lo, 'above', deg_a_hi)}" + ("" if kind == "from_rest" else " or use kind: arrest")
         )
     return out
