@@ -168,9 +168,28 @@ def timescales(
         values["eroded_depth"] = values["H_inf"] - values["H0"]
     else:
         values["deposit"] = values["H0"] - values["H_inf"]
-    n = a["e"].size
-    shape = inputs.ensemble_shape(params, scene)
-    dims = _dims(shape)
+    ds = _ensemble_dataset(values, status, good, inputs.ensemble_shape(params, scene))
+    ds.attrs.update(
+        scene=scene.label(),
+        scene_kind=scene.kind,
+        regime=scene.regime,
+        fidelity=fidelity,
+        effects=", ".join(scene.effects(fidelity, wave_speed)),
+        time_units=TIME_UNITS,
+    )
+    if scene.regime == "deposition":
+        ds.attrs["wave_speed"] = wave_speed
+    if fidelity == "full":
+        ds.attrs["rtol"] = float(rtol)
+    if fidelity != "closed_form":
+        ds.attrs["quadrature_nodes"] = int(quadrature_nodes)
+    return ds
+
+
+def _ensemble_dataset(values: dict, status: np.ndarray, good: np.ndarray, shape: tuple) -> xr.Dataset:
+    """The values computed on the ``good`` samples spread over the ensemble (NaN where the status is not
+    valid), with their metadata, ``status`` and ``valid``."""
+    n, dims = status.size, _dims(shape)
     ds = xr.Dataset()
     for name, v in values.items():
         fill = np.nan if v.dtype.kind == "f" else 0
@@ -193,20 +212,6 @@ def timescales(
         },
     )
     ds["valid"] = (dims, np.isin(status, VALID_STATUS).reshape(shape), {"long_name": "sample lies inside the model"})
-    ds.attrs.update(
-        scene=scene.label(),
-        scene_kind=scene.kind,
-        regime=scene.regime,
-        fidelity=fidelity,
-        effects=", ".join(scene.effects(fidelity, wave_speed)),
-        time_units=TIME_UNITS,
-    )
-    if scene.regime == "deposition":
-        ds.attrs["wave_speed"] = wave_speed
-    if fidelity == "full":
-        ds.attrs["rtol"] = float(rtol)
-    if fidelity != "closed_form":
-        ds.attrs["quadrature_nodes"] = int(quadrature_nodes)
     return ds
 
 
