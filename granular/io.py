@@ -25,6 +25,7 @@ import contextlib
 import datetime as _dt
 import json
 import os
+import shutil
 import sys
 import tempfile
 from collections.abc import Callable, Iterator, Mapping
@@ -123,10 +124,32 @@ def _atomic(path, write: Callable[[str], object], suffix: str = ".tmp") -> Path:
         # mkstemp creates the file 0600 and os.replace keeps that: give results the usual mode
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except (OSError, RuntimeError) as err:  # netCDF4 and HDF5 report a full disk as RuntimeError
+        Path(tmp).unlink(missing_ok=True)
+        raise WriteError(path, err) from err
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+class WriteError(OSError):
+    """Writing a result failed (a full disk, a lost mount): says where and why, and that nothing was
+    left at the target (the partial temporary file is removed; an older file there is untouched)."""
+
+    def __init__(self, path: Path, cause: BaseException):
+        try:
+            free = f"; {shutil.disk_usage(path.parent).free / 1e6:.0f} MB free there"
+        except OSError:
+            free = ""
+        code = getattr(cause, "errno", None)
+        reason = os.strerror(code) if code else str(cause) or type(cause).__name__
+        super().__init__(
+            code,
+            f"could not write {path}: {reason}{free}. Nothing was written at that path (the partial"
+            " temporary file was removed); free space or choose another results directory, then rerun",
+        )
+        self.path = path
 
 
 def write_text(text: str, path) -> Path:

@@ -28,6 +28,8 @@ from .config import (
 )
 from .design import (
     block_size,
+    check_memory,
+    memory_estimate,
     model_parameters,
     problem,
     replicate_seeds,
@@ -69,6 +71,7 @@ __all__ = [
     "bed_lags",
     "block_size",
     "bootstrap_seed",
+    "check_memory",
     "claim_holds",
     "default_study",
     "evaluate",
@@ -77,6 +80,7 @@ __all__ = [
     "indices_dataset",
     "kept_blocks",
     "make_scene",
+    "memory_estimate",
     "model_parameters",
     "output_values",
     "parameter_box",

@@ -30,6 +30,40 @@ ANGLE_ATTRS = {
 }
 
 
+#: Peak memory of a scene's job, measured in one process (the one-job shape, reduced fidelity, the
+#: ease scene: 379, 552 and 782 MB at N = 2^14, 2^16, 2^17 and 730 MB at 2^16 with S2, ru_maxrss):
+#: about 320 MB of imports and fixed cost and 390 bytes per row of the design and wave speed. The
+#: sharded jobs hold less (gather at 2^20 with S2: 130 bytes per row).
+MEMORY_BASE_BYTES = 350e6
+MEMORY_PER_ROW_BYTES = 400
+
+
+def memory_estimate(study: Study, scene_name: str) -> int:
+    """Bytes the largest job of a scene needs, about (:data:`MEMORY_PER_ROW_BYTES` per design row and wave speed)."""
+    speeds = study.scene(scene_name).wave_speeds
+    rows = study.N * study.block_size(scene_name) * (len(speeds) if speeds else 1)
+    return int(MEMORY_BASE_BYTES + MEMORY_PER_ROW_BYTES * rows)
+
+
+def check_memory(study: Study, available: int) -> None:
+    """ConfigError, before any job starts, when a scene's job would need more than ``available`` bytes."""
+    for name in study.scenes:
+        need = memory_estimate(study, name)
+        if need > available:
+            raise ConfigError(
+                f"N = {study.N}: scene {name} needs about {need / 1e9:.1f} GB in one job"
+                f" ({study.N * study.block_size(name)} design rows), and this machine has {available / 1e9:.1f} GB;"
+                f" lower N (N = {_fitting_N(study, name, available)} fits) or run on a machine with more memory"
+            )
+
+
+def _fitting_N(study: Study, scene_name: str, available: int) -> int:
+    N = study.N
+    while N > 4 and memory_estimate(study.replace(N=N, shards=1), scene_name) > available:
+        N //= 2
+    return N
+
+
 def problem(study: Study, scene_name: str | None = None) -> dict:
     """The SALib problem on the unit hypercube: uncertain parameters, the scene's uncertain angles
     (``phi0``, ``phi1``, when ``scene_name`` is given), then the dummy (if enabled)."""

@@ -78,3 +78,49 @@ def test_written_files_are_world_readable(tmp_path):
 
     path = io.write_netcdf(_dataset(), tmp_path / "x.nc")
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
+
+
+def _noise(n: int) -> xr.Dataset:
+    rng = np.random.default_rng(0)  # random bits do not compress: the file needs its n x 8 bytes
+    return xr.Dataset({"x": ("sample", rng.random(n), {"units": "1", "long_name": "noise"})})
+
+
+def test_a_fault_while_writing_says_where_and_leaves_nothing(tmp_path, monkeypatch):
+    """Issue 16: a fault while writing (here ENOSPC from the writer) ends with a message naming the file
+    and the cause; nothing exists at the target, no temporary file is left, an older file is untouched."""
+    import errno
+
+    old = tmp_path / "sobol.nc"
+    io.write_netcdf(_noise(10), old)
+    before = old.read_bytes()
+
+    def full(self, *args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", full)
+    with pytest.raises(io.WriteError, match=r"could not write .*new\.nc: No space left on device.*Nothing was written"):
+        io.write_netcdf(_noise(10), tmp_path / "new.nc")
+    with pytest.raises(io.WriteError, match=r"sobol\.nc: No space left on device"):
+        io.write_netcdf(_noise(10), old)
+    assert old.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sobol.nc"]
+
+
+def test_a_really_full_disk(tmp_path):
+    """The same on a real 256 kB file system (tmpfs; skipped where this process may not mount one)."""
+    import shutil
+    import subprocess
+
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    if shutil.which("mount") is None or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)],
+                                                       capture_output=True).returncode:  # fmt: skip
+        pytest.skip("cannot mount a small tmpfs here (needs root)")
+    try:
+        with pytest.raises(io.WriteError, match=r"could not write .*big\.nc: .*MB free there"):
+            io.write_netcdf(_noise(100_000), mnt / "big.nc", compress=False)
+        with pytest.raises(io.WriteError, match=r"big\.txt: No space left on device"):
+            io.write_text("x" * 1_000_000, mnt / "big.txt")
+        assert list(mnt.iterdir()) == []
+    finally:
+        subprocess.run(["umount", str(mnt)], check=True)

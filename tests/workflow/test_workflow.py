@@ -106,6 +106,7 @@ def test_sharded_path_through_a_submitting_executor(tiny, tmp_path):
         ({"N": 100}, "N = 100 is not a power of two"),
         ({"parameters": {"Z": {"distribution": "uniform", "lower": 6.0, "upper": 4.0}}}, "parameters.Z: lower"),
         ({"parameters": {"e": {"distribution": "uniform", "lower": 0.55, "upper": 0.7}}}, "parameters.e.upper"),
+        ({"N": 2**30, "shards": 1}, "GB in one job"),  # too large for this machine: refused with what it needs
     ],
 )
 def test_wrong_config_fails_before_any_job(tmp_path, change, key):
@@ -131,6 +132,27 @@ def test_dry_run_lists_the_study(tmp_path, shards, rules, absent):
     for rule in absent:
         assert rule not in counts, out
     assert counts.get("scene" if shards == 1 else "analyse") == str(len(TINY_SCENES))
+
+
+def test_a_study_file_without_a_name_writes_to_its_own_directory(tmp_path):
+    """Issue 16, item 2: ``N: 512`` and ``wave_speed: isentropic`` alone reran the default scenes in
+    results/default/; the study is now named after its file (study.yaml -> results/study/)."""
+    proc = run(tmp_path, {"N": 512, "wave_speed": "isentropic"}, "-n", "--quiet", "rules")
+    out = proc.stdout + proc.stderr
+    assert "named 'study', after the file" in out
+    proc = run(tmp_path, {"N": 512, "wave_speed": "isentropic"}, "-n", "--summary")
+    assert "results/study/ease/sobol.nc" in proc.stdout and "results/default/" not in proc.stdout
+
+
+def test_changing_the_wave_speed_reruns_only_the_deposition_scenes(tiny):
+    """Issue 16, item 6: an erosion scene does not depend on wave_speed (Study.effective)."""
+    workdir, _ = tiny
+    proc = run(workdir, {**TINY, "wave_speed": "isentropic"}, "-n", "--quiet", "rules")
+    counts = rule_counts(proc)
+    deposition = [n for n, sc in TINY_SCENES.items() if n in ("deposition", "ease")]
+    assert counts.get("evaluate_shard") == str(TINY["shards"] * len(deposition)), proc.stdout + proc.stderr
+    assert counts.get("analyse") == str(len(deposition)) and "sample" not in counts
+    run(workdir, TINY, "-n")  # leave the study file as the other tests of the module expect it
 
 
 def test_a_study_file_drops_merged_keys_with_null(tmp_path):

@@ -1,5 +1,6 @@
 # Config validation and helpers shared by the rules. Runs when the workflow is parsed, so a wrong
 # config fails before any job starts, with a message that names the key.
+import os
 import re
 
 from snakemake.exceptions import WorkflowError
@@ -7,7 +8,7 @@ from snakemake.logging import logger
 from snakemake.utils import validate
 
 from granular.kernels import build_missing as build_kernels
-from granular.study import ConfigError, resolve_config, shard_slice, unnamed_study_name
+from granular.study import ConfigError, check_memory, resolve_config, shard_slice, unnamed_study_name
 
 # granular's own checks first: their messages name the key in plain words; the schema then
 # guards the structure (and documents it) for tools that read schemas. STUDY is the typed, frozen
@@ -18,6 +19,8 @@ try:
         logger.warning(f"study: the study file sets no study name; it is named {_name!r}, after the file")
         config["study"] = _name
     STUDY = resolve_config(config)
+    if workflow.local_exec:  # a cluster's nodes have their own memory
+        check_memory(STUDY, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
 except ConfigError as err:
     raise WorkflowError(f"config: {err}") from None
 validate(config, "../schemas/config.schema.yaml", set_default=False)
