@@ -141,7 +141,12 @@ def _is_number(v) -> bool:
 #: Every option of a study, in the order of config/config.yaml. ``scenes`` and ``parameters``, the
 #: study's content rather than options, have their own rules (:func:`make_scene`, :func:`check_parameter`).
 OPTIONS: tuple[Option, ...] = (
-    Option("study", "default", "name", "name of the study; results go to results/{study}/{scene}/"),
+    Option(
+        "study",
+        "default",
+        "name",
+        "name of the study; results go to results/{study}/{scene}/ (a study file without it is named after the file)",
+    ),
     Option(
         "seed",
         20160524,

@@ -7,7 +7,8 @@ type: object
 additionalProperties: false
 properties:
   study:
-    description: name of the study; results go to results/{study}/{scene}/
+    description: name of the study; results go to results/{study}/{scene}/ (a study file without it is
+      named after the file)
     default: default
     type: string
     pattern: ^[A-Za-z0-9_][A-Za-z0-9_.-]*$
