@@ -30,11 +30,21 @@ from . import closures as cl
 
 MODE_D, MODE_S, MODE_E = -1, 0, 1
 
-# status codes returned per sample (see granular.model.STATUS)
-OK = 0
-FAIL_STEPS = 5
-FAIL_DOMAIN = 6
-FAIL_EFFECT = 7
+# Status codes the full model emits, named after their granular.model.STATUS entries (one place:
+# granular.full and the tests take them from here; tests/core/test_full.py checks the meanings).
+OK = 0  # "flowing": the run ended without a failure (an arrest is read off t_arrest, not the status)
+STEP_LIMIT_REACHED = 5  # "full_model_step_limit_reached"
+LEFT_ITS_DOMAIN = 6  # "full_model_left_its_domain"
+NEEDED_AN_EFFECT_THE_SCENE_LACKS = 7  # "full_model_needed_an_effect_the_scene_lacks"
+DID_NOT_RELAX_BEFORE_T_END = 9  # "full_model_did_not_relax_before_t_end" (set by granular.full.evaluate)
+#: The names above, for the test that maps each to its STATUS entry.
+STATUS_NAMES = (
+    "OK",
+    "STEP_LIMIT_REACHED",
+    "LEFT_ITS_DOMAIN",
+    "NEEDED_AN_EFFECT_THE_SCENE_LACKS",
+    "DID_NOT_RELAX_BEFORE_T_END",
+)
 
 # parameter vector layout
 P_TAN1, P_COS1, P_ALPHA, P_MUW, P_W, P_NU, P_E, P_CHAT, P_Z, P_S, P_PSI, P_XI, P_ISEN, P_C, P_HREF, P_DHV = range(16)
@@ -53,7 +63,18 @@ ENSEMBLE_MAX_STEPS = 200_000
 # columns of full_kernel's output
 KERNEL_OUTPUTS = ("status", "t_flow", "t_bed", "t_final", "q_final", "H_final", "n_steps", "n_switch", "t_arrest")
 
-# Dormand-Prince 5(4): nodes, stages, 5th-order weights, error weights, dense output.
+# Step-size control of the Dormand-Prince pair, as scipy.integrate._ivp.rk (same values):
+SAFETY = 0.9  # aim a little below the step the error estimate allows, so the next one is rarely rejected
+MIN_FACTOR = 0.2  # shrink a rejected step at most this much (and by this much when it left the domain)
+MAX_FACTOR = 10.0  # grow an accepted step at most this much, so one lucky error estimate cannot run away
+ERROR_EXPONENT = -1 / 5  # -1 / (q + 1) with q = 4 the error estimator's order: err ~ h^5
+MIN_STEP = 1e-15  # relative to max(1, |t|): a step this small carries no digits of t, the run has failed
+ATOL_FRACTION = 1e-6  # atol of a component = rtol * ATOL_FRACTION * its distance to the final state at the start
+EVENT_XTOL = 8e-16  # an event is located to this fraction of its step (a few ulps of theta in (0, 1])
+EVENT_MAX_ITER = 200  # false-position iterations per event, far more than EVENT_XTOL needs
+
+# Dormand-Prince 5(4): nodes, stages, 5th-order weights, error weights, dense output; equal to the bit
+# to scipy's RK45.C, A, B, E, P (tests/core/test_tableau.py).
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
 _A = np.array(
     [
@@ -280,7 +301,7 @@ def _advance(mode, Y, K, EV, P, counts, t, t_end, h, rtol, q_inf, dq_target, all
         accepted = False
         while not accepted:
             if n_steps >= max_steps:
-                return FAIL_STEPS, -1, 0.0, t, h, t_flow, flow_found, j_out, n_steps
+                return STEP_LIMIT_REACHED, -1, 0.0, t, h, t_flow, flow_found, j_out, n_steps
             h = min(h, t_end - t)
             for s in range(1, 6):
                 for j in range(2):
@@ -307,11 +328,11 @@ def _advance(mode, Y, K, EV, P, counts, t, t_end, h, rtol, q_inf, dq_target, all
             inside = org[1] + y_new[1] > 0.0
             if finite and inside and en <= 1.0:
                 accepted = True
-                h_next = h * (10.0 if en == 0.0 else min(10.0, 0.9 * en**-0.2))
+                h_next = h * (MAX_FACTOR if en == 0.0 else min(MAX_FACTOR, SAFETY * en**ERROR_EXPONENT))
             else:
-                h *= 0.2 if not (finite and inside) else max(0.2, 0.9 * en**-0.2)
-                if h < 1e-15 * max(1.0, abs(t)):
-                    return FAIL_DOMAIN, -1, 0.0, t, h, t_flow, flow_found, j_out, n_steps
+                h *= MIN_FACTOR if not (finite and inside) else max(MIN_FACTOR, SAFETY * en**ERROR_EXPONENT)
+                if h < MIN_STEP * max(1.0, abs(t)):
+                    return LEFT_ITS_DOMAIN, -1, 0.0, t, h, t_flow, flow_found, j_out, n_steps
         # events on the accepted step: the earliest terminal one ends it
         event_values(mode, y_new, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_new)
         theta_hit = 2.0
@@ -372,8 +393,8 @@ def _next_mode(mode, which, y, P, org, allow_e, allow_d):
 def _switch(mode, which, y, y_ev, P, org, q_inf, allow_e, allow_d):
     """At terminal event ``which`` (state y_ev): move y there and into the next mode.
 
-    Returns (new_mode, outcome): outcome _ARRESTED (y moved, mode kept), FAIL_EFFECT (the next mode
-    needs a wave the scene lacks) or OK, with y represented as the new mode wants it (on the surface
+    Returns (new_mode, outcome): outcome _ARRESTED (y moved, mode kept), NEEDED_AN_EFFECT_THE_SCENE_LACKS
+    (the next mode needs a wave the scene lacks) or OK, with y represented as the new mode wants it (on the surface
     q = Q(H)) about freshly chosen origins.
     """
     y[0] = _flux(mode, y_ev, P, org) - org[0]
@@ -382,7 +403,7 @@ def _switch(mode, which, y, y_ev, P, org, q_inf, allow_e, allow_d):
         return mode, _ARRESTED
     new_mode = _next_mode(mode, which, y, P, org, allow_e, allow_d)
     if (new_mode == MODE_E and not allow_e) or (new_mode == MODE_D and not allow_d):
-        return new_mode, FAIL_EFFECT
+        return new_mode, NEEDED_AN_EFFECT_THE_SCENE_LACKS
     if new_mode == MODE_S:
         y[0] = _flux(new_mode, y, P, org) - org[0]
     _choose_origin(org[0] + y[0], org[1] + y[1], q_inf, P[P_HREF], org, y)
@@ -413,8 +434,8 @@ def integrate(
     t = t0
     y[0] = q0
     y[1] = H0
-    atol[0] = rtol * 1e-6 * max(abs(q0 - q_inf), 1e-300)
-    atol[1] = rtol * 1e-6 * max(abs(H0 - P[P_HREF]), 1e-300)
+    atol[0] = rtol * ATOL_FRACTION * max(abs(q0 - q_inf), 1e-300)
+    atol[1] = rtol * ATOL_FRACTION * max(abs(H0 - P[P_HREF]), 1e-300)
     _choose_origin(q0, H0, q_inf, P[P_HREF], org, y)
     t_flow = math.nan
     t_bed = t0 if mode0 == MODE_S else math.nan
@@ -454,8 +475,8 @@ def integrate(
             break
         if mode != MODE_S and new_mode == MODE_S and math.isnan(t_bed):
             t_bed = t
-        if outcome == FAIL_EFFECT:
-            status = FAIL_EFFECT
+        if outcome == NEEDED_AN_EFFECT_THE_SCENE_LACKS:
+            status = NEEDED_AN_EFFECT_THE_SCENE_LACKS
             break
         mode = new_mode
         event_values(mode, y, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_old)
@@ -474,7 +495,7 @@ def _locate(y, h, K, mode, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, 
     a, b = 0.0, 1.0
     fa, fb = g_lo, g_hi
     side = 0
-    for _ in range(200):
+    for _ in range(EVENT_MAX_ITER):
         th = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if not (a < th < b):
             th = 0.5 * (a + b)
@@ -491,7 +512,7 @@ def _locate(y, h, K, mode, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, 
             if side == 1:
                 fa *= 0.5
             side = 1
-        if b - a <= 8e-16:
+        if b - a <= EVENT_XTOL:
             break
     return b
 
@@ -532,21 +553,21 @@ def start_state(q0, H0, P, t_handover, allow_e, allow_d):
     """Where the integration starts: (status, t0, q, H, mode).
 
     From rest (H0 = 0) on the exact erosion branch at the hand-over time (or earlier, see
-    from_rest_start), else at t = 0 in the mode sigma = q - Q(H) gives. status is FAIL_DOMAIN if the
-    erosion branch never rises above the manifold, FAIL_EFFECT if the start needs a wave the scene
-    lacks, else OK.
+    from_rest_start), else at t = 0 in the mode sigma = q - Q(H) gives. status is LEFT_ITS_DOMAIN if
+    the erosion branch never rises above the manifold, NEEDED_AN_EFFECT_THE_SCENE_LACKS if the start needs a
+    wave the scene lacks, else OK.
     """
     if H0 <= 0.0:
         t0, q, H = from_rest_start(t_handover, P)
         mode = MODE_E
         if not (q > manifold_flux(H, P)):
-            return FAIL_DOMAIN, t0, q, H, mode
+            return LEFT_ITS_DOMAIN, t0, q, H, mode
     else:
         q, H, t0 = q0, H0, 0.0
         sig = q - manifold_flux(H, P)
         mode = MODE_E if sig > 0.0 else (MODE_D if sig < 0.0 else MODE_S)
     if (mode == MODE_E and not allow_e) or (mode == MODE_D and not allow_d):
-        return FAIL_EFFECT, t0, q, H, mode
+        return NEEDED_AN_EFFECT_THE_SCENE_LACKS, t0, q, H, mode
     return OK, t0, q, H, mode
 
 

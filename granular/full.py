@@ -238,7 +238,8 @@ def evaluate(a: dict[str, np.ndarray], scene: Scene, wave_speed: str, rtol: floa
     ``red`` is the reduced model on the same samples (:func:`granular.reduced.evaluate`: states and
     the run length it suggests), ``t_wave`` the scene's t_e or t_d. Each run stops once t_flow and
     t_bed are known on the sliding surface. Returns status, t_flow, t_bed, t_arrest, n_steps,
-    n_switch and n_eval_{deposition,sliding,erosion}; status 9 where t_flow was not reached.
+    n_switch and n_eval_{deposition,sliding,erosion}; status DID_NOT_RELAX_BEFORE_T_END (9) where t_flow
+    was not reached.
     """
     kernels.announce("full")
     n = a["e"].size
@@ -262,7 +263,7 @@ def evaluate(a: dict[str, np.ndarray], scene: Scene, wave_speed: str, rtol: floa
     )  # fmt: skip
     col = {name: out[:, k] for k, name in enumerate(_full.KERNEL_OUTPUTS)}
     status = col["status"].astype(np.int8)
-    status[(status == 0) & np.isnan(col["t_flow"])] = 9
+    status[(status == OK) & np.isnan(col["t_flow"])] = _full.DID_NOT_RELAX_BEFORE_T_END
     return {
         "status": status,
         "t_flow": col["t_flow"],
