@@ -19,11 +19,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import checks, full, inputs, reduced, units
+from . import cf, checks, full, inputs, reduced, units
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
 from .scenes import RTOL_RANGE, Scene, check_fidelity, check_wave_speed
-from .units import cf as cf_units
 
 # the scales of the nondimensional quantities (CF files: units "1", the scale in its own attribute)
 TIME_UNITS = units.TIME_SCALE
@@ -49,37 +48,8 @@ STATUS = {
 }
 VALID_STATUS = (0, 1)
 
-DEFINITIONS = {
-    "t_e": "Eq. (28): time for the bed pressure wave alone to carry H from its phi0 to its phi1 steady value",
-    "t_d": "Eq. (32): time for the flow pressure wave alone to carry H from its phi0 to its phi1 steady value"
-    " (A_d of Eq. 30 with G_b at mu_b = alpha)",
-    "tau_lin": "linearised relaxation time of Eq. (33) at the final state: Q'(H_inf) W / (nu cos phi1 mu_w H_inf)",
-    "t_flow": "flux relaxation time: first t with |q(t) - q_inf| <= |q0 - q_inf| / exp(1) (Euler's number)",
-    "t_bed": "first time at which the bed reaches mu_b = alpha (full model)",
-    "t_arrest": "time at which the flow depth reaches zero when tan phi1 <= alpha",
-}
-
-_ATTRS = {
-    "q0": ("flux before the step, Eq. (24)", FLUX_UNITS),
-    "H0": ("flow depth before the step, h - b at t = 0", LENGTH_UNITS),
-    "q_inf": ("final steady flux at phi1", FLUX_UNITS),
-    "H_inf": ("final steady flow depth at phi1, Eq. (A4)", LENGTH_UNITS),
-    "eroded_depth": ("depth of bed eroded by the end, H_inf - H0", LENGTH_UNITS),
-    "deposit": ("thickness deposited on the bed by the end, H0 - H_inf (all of H0 on arrest)", LENGTH_UNITS),
-    "t_e": ("erosion time scale, Eq. (28)", TIME_UNITS),
-    "t_d": ("deposition time scale, Eq. (32)", TIME_UNITS),
-    "A_e": ("erosion coefficient A_e, Eq. (26) derived from Eq. (19)", "(g d)^(1/2) d^(-1/6)"),
-    "A_d": ("deposition coefficient A_d, Eq. (30) at mu_b = alpha", "(g d)^(1/2) d^(-1/2)"),
-    "tau_lin": ("linearised flux relaxation time of Eq. (33) at the final state", TIME_UNITS),
-    "t_flow": ("flux relaxation time (first e-folding of |q - q_inf|)", TIME_UNITS),
-    "t_bed": ("time for the bed to first reach mu_b = alpha", TIME_UNITS),
-    "t_arrest": ("arrest time (flow depth reaches zero)", TIME_UNITS),
-    "n_steps": ("integrator steps of the full model", "1"),
-    "n_switch": ("mode changes of the full model (surface reached or left)", "1"),
-    "n_eval_erosion": ("right-hand-side evaluations in the erosion mode", "1"),
-    "n_eval_deposition": ("right-hand-side evaluations in the deposition mode", "1"),
-    "n_eval_sliding": ("right-hand-side evaluations on the sliding surface", "1"),
-}
+#: What the time scales mean (the table lives in :mod:`granular.cf`, with the variables' metadata).
+DEFINITIONS = cf.DEFINITIONS
 
 
 def timescales(
@@ -197,21 +167,10 @@ def _ensemble_dataset(values: dict, status: np.ndarray, good: np.ndarray, shape:
         every[good] = v
         if v.dtype.kind == "f":
             every[status > 1] = np.nan
-        long_name, units = _ATTRS[name]
-        attrs = {"long_name": long_name, **cf_units(units)}
-        if name in DEFINITIONS:
-            attrs["definition"] = DEFINITIONS[name]
-        ds[name] = (dims, every.reshape(shape), attrs)
-    ds["status"] = (
-        dims,
-        status.reshape(shape),
-        {
-            "long_name": "validity status of the sample",
-            "flag_values": np.array(list(STATUS), dtype=np.int8),
-            "flag_meanings": " ".join(STATUS.values()),
-        },
-    )
-    ds["valid"] = (dims, np.isin(status, VALID_STATUS).reshape(shape), {"long_name": "sample lies inside the model"})
+        ds[name] = cf.var(name, dims, every.reshape(shape))
+    flags = {"flag_values": np.array(list(STATUS), dtype=np.int8), "flag_meanings": " ".join(STATUS.values())}
+    ds["status"] = cf.var("status", dims, status.reshape(shape), **flags)
+    ds["valid"] = cf.var("valid", dims, np.isin(status, VALID_STATUS).reshape(shape))
     return ds
 
 

@@ -20,11 +20,11 @@ import xarray as xr
 
 from .. import __version__
 from .. import closures as cl
-from ..model import DEFINITIONS, FLUX_UNITS, LENGTH_UNITS, TIME_UNITS, timescales
+from ..cf import DEFINITIONS, Variable, defined, var
+from ..model import FLUX_UNITS, LENGTH_UNITS, TIME_UNITS, timescales
 from ..parameters import Parameters
 from ..scenes import Scene
 from ..simulate import simulate
-from ..units import cf as cf_units
 
 FIDELITIES = ("full", "reduced")
 PHI0 = 28.0  # deg, the initial slope of Figs. 1-3
@@ -38,6 +38,88 @@ GLASS_BEAD_TIME_UNIT = math.sqrt(0.53e-3 / 9.81)
 MEASURE_DEFINITIONS = {
     "t_within_1pct": "time after which |q(t) - q_inf| <= 0.01 q_inf for good (linear interpolation between outputs)",
     "t_rise_90": "first time at which q(t) >= 0.9 q_inf (linear interpolation between outputs)",
+}
+
+_T, _L, _Q = TIME_UNITS, LENGTH_UNITS, FLUX_UNITS
+
+#: The variables of the curves of Figs. 1, 2 and 4 and of the frontier (CF metadata, :mod:`granular.cf`).
+VARIABLES = {
+    "q": Variable("particle flux", _Q),
+    "b": Variable("bed position (b = 0 at t = 0)", _L),
+    "H": Variable("flow depth h - b", _L),
+    "mu_b": Variable("basal stress ratio, Eq. (14)"),
+    "h": Variable("free-surface position (fixed, Eq. 22), h = H0 with b(0) = 0", _L),
+    "mode": Variable("bed mode of the full model"),
+    "q_early": Variable("particle flux, early times", _Q),
+    "b_early": Variable("bed position, early times", _L),
+    "mu_b_early": Variable("basal stress ratio, early times"),
+    "mode_early": Variable("bed mode of the full model, early times"),
+    "q0": Variable("flux before the step, Eq. (24)", _Q),
+    "q_inf": Variable("final steady flux", _Q),
+    "H0": Variable("flow depth before the step", _L),
+    "H_inf": Variable("final steady depth", _L),
+    "t_bed": Variable("time for the bed to first reach mu_b = alpha (full model)", _T),
+    "t_wave": Variable("bed-wave time scale: t_e (Eq. 28) for erosion, t_d (Eq. 32) for deposition", _T),
+    "t_e": Variable("erosion time scale, Eq. (28)", _T),
+    "tau_lin": defined("tau_lin", "linearised flux relaxation time", _T),
+    "t_flow": defined("t_flow", "flux relaxation time", _T),
+    "t_within_1pct": Variable("time to get within 1 % of q_inf", _T, MEASURE_DEFINITIONS["t_within_1pct"]),
+    "t_rise_90": Variable("time to reach 90 % of q_inf", _T, MEASURE_DEFINITIONS["t_rise_90"]),
+    "tan_phi1_over_k": Variable("tan(phi1) / k(e), the closeness to the dense limit of Eq. (16)"),
+    "case": Variable("step case", None),
+    "fidelity": Variable("model fidelity", None),
+    "phi0": Variable("slope before the step", "degree"),
+    "phi1": Variable("slope after the step", "degree"),
+    "time": Variable("time since the step", _T),
+    "time_early": Variable("time since the step (log-spaced)", _T),
+    "phi1_deposition": Variable(
+        "phi1 where t_d / t_flow = threshold (deposition, {ws} wave speed); the claim fails for alpha < tan phi1"
+        " below it",
+        "degree",
+    ),
+    "ratio_at_repose": Variable("t_d / t_flow as tan phi1 -> alpha (thin final flow), {ws}"),
+    "phi1_erosion": Variable("phi1 where t_e / t_flow = threshold (erosion); NaN where it stays below", "degree"),
+    "max_erosion_ratio": Variable("largest t_e / t_flow over {n_scan} slopes phi0 < phi1 < atan k"),
+}
+#: Fig. 4 starts from rest: its slope and time are counted from the start, not from a step.
+FROM_REST_VARIABLES = {
+    **VARIABLES,
+    "phi1": Variable("slope after the start", "degree"),
+    "time": Variable("time since the start", _T),
+}
+#: Fig. 3's curves: name -> (tan phi1 axis, wave speed, fidelity, the variable of ``timescales`` it shows).
+TIMESCALE_CURVES = {
+    "t_e": ("e", "isothermal", "closed_form", "t_e"),
+    "t_d": ("d", "isothermal", "closed_form", "t_d"),
+    "t_d_isentropic": ("d", "isentropic", "closed_form", "t_d"),
+    "t_bed_e": ("e", "isothermal", "full", "t_bed"),
+    "t_flow_e_full": ("e", "isothermal", "full", "t_flow"),
+    "t_flow_e_reduced": ("e", "isothermal", "reduced", "t_flow"),
+    "t_bed_d": ("d", "isothermal", "full", "t_bed"),
+    "t_bed_d_isentropic": ("d", "isentropic", "full", "t_bed"),
+    "t_flow_d_full": ("d", "isothermal", "full", "t_flow"),
+    "t_flow_d_reduced": ("d", "isothermal", "reduced", "t_flow"),
+}
+_BED_AT = "full model: time for the bed to first reach mu_b = alpha"
+#: Fig. 3's variables; each curve keeps the definition of the time scale it shows.
+TIMESCALE_VARIABLES = {
+    name: Variable(text, _T, DEFINITIONS[TIMESCALE_CURVES[name][3]])
+    for name, text in {
+        "t_e": "erosion time scale, Eq. (28) (A_e derived, Eq. 26 corrected)",
+        "t_d": "deposition time scale, Eq. (32), isothermal wave speed",
+        "t_d_isentropic": "deposition time scale, Eq. (32), isentropic wave speed",
+        "t_bed_e": f"{_BED_AT} (erosion)",
+        "t_bed_d": f"{_BED_AT} (deposition, isothermal)",
+        "t_bed_d_isentropic": f"{_BED_AT} (deposition, isentropic)",
+        "t_flow_e_full": "flux relaxation time, full model (erosion)",
+        "t_flow_e_reduced": "flux relaxation time, reduced model (erosion)",
+        "t_flow_d_full": "flux relaxation time, full model (deposition)",
+        "t_flow_d_reduced": "flux relaxation time, reduced model (deposition)",
+    }.items()
+} | {
+    "t_e_eq26_as_printed": Variable("erosion time scale with A_e of Eq. (26) as printed (misprint, perfect slip)", _T),
+    "tan_phi1": Variable("tan of the slope after the step"),
+    "phi1": Variable("slope after the step", "degree"),
 }
 
 
@@ -75,10 +157,10 @@ def rise_time(time, q, q_inf, fraction=RISE_FRACTION):
     return float(time[i - 1] + (time[i] - time[i - 1]) * (target - q[i - 1]) / (q[i] - q[i - 1]))
 
 
-def _measure_run(scene, params, fidelity, wave_speed, t_end):
-    """A long, finely sampled run for the derived measures (so they exist even past the plotted span)."""
-    tau = float(timescales(scene, params, wave_speed=wave_speed, fidelity="closed_form").tau_lin)
-    horizon = max(t_end, 15.0 * tau)
+def _measure_run(scene, params, fidelity, wave_speed, t_end, tau_lin):
+    """A long, finely sampled run for the derived measures (so they exist even past the plotted span):
+    to ``t_end`` or 15 closed-form ``tau_lin``, whichever is later."""
+    horizon = max(t_end, 15.0 * float(tau_lin))
     return simulate(scene, params, fidelity=fidelity, wave_speed=wave_speed, t_end=horizon, n_out=30001)
 
 
@@ -164,7 +246,7 @@ def _step_runs(scenes: dict, params, wave_speed, time, t_early, t_end) -> dict:
                 runs[k][i, j] = tr[k].values
             for k in ("q", "b", "mu_b"):
                 runs[f"{k}_early"][i, j] = te[k].values
-            long = _measure_run(sc, params, fid, wave_speed, t_end)
+            long = _measure_run(sc, params, fid, wave_speed, t_end, runs["tau_lin"][i])
             runs["t_flow"][i, j] = tr.attrs["t_flow"]
             runs["t_within_1pct"][i, j] = approach_time(long.time.values, long.q.values, tr.attrs["q_inf"])
             runs["effects"][i, j] = tr.attrs["effects"]
@@ -177,60 +259,25 @@ def _step_runs(scenes: dict, params, wave_speed, time, t_early, t_end) -> dict:
     return runs
 
 
-def _var(dims, values, long_name: str, units: str, **attrs):
-    """A data variable with its long_name and units first, then any further attributes."""
-    return (dims, values, {"long_name": long_name, **cf_units(units), **attrs})
-
-
 _MODE_FLAGS = {"flag_values": np.array([-1, 0, 1], dtype=np.int8), "flag_meanings": "deposition sliding erosion"}
 
 
 def _step_dataset(runs: dict, cases: dict, phi0, time, t_early) -> xr.Dataset:
     d3, e3, c, cf = ("case", "fidelity", "time"), ("case", "fidelity", "time_early"), ("case",), ("case", "fidelity")
-    early = "time for the bed to first reach mu_b = alpha (full model)"
-    wave = "bed-wave time scale: t_e (Eq. 28) for erosion, t_d (Eq. 32) for deposition"
-    data = {
-        "q": _var(d3, runs["q"], "particle flux", FLUX_UNITS),
-        "b": _var(d3, runs["b"], "bed position (b = 0 at t = 0)", LENGTH_UNITS),
-        "H": _var(d3, runs["H"], "flow depth h - b", LENGTH_UNITS),
-        "mu_b": _var(d3, runs["mu_b"], "basal stress ratio, Eq. (14)", "1"),
-        "h": _var(c, runs["H0"].copy(), "free-surface position (fixed, Eq. 22), h = H0 with b(0) = 0", LENGTH_UNITS),
-        "mode": _var(("case", "time"), runs["mode"], "bed mode of the full model", "1", **_MODE_FLAGS),
-        "q_early": _var(e3, runs["q_early"], "particle flux, early times", FLUX_UNITS),
-        "b_early": _var(e3, runs["b_early"], "bed position, early times", LENGTH_UNITS),
-        "mu_b_early": _var(e3, runs["mu_b_early"], "basal stress ratio, early times", "1"),
-        "mode_early": _var(
-            ("case", "time_early"), runs["mode_early"], "bed mode of the full model, early times", "1", **_MODE_FLAGS
-        ),
-        "q0": _var(c, runs["q0"], "flux before the step, Eq. (24)", FLUX_UNITS),
-        "q_inf": _var(c, runs["q_inf"], "final steady flux", FLUX_UNITS),
-        "H0": _var(c, runs["H0"], "flow depth before the step", LENGTH_UNITS),
-        "H_inf": _var(c, runs["H_inf"], "final steady depth", LENGTH_UNITS),
-        "t_bed": _var(c, runs["t_bed"], early, TIME_UNITS),
-        "t_wave": _var(c, runs["t_wave"], wave, TIME_UNITS),
-        "tau_lin": _var(
-            c, runs["tau_lin"], "linearised flux relaxation time", TIME_UNITS, definition=DEFINITIONS["tau_lin"]
-        ),
-        "t_flow": _var(cf, runs["t_flow"], "flux relaxation time", TIME_UNITS, definition=DEFINITIONS["t_flow"]),
-        "t_within_1pct": _var(
-            cf,
-            runs["t_within_1pct"],
-            "time to get within 1 % of q_inf",
-            TIME_UNITS,
-            definition=MEASURE_DEFINITIONS["t_within_1pct"],
-        ),
-    }
+    layout = {"q": d3, "b": d3, "H": d3, "mu_b": d3, "h": c, "mode": ("case", "time")}
+    layout |= {"q_early": e3, "b_early": e3, "mu_b_early": e3, "mode_early": ("case", "time_early")}
+    layout |= dict.fromkeys(("q0", "q_inf", "H0", "H_inf", "t_bed", "t_wave", "tau_lin"), c)
+    layout |= {"t_flow": cf, "t_within_1pct": cf}
+    values = {**runs, "h": runs["H0"].copy()}
+    flags = {"mode": _MODE_FLAGS, "mode_early": _MODE_FLAGS}
+    data = {name: var(name, d, values[name], VARIABLES, **flags.get(name, {})) for name, d in layout.items()}
     coords = {
-        "case": ("case", list(cases), {"long_name": "step case"}),
-        "fidelity": ("fidelity", list(FIDELITIES), {"long_name": "model fidelity"}),
-        "phi0": ((), float(phi0), {"long_name": "slope before the step", "units": "degree"}),
-        "phi1": (c, np.array(list(cases.values())), {"long_name": "slope after the step", "units": "degree"}),
-        "time": ("time", time, {"long_name": "time since the step", **cf_units(TIME_UNITS)}),
-        "time_early": (
-            "time_early",
-            t_early,
-            {"long_name": "time since the step (log-spaced)", **cf_units(TIME_UNITS)},
-        ),
+        "case": var("case", "case", list(cases), VARIABLES),
+        "fidelity": var("fidelity", "fidelity", list(FIDELITIES), VARIABLES),
+        "phi0": var("phi0", (), float(phi0), VARIABLES),
+        "phi1": var("phi1", ("case",), np.array(list(cases.values())), VARIABLES),
+        "time": var("time", "time", time, VARIABLES),
+        "time_early": var("time_early", "time_early", t_early, VARIABLES),
     }
     return xr.Dataset(data, coords=coords)
 
@@ -250,87 +297,29 @@ def timescale_curves(
     Erosion on ``n`` slopes tan(phi0) < tan(phi1) < k(e), deposition on ``n`` slopes
     alpha < tan(phi1) < tan(phi0), each kept ``margin`` away from the ends. Besides the paper's
     closed-form t_e (Eq. 28) and t_d (Eq. 32, isothermal and isentropic), ``with_full`` adds the
-    full model's t_bed (first time at mu_b = alpha) and t_flow at both fidelities.
+    full model's t_bed (first time at mu_b = alpha) and t_flow at both fidelities
+    (:data:`TIMESCALE_CURVES`). Each side is one ``timescales`` call per wave speed and fidelity over
+    all its slopes.
     """
     params = _check_single(params)
     tan0 = math.tan(math.radians(phi0))
     k = float(cl.dense_limit_slope(params.e))
     if not params.alpha < tan0 < k:
         raise ValueError(f"timescale_curves: need alpha < tan(phi0) < k, got tan(phi0) = {tan0:.4g}")
-    grids = {
-        "e": _interior(tan0, k, n, margin),
-        "d": _interior(params.alpha, tan0, n, margin),
-    }
-    names = {
-        "e": [("t_e", "isothermal", "closed_form", "t_e")],
-        "d": [
-            ("t_d", "isothermal", "closed_form", "t_d"),
-            ("t_d_isentropic", "isentropic", "closed_form", "t_d"),
-        ],
-    }
-    if with_full:
-        names["e"] += [("t_bed_e", "isothermal", "full", "t_bed"), ("t_flow_e_full", "isothermal", "full", "t_flow")]
-        names["e"] += [("t_flow_e_reduced", "isothermal", "reduced", "t_flow")]
-        names["d"] += [
-            ("t_bed_d", "isothermal", "full", "t_bed"),
-            ("t_bed_d_isentropic", "isentropic", "full", "t_bed"),
-            ("t_flow_d_full", "isothermal", "full", "t_flow"),
-            ("t_flow_d_reduced", "isothermal", "reduced", "t_flow"),
-        ]
-    long_names = {
-        "t_e": "erosion time scale, Eq. (28) (A_e derived, Eq. 26 corrected)",
-        "t_d": "deposition time scale, Eq. (32), isothermal wave speed",
-        "t_d_isentropic": "deposition time scale, Eq. (32), isentropic wave speed",
-        "t_bed_e": "full model: time for the bed to first reach mu_b = alpha (erosion)",
-        "t_bed_d": "full model: time for the bed to first reach mu_b = alpha (deposition, isothermal)",
-        "t_bed_d_isentropic": "full model: time for the bed to first reach mu_b = alpha (deposition, isentropic)",
-        "t_flow_e_full": "flux relaxation time, full model (erosion)",
-        "t_flow_e_reduced": "flux relaxation time, reduced model (erosion)",
-        "t_flow_d_full": "flux relaxation time, full model (deposition)",
-        "t_flow_d_reduced": "flux relaxation time, reduced model (deposition)",
-    }
-    data = {}
+    grids = {"e": _interior(tan0, k, n, margin), "d": _interior(params.alpha, tan0, n, margin)}
+    curves = {name: c for name, c in TIMESCALE_CURVES.items() if with_full or c[2] == "closed_form"}
+    data, coords = {}, {}
     for side, grid in grids.items():
-        dim = f"tan_phi1_{side}"
-        cols = {name: np.empty(grid.size) for name, *_ in names[side]}
-        for i, t1 in enumerate(grid):
-            sc = Scene.step(phi0, math.degrees(math.atan(t1)))
-            cache = {}
-            for name, ws, fid, var in names[side]:
-                key = (ws, fid)
-                if key not in cache:
-                    cache[key] = timescales(sc, params, wave_speed=ws, fidelity=fid)
-                cols[name][i] = float(cache[key][var])
-        for name, col in cols.items():
-            attrs = {"long_name": long_names[name], **cf_units(TIME_UNITS)}
-            base = name.split("_")[0] + "_" + name.split("_")[1]
-            if base in DEFINITIONS:
-                attrs["definition"] = DEFINITIONS[base]
-            data[name] = ((dim,), col, attrs)
-    # Eq. (26) as printed, (1 - psi cos phi1) inside the 1/6 power and no cos phi1 factor, for comparison
-    t1e = grids["e"]
-    cos1 = 1.0 / np.sqrt(1.0 + t1e**2)
-    a_printed = printed_erosion_coefficient(cos1, params.Z, params.S, params.psi)
-    a_derived = cl.erosion_coefficient(cos1, params.Z, params.S, params.psi, 0.0)
-    data["t_e_eq26_as_printed"] = (
-        ("tan_phi1_e",),
-        cl.erosion_time(tan0, t1e, params.alpha, params.mu_w, params.W, a_printed),
-        {
-            "long_name": "erosion time scale with A_e of Eq. (26) as printed (misprint, perfect slip)",
-            **cf_units(TIME_UNITS),
-            "comment": f"uses xi = 0 regardless of param_xi; derived A_e / printed A_e at xi = 0: "
-            f"{float(np.min(a_derived / a_printed)):.4f}..{float(np.max(a_derived / a_printed)):.4f}",
-        },
-    )
-    coords = {}
-    for side, grid in grids.items():
-        dim = f"tan_phi1_{side}"
-        coords[dim] = (dim, grid, {"long_name": "tan of the slope after the step", "units": "1"})
-        coords[f"phi1_{side}"] = (
-            (dim,),
-            np.degrees(np.arctan(grid)),
-            {"long_name": "slope after the step", "units": "degree"},
-        )
+        dim, phi1 = f"tan_phi1_{side}", np.degrees(np.arctan(grid))
+        scene, runs = Scene.step(phi0, phi1), {}
+        for name, (on, ws, fid, quantity) in curves.items():
+            if on == side:
+                if (ws, fid) not in runs:
+                    runs[ws, fid] = timescales(scene, params, wave_speed=ws, fidelity=fid)
+                data[name] = var(name, (dim,), runs[ws, fid][quantity].values, TIMESCALE_VARIABLES)
+        coords[dim] = var("tan_phi1", dim, grid, TIMESCALE_VARIABLES)
+        coords[f"phi1_{side}"] = var("phi1", (dim,), phi1, TIMESCALE_VARIABLES)
+    data["t_e_eq26_as_printed"] = _printed_erosion_curve(params, tan0, grids["e"])
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(parameter_attrs(params, "isothermal and isentropic (see variables)"))
     ds.attrs.update(
@@ -341,6 +330,20 @@ def timescale_curves(
         margin=float(margin),
     )
     return ds
+
+
+def _printed_erosion_curve(params, tan0, tan1) -> tuple:
+    """t_e with Eq. (26) as printed, (1 - psi cos phi1) inside the 1/6 power and no cos phi1 factor, for comparison."""
+    cos1 = 1.0 / np.sqrt(1.0 + tan1**2)
+    a_printed = printed_erosion_coefficient(cos1, params.Z, params.S, params.psi)
+    a_derived = cl.erosion_coefficient(cos1, params.Z, params.S, params.psi, 0.0)
+    ratio = a_derived / a_printed
+    comment = (
+        "uses xi = 0 regardless of param_xi; derived A_e / printed A_e at xi = 0:"
+        f" {float(np.min(ratio)):.4f}..{float(np.max(ratio)):.4f}"
+    )
+    t_e = cl.erosion_time(tan0, tan1, params.alpha, params.mu_w, params.W, a_printed)
+    return var("t_e_eq26_as_printed", ("tan_phi1_e",), t_e, TIMESCALE_VARIABLES, comment=comment)
 
 
 def _interior(lo, hi, n, margin):
@@ -367,90 +370,45 @@ def from_rest_curves(
     t_end: float = 300.0,
     n_out: int = 1201,
 ) -> xr.Dataset:
-    """Flux q(t) and depth H(t) of a flow starting from rest (tan phi0 = alpha) at each phi1 (Fig. 4)."""
+    """Flux q(t) and depth H(t) of a flow starting from rest (tan phi0 = alpha) at each phi1 (Fig. 4).
+
+    The closed-form time scales of every phi1 come from one ``timescales`` call; the trajectories
+    from one ``simulate`` run per slope and fidelity (and a long one for the derived measures).
+    """
     params = _check_single(params)
     phi1 = np.asarray(phi1, float)
     time = np.linspace(0.0, t_end, int(n_out))
     shape = (phi1.size, len(FIDELITIES))
-    q = np.empty(shape + (time.size,))
-    H = np.empty(shape + (time.size,))
-    per_fid = {k: np.empty(shape) for k in ("t_flow", "t_within_1pct", "t_rise_90")}
-    per_phi = {k: np.empty(phi1.size) for k in ("q_inf", "H_inf", "t_bed", "t_e", "tau_lin")}
+    closed = timescales(Scene.from_rest(phi1), params, fidelity="closed_form")
+    runs = {"t_e": closed["t_e"].values.reshape(-1), "tau_lin": closed["tau_lin"].values.reshape(-1)}
+    runs.update({k: np.empty(shape + (time.size,)) for k in ("q", "H")})
+    runs.update({k: np.empty(shape) for k in ("t_flow", "t_within_1pct", "t_rise_90")})
+    runs.update({k: np.empty(phi1.size) for k in ("q_inf", "H_inf", "t_bed")})
     effects = np.empty(shape, dtype=object)
     for i, ang in enumerate(phi1):
         sc = Scene.from_rest(float(ang))
-        cf = timescales(sc, params, fidelity="closed_form")
-        per_phi["t_e"][i] = float(cf.t_e)
-        per_phi["tau_lin"][i] = float(cf.tau_lin)
         for j, fid in enumerate(FIDELITIES):
             tr = simulate(sc, params, fidelity=fid, times=time)
-            q[i, j], H[i, j] = tr.q.values, tr.H.values
-            long = _measure_run(sc, params, fid, "isothermal", t_end)
+            runs["q"][i, j], runs["H"][i, j] = tr.q.values, tr.H.values
+            long = _measure_run(sc, params, fid, "isothermal", t_end, runs["tau_lin"][i])
             q_inf = tr.attrs["q_inf"]
-            per_fid["t_flow"][i, j] = tr.attrs["t_flow"]
-            per_fid["t_within_1pct"][i, j] = approach_time(long.time.values, long.q.values, q_inf)
-            per_fid["t_rise_90"][i, j] = rise_time(long.time.values, long.q.values, q_inf)
+            runs["t_flow"][i, j] = tr.attrs["t_flow"]
+            runs["t_within_1pct"][i, j] = approach_time(long.time.values, long.q.values, q_inf)
+            runs["t_rise_90"][i, j] = rise_time(long.time.values, long.q.values, q_inf)
             effects[i, j] = tr.attrs["effects"]
             if fid == "full":
-                per_phi["t_bed"][i] = tr.attrs["t_bed"]
-                per_phi["q_inf"][i], per_phi["H_inf"][i] = q_inf, tr.attrs["H_inf"]
-    d3 = ("phi1", "fidelity", "time")
-    d2 = ("phi1", "fidelity")
-    k = float(cl.dense_limit_slope(params.e))
+                runs["t_bed"][i] = tr.attrs["t_bed"]
+                runs["q_inf"][i], runs["H_inf"][i] = q_inf, tr.attrs["H_inf"]
+    runs["tan_phi1_over_k"] = np.tan(np.radians(phi1)) / float(cl.dense_limit_slope(params.e))
+    d3, d2, d1 = ("phi1", "fidelity", "time"), ("phi1", "fidelity"), ("phi1",)
+    layout = {"q": d3, "H": d3} | dict.fromkeys(("q_inf", "H_inf", "t_bed", "t_e", "tau_lin"), d1)
+    layout |= dict.fromkeys(("t_flow", "t_within_1pct", "t_rise_90"), d2) | {"tan_phi1_over_k": d1}
     ds = xr.Dataset(
-        {
-            "q": (d3, q, {"long_name": "particle flux", **cf_units(FLUX_UNITS)}),
-            "H": (d3, H, {"long_name": "flow depth h - b", **cf_units(LENGTH_UNITS)}),
-            "q_inf": (("phi1",), per_phi["q_inf"], {"long_name": "final steady flux", **cf_units(FLUX_UNITS)}),
-            "H_inf": (("phi1",), per_phi["H_inf"], {"long_name": "final steady depth", **cf_units(LENGTH_UNITS)}),
-            "t_bed": (
-                ("phi1",),
-                per_phi["t_bed"],
-                {"long_name": "time for the bed to first reach mu_b = alpha (full model)", **cf_units(TIME_UNITS)},
-            ),
-            "t_e": (("phi1",), per_phi["t_e"], {"long_name": "erosion time scale, Eq. (28)", **cf_units(TIME_UNITS)}),
-            "tau_lin": (
-                ("phi1",),
-                per_phi["tau_lin"],
-                {
-                    "long_name": "linearised flux relaxation time",
-                    **cf_units(TIME_UNITS),
-                    "definition": DEFINITIONS["tau_lin"],
-                },
-            ),
-            "t_flow": (
-                d2,
-                per_fid["t_flow"],
-                {"long_name": "flux relaxation time", **cf_units(TIME_UNITS), "definition": DEFINITIONS["t_flow"]},
-            ),
-            "t_within_1pct": (
-                d2,
-                per_fid["t_within_1pct"],
-                {
-                    "long_name": "time to get within 1 % of q_inf",
-                    **cf_units(TIME_UNITS),
-                    "definition": MEASURE_DEFINITIONS["t_within_1pct"],
-                },
-            ),
-            "t_rise_90": (
-                d2,
-                per_fid["t_rise_90"],
-                {
-                    "long_name": "time to reach 90 % of q_inf",
-                    **cf_units(TIME_UNITS),
-                    "definition": MEASURE_DEFINITIONS["t_rise_90"],
-                },
-            ),
-            "tan_phi1_over_k": (
-                ("phi1",),
-                np.tan(np.radians(phi1)) / k,
-                {"long_name": "tan(phi1) / k(e), the closeness to the dense limit of Eq. (16)", "units": "1"},
-            ),
-        },
+        {name: var(name, d, runs[name], FROM_REST_VARIABLES) for name, d in layout.items()},
         coords={
-            "phi1": ("phi1", phi1, {"long_name": "slope after the start", "units": "degree"}),
-            "fidelity": ("fidelity", list(FIDELITIES), {"long_name": "model fidelity"}),
-            "time": ("time", time, {"long_name": "time since the start", **cf_units(TIME_UNITS)}),
+            "phi1": var("phi1", "phi1", phi1, FROM_REST_VARIABLES),
+            "fidelity": var("fidelity", "fidelity", list(FIDELITIES), FROM_REST_VARIABLES),
+            "time": var("time", "time", time, FROM_REST_VARIABLES),
         },
     )
     ds.attrs.update(parameter_attrs(params, "isothermal (unused: erosion only)"))
@@ -522,35 +480,18 @@ def frontier_curves(
     data = {}
     for ws in ("isothermal", "isentropic"):
         root = _bisect(lambda x, ws=ws: _ratio(phi0, x, params, ws) - threshold, lo_d, hi_d)
-        data[f"phi1_deposition_{ws}"] = (
-            ("phi0",),
-            root,
-            {
-                "long_name": f"phi1 where t_d / t_flow = threshold (deposition, {ws} wave speed); the claim"
-                " fails for alpha < tan phi1 below it",
-                "units": "degree",
-            },
-        )
-        data[f"ratio_at_repose_{ws}"] = (
-            ("phi0",),
-            _ratio(phi0, lo_d, params, ws),
-            {"long_name": f"t_d / t_flow as tan phi1 -> alpha (thin final flow), {ws}", "units": "1"},
-        )
+        data[f"phi1_deposition_{ws}"] = var("phi1_deposition", ("phi0",), root, VARIABLES, fill={"ws": ws})
+        ratio = _ratio(phi0, lo_d, params, ws)
+        data[f"ratio_at_repose_{ws}"] = var("ratio_at_repose", ("phi0",), ratio, VARIABLES, fill={"ws": ws})
     # erosion rises away from phi0 and may never reach the threshold: root where it does, its maximum beside
-    data["phi1_erosion"] = (
-        ("phi0",),
-        _bisect(lambda x: threshold - _ratio(phi0, x, params, "isothermal"), lo_e, hi_e),
-        {"long_name": "phi1 where t_e / t_flow = threshold (erosion); NaN where it stays below", "units": "degree"},
-    )
+    root = _bisect(lambda x: threshold - _ratio(phi0, x, params, "isothermal"), lo_e, hi_e)
+    data["phi1_erosion"] = var("phi1_erosion", ("phi0",), root, VARIABLES)
     frac = (np.arange(n_scan) + 0.5) / n_scan
     scan = phi0[:, None] + frac[None, :] * (hi_e - phi0)[:, None]
     ratio_e = _ratio(phi0[:, None], scan, params, "isothermal")
-    data["max_erosion_ratio"] = (
-        ("phi0",),
-        np.nanmax(ratio_e, axis=1),
-        {"long_name": f"largest t_e / t_flow over {n_scan} slopes phi0 < phi1 < atan k", "units": "1"},
-    )
-    ds = xr.Dataset(data, coords={"phi0": ("phi0", phi0, {"long_name": "slope before the step", "units": "degree"})})
+    largest = np.nanmax(ratio_e, axis=1)
+    data["max_erosion_ratio"] = var("max_erosion_ratio", ("phi0",), largest, VARIABLES, fill={"n_scan": n_scan})
+    ds = xr.Dataset(data, coords={"phi0": var("phi0", "phi0", phi0, VARIABLES)})
     ds.attrs.update(parameter_attrs(params, "isothermal and isentropic (see variables)"))
     ds.attrs.update(
         title="Where the separation claim of Jenkins & Berzi (2016) stops holding: t_wave / t_flow = threshold",
