@@ -29,8 +29,9 @@ TIME = scaled(TIME_SCALE)
 LENGTH = scaled(LENGTH_SCALE)
 FLUX = scaled(FLUX_SCALE)
 STRESS = scaled(STRESS_SCALE)
-#: The units attributes of the parameters that carry a scale (the others are pure numbers).
-PARAMETER = {"S": STRESS, "W": LENGTH}
+#: The scales of the parameters that carry one (the others are pure numbers), and their units attributes.
+PARAMETER_SCALE = {"S": STRESS_SCALE, "W": LENGTH_SCALE}
+PARAMETER = {name: scaled(scale) for name, scale in PARAMETER_SCALE.items()}
 
 #: Units UDUNITS parses as they are (CPU seconds, angles in degrees, pure numbers).
 UDUNITS = ("1", "s", "degree")

@@ -6,6 +6,8 @@ separation.nc describe the design, the fidelity and the codes in the same words.
 
 from __future__ import annotations
 
+from .. import units
+from ..cf import DEFINITIONS, Variable
 from ..scenes import Scene
 from .spec import Study
 
@@ -45,6 +47,56 @@ BLOCK_TEXT = {
     "dropped_fraction": "fraction of the Sobol' blocks dropped (n_blocks_dropped / N)",
     "indices_biased": f"more than {100 * DROPPED_BIAS_THRESHOLD:g} % of the Sobol' blocks dropped: the indices"
     " describe the valid part of the box with its inputs coupled, not the box (S1 > ST can occur)",
+}
+
+
+#: The scale of a variable along ``parameter``: each value is in its parameter's own scale (a model
+#: scale to :func:`granular.units.cf`: written as units "1" and this text as the scale).
+PER_PARAMETER = "that of each parameter (see samples.nc)"
+#: What the study files write beside the model's variables (:data:`granular.cf.VARIABLES`): the design
+#: (samples.nc), the full model's evidence (ensemble.nc) and the audit of the separation check.
+VARIABLES = {
+    "sample": Variable("sample index"),
+    "dummy": Variable("dummy parameter the model ignores (noise floor)"),
+    "phi0": Variable("slope before the step, phi0", "degree"),
+    "phi1": Variable("slope after the step, phi1", "degree"),
+    "block": Variable("Sobol' base row (block) index"),
+    "replicate": Variable("independent scrambling (replicate) the sample belongs to"),
+    "column": Variable("row within its block: 0 = A, 1..D = AB_j, D+1..2D = BA_j, last = B"),
+    "audit": Variable("member of the seeded audit subsample of whole Sobol' blocks (adaptive fidelity)"),
+    "wave_speed": Variable("flow wave speed model"),
+    "fidelity_used": Variable("fidelity that produced the sample"),
+    "t_flow_reduced": Variable("flux relaxation time of the reduced model"),
+    "t_bed": Variable(
+        "time for the bed to first reach mu_b = alpha (full model; NaN where it did not run)",
+        units.TIME_SCALE,
+        DEFINITIONS["t_bed"],
+    ),
+    "n_switch": Variable("mode changes of the full model (-1 where it did not run)"),
+    "bed_lags": Variable(
+        "the full model shows the bed not keeping up with the slow manifold"
+        " (failed, left mu_b = alpha after reaching it, or t_bed > adaptive.threshold t_flow)"
+    ),
+    "full_reason": Variable("why the full model ran (0: it did not)"),
+    # the audit of the separation check (fidelity adaptive or full)
+    "reason": Variable("why the full model ran"),
+    "extreme": Variable("which extreme of the audit"),
+    "t_flow_difference": Variable(
+        "t_flow(full) - t_flow(reduced) (NaN where the full model did not run)", units.TIME_SCALE
+    ),
+    "t_bed_over_t_wave": Variable("t_bed / {wave}: the bed's time to mu_b = alpha over the paper's estimate"),
+    "n_full": Variable("samples the full model ran on"),
+    "share_full": Variable("share of the samples the full model ran on"),
+    "n_full_by_reason": Variable("samples the full model ran on, by reason (a sample may have several)"),
+    "n_bed_lags": Variable("full-model runs showing the bed not keeping up with the slow manifold"),
+    "escalated": Variable("the audit found the bed lagging where the ratio said it keeps up: full model everywhere"),
+    "audit_extreme_value": Variable(
+        "largest |t_flow(full) - t_flow(reduced)| (absolute, relative) and min/max t_bed / t_wave",
+        f"{units.TIME_SCALE} for the absolute t_flow difference, 1 (a ratio) for the others",
+    ),
+    "audit_extreme_sample": Variable("sample index of the extreme (-1: the full model ran nowhere)"),
+    "audit_extreme_parameters": Variable("parameter values of the extreme", PER_PARAMETER),
+    "t_bed_over_t_wave_median": Variable("median of t_bed / {wave} over the full-model runs"),
 }
 
 

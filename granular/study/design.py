@@ -17,18 +17,11 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
-from .. import units
+from .. import cf, units
 from ..parameters import Parameters
-from .attrs import DUMMY, SAMPLER
+from .attrs import DUMMY, SAMPLER, VARIABLES
 from .config import ConfigError
 from .spec import Study
-
-#: What an uncertain angle of a scene is (samples.nc), in degrees.
-ANGLE_ATTRS = {
-    "phi0": {"long_name": "slope before the step, phi0", "units": "degree"},
-    "phi1": {"long_name": "slope after the step, phi1", "units": "degree"},
-}
-
 
 #: Peak memory of a scene's job, measured in one process (the one-job shape, reduced fidelity, the
 #: ease scene: 379, 552 and 782 MB at N = 2^14, 2^16, 2^17 and 730 MB at 2^16 with S2, ru_maxrss):
@@ -147,53 +140,28 @@ def sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
     R = study.sobol.R
     U = unit_design(prob["names"], N, second_order=study.second_order, seed=study.seed, replicates=R)
     n, step = U.shape[0], study.block_size(scene_name)
-    ds = xr.Dataset(coords={"sample": ("sample", np.arange(n), {"long_name": "sample index", "units": "1"})})
+    ds = xr.Dataset(coords={"sample": cf.var("sample", "sample", np.arange(n), VARIABLES)})
     for j, name in enumerate(prob["names"]):
         if name == DUMMY:
-            ds[name] = (
-                "sample",
-                U[:, j],
-                {"long_name": "dummy parameter the model ignores (noise floor)", "units": "1"},
-            )
+            ds[name] = cf.var(name, "sample", U[:, j], VARIABLES)
             continue
         spec = study.input_spec(scene_name, name)
-        if name in ANGLE_ATTRS:
-            ds[name] = ("sample", transform(spec, U[:, j]), {**ANGLE_ATTRS[name], "distribution": _dist(spec)})
-            continue
-        ds[name] = (
-            "sample",
-            transform(spec, U[:, j]),
-            {
-                "long_name": Parameters.description(name),
-                **units.PARAMETER.get(name, {"units": "1"}),
-                "distribution": _dist(spec),
-            },
-        )
-    ds["block"] = (
-        "sample",
-        np.repeat(np.arange(N), step),
-        {"long_name": "Sobol' base row (block) index", "units": "1"},
-    )
-    ds["replicate"] = (
-        "sample",
-        np.repeat(np.arange(R, dtype=np.int16), N // R * step),
-        {"long_name": "independent scrambling (replicate) the sample belongs to", "units": "1"},
-    )
-    ds["column"] = (
-        "sample",
-        np.tile(np.arange(step), N).astype(np.int16),
-        {"long_name": "row within its block: 0 = A, 1..D = AB_j, D+1..2D = BA_j, last = B", "units": "1"},
-    )
+        # an uncertain angle (degrees) of the study's table, else a parameter (in its scale)
+        variable = VARIABLES[name] if name in ("phi0", "phi1") else _parameter_variable(name)
+        ds[name] = ("sample", transform(spec, U[:, j]), variable.attrs(distribution=_dist(spec)))
+    layout = {
+        "block": np.repeat(np.arange(N), step),
+        "replicate": np.repeat(np.arange(R, dtype=np.int16), N // R * step),
+        "column": np.tile(np.arange(step), N).astype(np.int16),
+    }
+    for name, values in layout.items():
+        ds[name] = cf.var(name, "sample", values, VARIABLES)
     # ceil(audit_fraction N) whole Sobol' blocks drawn with the seed (at least one when the fraction
     # is positive), so no index compares a reduced row with a full one of the same block
     rng = np.random.default_rng(np.random.SeedSequence([study.seed, 0xA0D17]))
     audit = np.zeros(N, dtype=bool)
     audit[rng.permutation(N)[: math.ceil(study.adaptive.audit_fraction * N - 1e-9)]] = True
-    ds["audit"] = (
-        "sample",
-        np.repeat(audit, step),
-        {"long_name": "member of the seeded audit subsample of whole Sobol' blocks (adaptive fidelity)", "units": "1"},
-    )
+    ds["audit"] = cf.var("audit", "sample", np.repeat(audit, step), VARIABLES)
     ds.attrs.update(
         parameters=", ".join(prob["names"]),
         constant_parameters=", ".join(f"{k} = {v:g}" for k, v in study.constants.items()) or "none",
@@ -207,6 +175,11 @@ def sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
         sampler=SAMPLER,
     )
     return ds
+
+
+def _parameter_variable(name: str) -> cf.Variable:
+    """A model parameter's CF metadata: its description and its scale (S, W) or the pure number 1."""
+    return cf.Variable(Parameters.description(name), units.PARAMETER_SCALE.get(name, "1"))
 
 
 def _dist(spec):

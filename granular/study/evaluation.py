@@ -13,11 +13,11 @@ from collections.abc import Callable
 import numpy as np
 import xarray as xr
 
-from .. import units
-from ..model import DEFINITIONS, VALID_STATUS, timescales
+from .. import cf, units
+from ..model import VALID_STATUS, timescales
 from ..parameters import Parameters
 from ..scenes import Scene
-from .attrs import COUNTERS, FIDELITY_CODES, FULL_REASONS, effect_order
+from .attrs import COUNTERS, FIDELITY_CODES, FULL_REASONS, VARIABLES, effect_order
 from .design import model_parameters
 from .outputs import scene_effects, scene_variables
 from .spec import Study
@@ -89,9 +89,9 @@ def evaluate(
         out = parts[0]
     else:
         out = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
-        out = out.assign_coords(wave_speed=("wave_speed", speeds, {"long_name": "flow wave speed model", "units": "1"}))
+        out = out.assign_coords(wave_speed=cf.var("wave_speed", "wave_speed", speeds, VARIABLES))
     out = out.assign_coords(sample=samples["sample"].values)
-    out["sample"].attrs.update(long_name="sample index", units="1")
+    out["sample"].attrs.update(cf.attrs("sample", VARIABLES))
     for name in sc.angles:  # the scene's uncertain slopes, beside the results
         out[name] = ("sample", samples[name].values, dict(samples[name].attrs))
     for name in out.data_vars:
@@ -245,7 +245,7 @@ def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -
     if fidelity in ("adaptive", "full"):
         reason = full_reasons(study, scene, ds, audit, blocks, escalate)
         ds["t_flow_reduced"] = ds["t_flow"].copy()
-        ds["t_flow_reduced"].attrs["long_name"] = "flux relaxation time of the reduced model"
+        ds["t_flow_reduced"].attrs.update(long_name=VARIABLES["t_flow_reduced"].long_name)
         t_bed = np.full(n, np.nan)
         n_switch = np.full(n, -1, dtype=np.int32)
         lags = np.zeros(n, dtype=bool)
@@ -267,16 +267,11 @@ def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -
             for k in COUNTERS:
                 counts[k] = int(full[k].values.sum())
         _add_full_evidence(ds, t_bed, n_switch, lags, reason)
-    ds["fidelity_used"] = (
-        "sample",
-        used,
-        {
-            "long_name": "fidelity that produced the sample",
-            "units": "1",
-            "flag_values": np.array(list(FIDELITY_CODES), dtype=np.int8),
-            "flag_meanings": " ".join(FIDELITY_CODES.values()),
-        },
-    )
+    flags = {
+        "flag_values": np.array(list(FIDELITY_CODES), dtype=np.int8),
+        "flag_meanings": " ".join(FIDELITY_CODES.values()),
+    }
+    ds["fidelity_used"] = cf.var("fidelity_used", "sample", used, VARIABLES, **flags)
     ds = ds[scene_variables(scene, fidelity)]
     ds["status"].attrs["units"] = "1"
     ds["valid"].attrs["units"] = "1"
@@ -285,36 +280,10 @@ def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -
 
 def _add_full_evidence(ds, t_bed, n_switch, lags, reason) -> None:
     """The full model's evidence as variables of ``ds`` (in place): t_bed, n_switch, bed_lags, full_reason."""
-    ds["t_bed"] = (
-        "sample",
-        t_bed,
-        {
-            "long_name": "time for the bed to first reach mu_b = alpha (full model; NaN where it did not run)",
-            **units.TIME,
-            "definition": DEFINITIONS["t_bed"],
-        },
-    )
-    ds["n_switch"] = (
-        "sample",
-        n_switch,
-        {"long_name": "mode changes of the full model (-1 where it did not run)", "units": "1"},
-    )
-    ds["bed_lags"] = (
-        "sample",
-        lags,
-        {
-            "long_name": "the full model shows the bed not keeping up with the slow manifold"
-            " (failed, left mu_b = alpha after reaching it, or t_bed > adaptive.threshold t_flow)",
-            "units": "1",
-        },
-    )
-    ds["full_reason"] = (
-        "sample",
-        reason,
-        {
-            "long_name": "why the full model ran (0: it did not)",
-            "units": "1",
-            "flag_masks": np.array(list(FULL_REASONS), dtype=np.int8),
-            "flag_meanings": " ".join(FULL_REASONS.values()),
-        },
-    )
+    flags = {
+        "flag_masks": np.array(list(FULL_REASONS), dtype=np.int8),
+        "flag_meanings": " ".join(FULL_REASONS.values()),
+    }
+    for name, values in {"t_bed": t_bed, "n_switch": n_switch, "bed_lags": lags}.items():
+        ds[name] = cf.var(name, "sample", values, VARIABLES)
+    ds["full_reason"] = cf.var("full_reason", "sample", reason, VARIABLES, **flags)

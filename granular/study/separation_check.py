@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .. import units
-from .attrs import BLOCK_TEXT, FULL_REASONS, design_attrs, dropped_text
+from .. import cf
+from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text
+from .attrs import PER_PARAMETER as _PER_PARAMETER
 from .outputs import output_values
 from .spec import Study
 
@@ -275,8 +276,6 @@ def region_text(names, lo, hi, samples) -> str:
     return "fails for " + ", ".join(parts)
 
 
-#: The parameters' values are each in the parameter's own scale.
-_PER_PARAMETER = "that of each parameter (see samples.nc)"
 _EXTREMES = ("max_abs_difference_t_flow", "max_rel_difference_t_flow", "min_t_bed_over_t_wave", "max_t_bed_over_t_wave")
 
 
@@ -297,45 +296,6 @@ def _audit(scene, samples, ens, ds, names) -> xr.Dataset:
         rel = np.abs(diff) / ens["t_flow_reduced"].values
         bed = np.where(ran, ens["t_bed"].values / ens[wave].values, np.nan)
     n = full.size
-    ds = ds.assign_coords(
-        reason=("reason", list(FULL_REASONS.values()), {"long_name": "why the full model ran", "units": "1"}),
-        extreme=("extreme", list(_EXTREMES), {"long_name": "which extreme of the audit", "units": "1"}),
-    )
-    ds["fidelity_used"] = ("sample", ens["fidelity_used"].values, dict(ens["fidelity_used"].attrs))
-    ds["t_flow_difference"] = (
-        "sample",
-        diff,
-        {"long_name": "t_flow(full) - t_flow(reduced) (NaN where the full model did not run)", **units.TIME},
-    )
-    ds["t_bed_over_t_wave"] = (
-        "sample",
-        bed,
-        {"long_name": f"t_bed / {wave}: the bed's time to mu_b = alpha over the paper's estimate", "units": "1"},
-    )
-    ds["n_full"] = ((), int(full.sum()), {"long_name": "samples the full model ran on", "units": "1"})
-    ds["share_full"] = (
-        (),
-        float(full.mean()),
-        {"long_name": "share of the samples the full model ran on", "units": "1"},
-    )
-    ds["n_full_by_reason"] = (
-        "reason",
-        [int(np.sum(full & (reason & bit > 0))) for bit in FULL_REASONS],
-        {"long_name": "samples the full model ran on, by reason (a sample may have several)", "units": "1"},
-    )
-    ds["n_bed_lags"] = (
-        (),
-        int(np.sum(full & ens["bed_lags"].values.astype(bool))),
-        {"long_name": "full-model runs showing the bed not keeping up with the slow manifold", "units": "1"},
-    )
-    ds["escalated"] = (
-        (),
-        bool(np.any(reason & 4)),
-        {
-            "long_name": "the audit found the bed lagging where the ratio said it keeps up: full model everywhere",
-            "units": "1",
-        },
-    )
     k = int(ran.sum())
     pick = [np.abs(diff), rel, -bed, bed]
     idx = [int(np.nanargmax(v)) if k else -1 for v in pick]
@@ -345,30 +305,29 @@ def _audit(scene, samples, ens, ds, names) -> xr.Dataset:
         float(bed[idx[2]]) if k else np.nan,
         float(bed[idx[3]]) if k else np.nan,
     ]
-    ds["audit_extreme_value"] = (
-        "extreme",
-        value,
-        {
-            "long_name": "largest |t_flow(full) - t_flow(reduced)| (absolute, relative) and min/max t_bed / t_wave",
-            "units": "1",
-            "scale": f"{units.TIME_SCALE} for the absolute t_flow difference, 1 (a ratio) for the others",
-        },
+    values = {
+        "t_flow_difference": ("sample", diff),
+        "t_bed_over_t_wave": ("sample", bed),
+        "n_full": ((), int(full.sum())),
+        "share_full": ((), float(full.mean())),
+        "n_full_by_reason": ("reason", [int(np.sum(full & (reason & bit > 0))) for bit in FULL_REASONS]),
+        "n_bed_lags": ((), int(np.sum(full & ens["bed_lags"].values.astype(bool)))),
+        "escalated": ((), bool(np.any(reason & 4))),
+        "audit_extreme_value": ("extreme", value),
+        "audit_extreme_sample": ("extreme", np.array([samples["sample"].values[i] if i >= 0 else -1 for i in idx])),
+        "audit_extreme_parameters": (
+            ("extreme", "parameter"),
+            np.array([[samples[p].values[i] if i >= 0 else np.nan for p in names] for i in idx]),
+        ),
+        "t_bed_over_t_wave_median": ((), float(np.nanmedian(bed)) if k else np.nan),
+    }
+    ds = ds.assign_coords(
+        reason=cf.var("reason", "reason", list(FULL_REASONS.values()), VARIABLES),
+        extreme=cf.var("extreme", "extreme", list(_EXTREMES), VARIABLES),
     )
-    ds["audit_extreme_sample"] = (
-        "extreme",
-        np.array([samples["sample"].values[i] if i >= 0 else -1 for i in idx]),
-        {"long_name": "sample index of the extreme (-1: the full model ran nowhere)", "units": "1"},
-    )
-    ds["audit_extreme_parameters"] = (
-        ("extreme", "parameter"),
-        np.array([[samples[p].values[i] if i >= 0 else np.nan for p in names] for i in idx]),
-        {"long_name": "parameter values of the extreme", "units": "1", "scale": _PER_PARAMETER},
-    )
-    ds["t_bed_over_t_wave_median"] = (
-        (),
-        float(np.nanmedian(bed)) if k else np.nan,
-        {"long_name": f"median of t_bed / {wave} over the full-model runs", "units": "1"},
-    )
+    ds["fidelity_used"] = ("sample", ens["fidelity_used"].values, dict(ens["fidelity_used"].attrs))
+    for name, (dims, v) in values.items():
+        ds[name] = cf.var(name, dims, v, VARIABLES, fill={"wave": wave})
     by = ", ".join(f"{c} {r}" for r, c in zip(FULL_REASONS.values(), ds["n_full_by_reason"].values, strict=True) if c)
     text = f"full model on {int(full.sum())}/{n} samples ({100 * full.mean():.2f} %: {by or 'none'})"
     if k:
