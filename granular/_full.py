@@ -27,16 +27,18 @@ import numpy as np
 from numba import njit
 
 from . import closures as cl
+from .codes import Status
 
 MODE_D, MODE_S, MODE_E = -1, 0, 1
 
 # Status codes the full model emits, named after their granular.model.STATUS entries (one place:
 # granular.full and the tests take them from here; tests/core/test_full.py checks the meanings).
-OK = 0  # "flowing": the run ended without a failure (an arrest is read off t_arrest, not the status)
-STEP_LIMIT_REACHED = 5  # "full_model_step_limit_reached"
-LEFT_ITS_DOMAIN = 6  # "full_model_left_its_domain"
-NEEDED_AN_EFFECT_THE_SCENE_LACKS = 7  # "full_model_needed_an_effect_the_scene_lacks"
-DID_NOT_RELAX_BEFORE_T_END = 9  # "full_model_did_not_relax_before_t_end" (set by granular.full.evaluate)
+# (plain ints: the compiled code reads them as constants)
+OK = int(Status.FLOWING)  # the run ended without a failure (an arrest is read off t_arrest, not the status)
+STEP_LIMIT_REACHED = int(Status.FULL_MODEL_STEP_LIMIT_REACHED)
+LEFT_ITS_DOMAIN = int(Status.FULL_MODEL_LEFT_ITS_DOMAIN)
+NEEDED_AN_EFFECT_THE_SCENE_LACKS = int(Status.FULL_MODEL_NEEDED_AN_EFFECT_THE_SCENE_LACKS)
+DID_NOT_RELAX_BEFORE_T_END = int(Status.FULL_MODEL_DID_NOT_RELAX_BEFORE_T_END)  # set by granular.full.evaluate
 #: The names above, for the test that maps each to its STATUS entry.
 STATUS_NAMES = (
     "OK",

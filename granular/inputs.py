@@ -15,12 +15,17 @@ import numpy as np
 
 from . import checks
 from . import closures as cl
+from .codes import Status
 from .parameters import Parameters
 from .scenes import Scene
 
-# validity codes decided here (the others come from the integrators; see granular.model.STATUS)
-FLOWING, ARRESTS, FINAL_AT_DENSE_LIMIT, INITIAL_AT_DENSE_LIMIT, NO_INITIAL_FLOW = range(5)
-DOES_NOT_ARREST, NO_FLOW_FROM_REST = 10, 11
+# validity codes decided here (the others come from the integrators; see granular.codes.Status)
+FLOWING, ARRESTS = Status.FLOWING, Status.ARRESTS
+FINAL_AT_DENSE_LIMIT = Status.FINAL_SLOPE_AT_OR_ABOVE_DENSE_LIMIT_K
+INITIAL_AT_DENSE_LIMIT = Status.INITIAL_SLOPE_AT_OR_ABOVE_DENSE_LIMIT_K
+NO_INITIAL_FLOW = Status.NO_INITIAL_FLOW_TAN_PHI0_AT_OR_BELOW_ALPHA
+DOES_NOT_ARREST = Status.FLOW_DOES_NOT_ARREST_IN_AN_ARREST_SCENE_TAN_PHI1_ABOVE_ALPHA
+NO_FLOW_FROM_REST = Status.NO_FLOW_FROM_REST_TAN_PHI1_AT_OR_BELOW_ALPHA
 
 
 def flatten(params: Parameters, scene: Scene) -> dict[str, np.ndarray]:

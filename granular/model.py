@@ -20,6 +20,7 @@ import numpy as np
 import xarray as xr
 
 from . import cf, checks, full, inputs, reduced, units
+from .codes import VALID, Status, meanings
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
 from .scenes import RTOL_RANGE, Scene, check_fidelity, check_wave_speed
@@ -32,21 +33,9 @@ FLUX_UNITS = units.FLUX_SCALE
 #: Allowed Gauss-Legendre node counts of the reduced model's quadrature.
 QUADRATURE_NODES_RANGE = (2, 1000)
 
-STATUS = {
-    0: "flowing",
-    1: "arrests",
-    2: "final_slope_at_or_above_dense_limit_k",
-    3: "initial_slope_at_or_above_dense_limit_k",
-    4: "no_initial_flow_tan_phi0_at_or_below_alpha",
-    5: "full_model_step_limit_reached",
-    6: "full_model_left_its_domain",
-    7: "full_model_needed_an_effect_the_scene_lacks",
-    8: "reduced_model_root_not_converged",
-    9: "full_model_did_not_relax_before_t_end",
-    10: "flow_does_not_arrest_in_an_arrest_scene_tan_phi1_above_alpha",
-    11: "no_flow_from_rest_tan_phi1_at_or_below_alpha",
-}
-VALID_STATUS = (0, 1)
+#: Validity codes and their meanings (the files' flag_values / flag_meanings); see :class:`granular.codes.Status`.
+STATUS = meanings(Status)
+VALID_STATUS = tuple(int(s) for s in VALID)
 
 #: What the time scales mean (the table lives in :mod:`granular.cf`, with the variables' metadata).
 DEFINITIONS = cf.DEFINITIONS
@@ -112,7 +101,7 @@ def timescales(
         raise TypeError(f"refuse_broken_regime = {refuse_broken_regime!r} must be True or False")
     if refuse_broken_regime:
         inputs.refuse_broken_regime(a, scene, status)
-    good = np.flatnonzero(status <= 1)
+    good = np.flatnonzero(np.isin(status, VALID_STATUS))
     sub = inputs.subset(a, good)
     values = inputs.wave_scales(sub, scene, wave_speed)
     if fidelity == "closed_form":
@@ -121,7 +110,7 @@ def timescales(
     else:
         red = reduced.evaluate(sub, quadrature_nodes)
         bad = ~red.pop("converged")
-        status[good[bad]] = 8
+        status[good[bad]] = Status.REDUCED_MODEL_ROOT_NOT_CONVERGED
         values.update({k: red[k] for k in ("q0", "H0", "q_inf", "H_inf", "tau_lin", "t_flow")})
         if scene.regime == "deposition":
             values["t_arrest"] = red["t_arrest"]
@@ -131,7 +120,8 @@ def timescales(
             if scene.regime == "erosion":
                 measured.pop("t_arrest")  # an erosion scene cannot arrest
             code = measured.pop("status")
-            status[good[code != 0]] = code[code != 0]
+            failed = code != Status.FLOWING
+            status[good[failed]] = code[failed]
             values.update(measured)
     # what the bed gains (deposition, the whole layer on arrest) or loses (erosion) by the end
     if scene.regime == "erosion":

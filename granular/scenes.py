@@ -107,6 +107,11 @@ class Scene:
             return "erosion"
         return "deposition"
 
+    @property
+    def wave_time(self) -> str:
+        """The name of this scene's wave time: ``t_e`` (Eq. 28) for erosion, ``t_d`` (Eq. 32) for deposition."""
+        return "t_e" if self.regime == "erosion" else "t_d"
+
     def angles(self, alpha) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(tan phi0, cos phi0, tan phi1, cos phi1) for yield stress ratio alpha (per sample).
 

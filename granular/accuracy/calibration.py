@@ -64,7 +64,7 @@ def sobol_g_indices(D: int = len(G_COEFFICIENTS)) -> dict:
 def physics_model(box: Mapping, scene: str = "erosion") -> Callable[[np.ndarray], dict]:
     """The reduced model on the box (columns in box order, any further column a dummy): t_wave / t_flow and t_flow."""
     sc = SCENES[scene]
-    wave = "t_e" if sc.regime == "erosion" else "t_d"
+    wave = sc.wave_time
     D = len(box)
 
     def model(U):

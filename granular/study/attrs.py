@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from .. import units
 from ..cf import DEFINITIONS, Variable
+from ..codes import Fidelity, Reason, meanings
 from ..scenes import Scene
 from .spec import Study
 
@@ -21,9 +22,9 @@ ESTIMATOR = (
     " granular.study.salib_indices"
 )
 #: ``fidelity_used`` codes (CF flag_values).
-FIDELITY_CODES = {1: "closed_form", 2: "reduced", 3: "full"}
+FIDELITY_CODES = meanings(Fidelity)
 #: Why the full model ran on a sample: bits of ``full_reason`` (CF flag_masks).
-FULL_REASONS = {1: "ratio_above_threshold", 2: "audit", 4: "bed_lag_escalation", 8: "full_fidelity"}
+FULL_REASONS = meanings(Reason)
 #: Canonical order of the effects in the ``effects`` attribute.
 EFFECT_ORDER = ("erosion_wave", "deposition_wave", "sidewall_friction", "slow_manifold", "bed_dynamics")
 #: Right-hand-side evaluations of the full model per mode, summed into ensemble attributes: the

@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from .. import cf, units
+from ..codes import Fidelity, Reason
 from ..model import VALID_STATUS, timescales
 from ..parameters import Parameters
 from ..scenes import Scene
@@ -97,7 +98,7 @@ def evaluate(
     for name in out.data_vars:
         out[name].attrs.setdefault("units", "1")
         out[name].attrs.setdefault("long_name", name)
-    used = {FIDELITY_CODES[int(c)] for c in np.unique(out["fidelity_used"].values)}
+    used = {Fidelity(int(c)).meaning for c in np.unique(out["fidelity_used"].values)}
     if study.fidelity in ("adaptive", "full"):
         used.add("reduced")  # t_flow_reduced: the slow manifold ran on every sample
     out.attrs = {
@@ -130,7 +131,7 @@ def audit_escalates(study: Study, scene: Scene, samples: xr.Dataset, wave_speed:
     scene = scene.take(idx)
     red = timescales(scene, params, wave_speed=wave_speed, fidelity="reduced", refuse_broken_regime=False)
     thr = study.adaptive.threshold
-    wave = red["t_e"] if scene.regime == "erosion" else red["t_d"]
+    wave = red[scene.wave_time]
     with np.errstate(invalid="ignore"):
         quiet = red["valid"].values & ((wave / red["t_flow"]).values <= thr)
     if not quiet.any():
@@ -207,14 +208,14 @@ def full_reasons(study: Study, scene: Scene, reduced: xr.Dataset, audit, blocks,
     valid = reduced["valid"].values.astype(bool)
     reason = np.zeros(valid.size, dtype=np.int8)
     if study.fidelity == "full":
-        reason[valid] |= 8
+        reason[valid] |= Reason.FULL_FIDELITY
         return reason
-    wave = reduced["t_e"] if scene.regime == "erosion" else reduced["t_d"]
+    wave = reduced[scene.wave_time]
     with np.errstate(invalid="ignore"):
-        reason[valid & ((wave / reduced["t_flow"]).values > study.adaptive.threshold)] |= 1
-    reason[valid & audit] |= 2
+        reason[valid & ((wave / reduced["t_flow"]).values > study.adaptive.threshold)] |= Reason.RATIO_ABOVE_THRESHOLD
+    reason[valid & audit] |= Reason.AUDIT
     if escalate:
-        reason[valid] |= 4
+        reason[valid] |= Reason.BED_LAG_ESCALATION
     _, inv = np.unique(blocks, return_inverse=True)
     per_block = np.zeros(inv.max() + 1, dtype=np.int8)
     np.bitwise_or.at(per_block, inv, reason)
@@ -238,10 +239,9 @@ def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -
     base = "closed_form" if fidelity == "closed_form" else "reduced"
     # invalid samples are the study's to drop (invalid_samples), not a mistake in the call
     ds = timescales(scene, params, wave_speed=wave_speed, fidelity=base, refuse_broken_regime=False)
-    code = {v: k for k, v in FIDELITY_CODES.items()}
     n = len(audit)
     counts = dict.fromkeys(COUNTERS, 0)
-    used = np.full(n, code["full" if fidelity == "full" else base], dtype=np.int8)
+    used = np.full(n, Fidelity.FULL if fidelity == "full" else Fidelity[base.upper()], dtype=np.int8)
     if fidelity in ("adaptive", "full"):
         reason = full_reasons(study, scene, ds, audit, blocks, escalate)
         ds["t_flow_reduced"] = ds["t_flow"].copy()
@@ -263,7 +263,7 @@ def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -
             t_bed[idx] = full["t_bed"].values
             n_switch[idx] = full["n_switch"].values
             lags[idx] = bed_lags(scene, full, study.adaptive.threshold)
-            used[idx] = code["full"]
+            used[idx] = Fidelity.FULL
             for k in COUNTERS:
                 counts[k] = int(full[k].values.sum())
         _add_full_evidence(ds, t_bed, n_switch, lags, reason)

@@ -22,7 +22,7 @@ def scene_outputs(scene: Scene, fidelity: str = "reduced", transform: str = "non
     bed transient adds to t_flow (the only place xi, S and Z can act on it; left out with
     ``transform: log10``, being of either sign).
     """
-    wave = "t_e" if scene.regime == "erosion" else "t_d"
+    wave = scene.wave_time
     third = "t_arrest" if scene.kind == "arrest" else "tau_lin"
     out = [wave, "t_flow", third, f"{wave}_over_t_flow"]
     if fidelity == "full":

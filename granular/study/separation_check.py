@@ -8,6 +8,7 @@ import numpy as np
 import xarray as xr
 
 from .. import cf
+from ..codes import Fidelity, Reason
 from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text
 from .attrs import PER_PARAMETER as _PER_PARAMETER
 from .outputs import output_values
@@ -30,7 +31,7 @@ ENSEMBLE_VARIABLES = (
 def separation_variables(study: Study, scene_name: str, available) -> list[str]:
     """The ensemble variables :func:`separation` reads, of those ``available`` in the ensemble."""
     scene = study.scene(scene_name).scene
-    wanted = ("t_e" if scene.regime == "erosion" else "t_d", *ENSEMBLE_VARIABLES)
+    wanted = (scene.wave_time, *ENSEMBLE_VARIABLES)
     return [name for name in wanted if name in set(available)]
 
 
@@ -68,7 +69,7 @@ def separation(study: Study, scene_name: str, samples: xr.Dataset, ensemble: xr.
 def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dataset:
     sep = study.separation
     thr = sep.threshold
-    wave = "t_e" if scene.regime == "erosion" else "t_d"
+    wave = scene.wave_time
     ratio = output_values(ens, f"{wave}_over_t_flow").values.astype(float)
     valid = ens["valid"].values.astype(bool) & np.isfinite(ratio)
     ratio = np.where(valid, ratio, np.nan)
@@ -287,8 +288,8 @@ def _audit(scene, samples, ens, ds, names) -> xr.Dataset:
     time the bed took to reach mu_b = alpha against the paper's estimate t_e or t_d
     (t_bed / t_wave: min, median, max), with the samples and parameter values of the extremes.
     """
-    wave = "t_e" if scene.regime == "erosion" else "t_d"
-    full = ens["fidelity_used"].values == 3
+    wave = scene.wave_time
+    full = ens["fidelity_used"].values == Fidelity.FULL
     ran = full & np.isfinite(ens["t_flow"].values) & np.isfinite(ens["t_flow_reduced"].values)
     reason = ens["full_reason"].values.astype(np.int64)
     diff = np.where(ran, ens["t_flow"].values - ens["t_flow_reduced"].values, np.nan)
@@ -312,7 +313,7 @@ def _audit(scene, samples, ens, ds, names) -> xr.Dataset:
         "share_full": ((), float(full.mean())),
         "n_full_by_reason": ("reason", [int(np.sum(full & (reason & bit > 0))) for bit in FULL_REASONS]),
         "n_bed_lags": ((), int(np.sum(full & ens["bed_lags"].values.astype(bool)))),
-        "escalated": ((), bool(np.any(reason & 4))),
+        "escalated": ((), bool(np.any(reason & Reason.BED_LAG_ESCALATION))),
         "audit_extreme_value": ("extreme", value),
         "audit_extreme_sample": ("extreme", np.array([samples["sample"].values[i] if i >= 0 else -1 for i in idx])),
         "audit_extreme_parameters": (
