@@ -38,6 +38,45 @@ def bootstrap_seed(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, 0xB007]))
 
 
+# The estimator core (as SALib's analyze/sobol.py): each numerator is a reduction over the rows of the
+# design, ``reduce`` (default: the mean over axis 0). The bootstrap streams column sums over chunks of
+# rows (:func:`_row_sum`), the replicate path and the point estimates take means; every path calls
+# these, so a float is computed in the same order wherever it appears.
+
+
+def _row_mean(x):
+    return np.mean(x, axis=0)
+
+
+def _row_sum(x):
+    return np.sum(x, axis=0)
+
+
+def _last_mean(x):
+    """The mean over the last axis: rows of (parameter or pair, row) arrays, summed pairwise as a 1-D mean."""
+    return np.mean(x, axis=-1)
+
+
+def first_order_numerator(A, AB, B, reduce=_row_mean):
+    """V_j of S1_j = V_j / Var Y (Saltelli et al. 2010, Table 2 (b)): reduce f(B) (f(A_B^j) - f(A))."""
+    return reduce(B * (AB - A))
+
+
+def total_order_numerator(A, AB, reduce=_row_mean):
+    """E_j of ST_j = E_j / Var Y (Jansen 1999): half of reduce (f(A) - f(A_B^j))^2."""
+    return 0.5 * reduce((A - AB) ** 2)
+
+
+def closed_second_order_numerator(A, AB_k, BA_j, B, reduce=_row_mean):
+    """V^c_jk, the closed effect of j and k (Saltelli 2002): reduce f(B_A^j) f(A_B^k) - reduce f(A) f(B)."""
+    return reduce(BA_j * AB_k) - reduce(A * B)
+
+
+def interaction_effect(closed, first_j, first_k):
+    """S2_jk (or its numerator) from the closed effect of j and k and their first-order effects."""
+    return closed - first_j - first_k
+
+
 def salib_indices(
     Y: np.ndarray, names: list[str], second_order: bool, bootstrap: int, conf: float, seed: int, *, engine: str = "fast"
 ) -> dict:
@@ -95,7 +134,8 @@ def _fast_indices(Y, D, second_order, R, conf, rng, chunk_elements: int = 2**21)
 
     SALib draws the resample indices as one (N, R) array; drawing them a block of rows at a time from
     the same generator gives the same numbers, so every resampled statistic (all means over rows) is
-    accumulated chunk by chunk: memory ~ ``chunk_elements`` per array instead of N x R.
+    accumulated chunk by chunk: memory ~ ``chunk_elements`` per array instead of N x R. Each column
+    of the design (A, AB_j, BA_j, B) is gathered once per chunk, from a contiguous copy.
     """
     from statistics import NormalDist
 
@@ -104,16 +144,15 @@ def _fast_indices(Y, D, second_order, R, conf, rng, chunk_elements: int = 2**21)
         raise ValueError(f"{Y.size} outputs are not whole blocks of {step}")
     N = Y.size // step
     Y = (Y - Y.mean()) / Y.std()
-    Yb = Y.reshape(N, step)
-    A, B, AB = Yb[:, 0], Yb[:, -1], Yb[:, 1 : D + 1]
-    BA = Yb[:, D + 1 : 2 * D + 1] if second_order else None
+    cols = np.ascontiguousarray(Y.reshape(N, step).T)  # (step, N): row c is column c of SALib's blocks
+    A, B, AB, BA = cols[0], cols[-1], cols[1 : D + 1], cols[D + 1 : 2 * D + 1]
     z = NormalDist().inv_cdf(0.5 + conf / 2)
     var = np.var(np.r_[A, B])
-    pairs = [(j, k) for j in range(D) for k in range(j + 1, D)] if second_order else []
+    js, ks = np.triu_indices(D, 1) if second_order else (np.zeros(0, int), np.zeros(0, int))
     # sums over rows, per resample: A, B, A^2, B^2 (the resampled variance), the S1, ST and S2 numerators
     s_a, s_b, s_aa, s_bb = (np.zeros(R) for _ in range(4))
     s_s1, s_st = np.zeros((D, R)), np.zeros((D, R))
-    s_ab, s_v = np.zeros(R), np.zeros((len(pairs), R))
+    s_ab, s_v = np.zeros(R), np.zeros((len(js), R))
     lo, hi = np.inf, -np.inf
     rows = max(1, chunk_elements // R)
     for start in range(0, N, rows):
@@ -124,36 +163,34 @@ def _fast_indices(Y, D, second_order, R, conf, rng, chunk_elements: int = 2**21)
         s_b += Br.sum(axis=0)
         s_aa += (Ar * Ar).sum(axis=0)
         s_bb += (Br * Br).sum(axis=0)
-        ABr = [AB[r, j] for j in range(D)]
+        ABr = [AB[j][r] for j in range(D)]
         for j in range(D):
-            s_s1[j] += (Br * (ABr[j] - Ar)).sum(axis=0)
-            s_st[j] += ((Ar - ABr[j]) ** 2).sum(axis=0)
+            s_s1[j] += first_order_numerator(Ar, ABr[j], Br, _row_sum)
+            s_st[j] += total_order_numerator(Ar, ABr[j], _row_sum)
         if second_order:
+            # the two means of closed_second_order_numerator, accumulated apart over the chunks
             s_ab += (Ar * Br).sum(axis=0)
-            for p, (j, k) in enumerate(pairs):
-                s_v[p] += (BA[r, j] * ABr[k]).sum(axis=0)
+            BAr = [BA[j][r] if j in js else None for j in range(D)]
+            for p, (j, k) in enumerate(zip(js, ks, strict=True)):
+                s_v[p] += (BAr[j] * ABr[k]).sum(axis=0)
     mean_r = (s_a + s_b) / (2 * N)
     var_r = (s_aa + s_bb) / (2 * N) - mean_r**2
     degenerate = hi == lo  # SALib's test before it reports a zero interval
 
     def ci(x):
-        return 0.0 if degenerate else z * x.std(ddof=1)
+        return np.zeros(len(x)) if degenerate else z * x.std(axis=1, ddof=1)
 
-    S1, S1c, ST, STc = (np.empty(D) for _ in range(4))
+    S1 = first_order_numerator(A, AB, B, _last_mean) / var
     S1_r = s_s1 / N / var_r
-    for j in range(D):
-        S1[j] = np.mean(B * (AB[:, j] - A)) / var
-        S1c[j] = ci(S1_r[j])
-        ST[j] = 0.5 * np.mean((A - AB[:, j]) ** 2) / var
-        STc[j] = ci(0.5 * s_st[j] / N / var_r)
-    out = {"S1": S1, "S1_conf": S1c, "ST": ST, "ST_conf": STc}
+    ST = total_order_numerator(A, AB, _last_mean) / var
+    out = {"S1": S1, "S1_conf": ci(S1_r), "ST": ST, "ST_conf": ci(s_st / N / var_r)}
     if second_order:
+        # SALib's point estimate takes the mean of the difference, not the difference of the means
+        closed = np.mean(BA[js] * AB[ks] - A * B, axis=-1) / var
+        closed_r = (s_v - s_ab) / N / var_r
         S2, S2c = np.full((D, D), np.nan), np.full((D, D), np.nan)
-        for p, (j, k) in enumerate(pairs):
-            Vjk = np.mean(BA[:, j] * AB[:, k] - A * B) / var
-            S2[j, k] = Vjk - S1[j] - S1[k]
-            Vjk_r = (s_v[p] - s_ab) / N / var_r
-            S2c[j, k] = z * (Vjk_r - S1_r[j] - S1_r[k]).std(ddof=1)
+        S2[js, ks] = interaction_effect(closed, S1[js], S1[ks])
+        S2c[js, ks] = z * interaction_effect(closed_r, S1_r[js], S1_r[ks]).std(axis=1, ddof=1)
         out.update(S2=S2, S2_conf=S2c)
     return out
 
@@ -197,20 +234,20 @@ def replicate_indices(
     sel = Yb[kept]
     mu, sd = sel.mean(), sel.std()
     constant = not sd > 0
-    pairs = [(j, k) for j in range(D) for k in range(j + 1, D)] if second_order else []
-    num = {"S1": np.zeros((R, D)), "ST": np.zeros((R, D)), "S2": np.zeros((R, len(pairs)))}
+    js, ks = np.triu_indices(D, 1) if second_order else (np.zeros(0, int), np.zeros(0, int))
+    num = {"S1": np.zeros((R, D)), "ST": np.zeros((R, D)), "S2": np.zeros((R, len(js)))}
     den = np.zeros(R)
     if not constant:
         for r in range(R):
             y = (Yb[r][kept[r]] - mu) / sd
             A, B, AB = y[:, 0], y[:, -1], y[:, 1 : D + 1]
             den[r] = np.var(np.r_[A, B])
-            num["S1"][r] = np.mean(B[:, None] * (AB - A[:, None]), axis=0)
-            num["ST"][r] = 0.5 * np.mean((A[:, None] - AB) ** 2, axis=0)
+            num["S1"][r] = first_order_numerator(A[:, None], AB, B[:, None])
+            num["ST"][r] = total_order_numerator(A[:, None], AB)
             if second_order:
-                BA, AB_mean = y[:, D + 1 : 2 * D + 1], np.mean(A * B)
-                for p, (j, k) in enumerate(pairs):
-                    num["S2"][r, p] = np.mean(BA[:, j] * AB[:, k]) - AB_mean - num["S1"][r, j] - num["S1"][r, k]
+                BA_j, AB_k = y.T[D + 1 + js], y.T[1 + ks]  # (pairs, rows), C-contiguous: each pair a 1-D mean
+                closed = closed_second_order_numerator(A, AB_k, BA_j, B, _last_mean)
+                num["S2"][r] = interaction_effect(closed, num["S1"][r, js], num["S1"][r, ks])
     t = stats.t.ppf(0.5 + conf / 2, R - 1) if R > 1 else np.nan
     dbar = den.mean()
     out = {"constant": constant, "variance_replicate": den * sd**2}
@@ -226,8 +263,7 @@ def replicate_indices(
                 per = num[k] / den[:, None]
         if k == "S2":
             full, fullc, fullr = np.full((D, D), np.nan), np.full((D, D), np.nan), np.full((R, D, D), np.nan)
-            for p, (j, kk) in enumerate(pairs):
-                full[j, kk], fullc[j, kk], fullr[:, j, kk] = est[p], half[p], per[:, p]
+            full[js, ks], fullc[js, ks], fullr[:, js, ks] = est, half, per
             est, half, per = full, fullc, fullr
         out[k], out[f"{k}_conf"], out[f"{k}_replicate"] = est, half, per
     return out
