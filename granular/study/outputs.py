@@ -7,6 +7,8 @@ the fidelities that run it.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
+
 import xarray as xr
 
 from ..scenes import Scene
@@ -73,3 +75,28 @@ def scene_effects(scene: Scene, study: Study, used=None) -> list[str]:
         used = {"reduced", "full"} if study.fidelity == "adaptive" else {study.fidelity}
     speeds = scene_wave_speeds(study, scene) or ["isothermal"]
     return effect_order({e for f in used for w in speeds for e in scene.effects(f, w)})
+
+
+def per_wave_speed(
+    ensemble: xr.Dataset,
+    one: Callable[[xr.Dataset, str | None], xr.Dataset],
+    joined: Mapping[str, Callable[[list], object]] | None = None,
+) -> xr.Dataset:
+    """``one(ensemble_1d, wave_speed)`` at each wave speed of a deposition ensemble, concatenated on dim
+    ``wave_speed``; ``one(ensemble, None)`` for an ensemble without that dim.
+
+    The result keeps the first part's attributes, but those named in ``joined`` are combined over the
+    parts by the function given (``list``, ``" | ".join``), and ``wave_speed`` lists the speeds.
+    """
+    if "wave_speed" not in ensemble.dims:
+        return one(ensemble, None)
+    speeds = ensemble["wave_speed"].values.tolist()
+    parts = [one(ensemble.sel(wave_speed=w, drop=True), w) for w in speeds]
+    ds = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
+    ds = ds.assign_coords(wave_speed=ensemble["wave_speed"])
+    ds.attrs = dict(parts[0].attrs)
+    for name, join in (joined or {}).items():
+        if name in parts[0].attrs:
+            ds.attrs[name] = join([p.attrs[name] for p in parts])
+    ds.attrs["wave_speed"] = ", ".join(speeds)
+    return ds

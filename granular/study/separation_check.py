@@ -9,7 +9,7 @@ import xarray as xr
 
 from .. import units
 from .attrs import BLOCK_TEXT, FULL_REASONS, design_attrs, dropped_text
-from .outputs import output_values
+from .outputs import output_values, per_wave_speed
 from .spec import Study
 
 #: What the check reads of the ensemble beside the wave time: the ratio's denominator, validity, and
@@ -43,20 +43,11 @@ def separation(study: Study, scene_name: str, samples: xr.Dataset, ensemble: xr.
     maximum ratio is below the threshold; the one-line ``verdict`` attribute says so.
     """
     scene = study.scene(scene_name).scene
-    if "wave_speed" in ensemble.dims:
-        parts = [
-            _separation_1d(study, scene, scene_name, samples, ensemble.sel(wave_speed=w, drop=True), w)
-            for w in ensemble["wave_speed"].values.tolist()
-        ]
-        ds = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
-        ds = ds.assign_coords(wave_speed=ensemble["wave_speed"])
-        ds.attrs = dict(parts[0].attrs)
-        ds.attrs["verdict"] = " | ".join(p.attrs["verdict"] for p in parts)
-        if "audit" in parts[0].attrs:
-            ds.attrs["audit"] = " | ".join(p.attrs["audit"] for p in parts)
-        ds.attrs["wave_speed"] = ", ".join(ensemble["wave_speed"].values.tolist())
-    else:
-        ds = _separation_1d(study, scene, scene_name, samples, ensemble, None)
+    ds = per_wave_speed(
+        ensemble,
+        lambda ens, w: _separation_1d(study, scene, scene_name, samples, ens, w),
+        joined={"verdict": " | ".join, "audit": " | ".join},
+    )
     ds.attrs.update(
         **design_attrs(study, scene, scene_name, ensemble.attrs.get("effects", "")),
         threshold=study.separation.threshold,

@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import xarray as xr
 
 from ..model import STATUS
 from .attrs import BLOCK_TEXT, DROPPED_BIAS_THRESHOLD, DUMMY, ESTIMATOR, INDEX_TEXT, design_attrs, transformed
-from .outputs import output_values, scene_outputs
+from .outputs import output_values, per_wave_speed, scene_outputs
 from .spec import Study
 
 #: Relative accuracy assumed of an output computed in closed form: a few hundred roundings of eps / 2,
@@ -44,17 +46,9 @@ def bootstrap_seed(seed: int) -> np.random.Generator:
 # these, so a float is computed in the same order wherever it appears.
 
 
-def _row_mean(x):
-    return np.mean(x, axis=0)
-
-
-def _row_sum(x):
-    return np.sum(x, axis=0)
-
-
-def _last_mean(x):
-    """The mean over the last axis: rows of (parameter or pair, row) arrays, summed pairwise as a 1-D mean."""
-    return np.mean(x, axis=-1)
+_row_mean, _row_sum = partial(np.mean, axis=0), partial(np.sum, axis=0)
+#: The mean over the last axis, for (parameter or pair, row) arrays: each summed pairwise, as a 1-D mean.
+_last_mean = partial(np.mean, axis=-1)
 
 
 def first_order_numerator(A, AB, B, reduce=_row_mean):
@@ -300,20 +294,12 @@ def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=
     dummy's upper confidence bound of the same kind (S1, ST or S2).
     """
     scene = study.scene(scene_name).scene
-    if "wave_speed" in ensemble.dims:
-        parts = [
-            _sobol_1d(study, scene, scene_name, ensemble.sel(wave_speed=w, drop=True), progress)
-            for w in ensemble["wave_speed"].values.tolist()
-        ]
-        ds = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
-        ds = ds.assign_coords(wave_speed=ensemble["wave_speed"])
-        dropped = [p.attrs["n_blocks_dropped"] for p in parts]
-        ds.attrs = dict(parts[0].attrs)
-        for name in ("n_blocks_dropped", "n_blocks_used"):
-            ds.attrs[name] = [p.attrs[name] for p in parts]
-    else:
-        ds = _sobol_1d(study, scene, scene_name, ensemble, progress)
-        dropped = ds.attrs["n_blocks_dropped"]
+    ds = per_wave_speed(
+        ensemble,
+        lambda ens, _: _sobol_1d(study, scene, scene_name, ens, progress),
+        joined={"n_blocks_dropped": list, "n_blocks_used": list},
+    )
+    dropped = ds.attrs["n_blocks_dropped"]
     dims = "wave_speed" if "wave_speed" in ensemble.dims else ()
     n_dropped = np.asarray(dropped)
     fraction = n_dropped / study.N
@@ -337,8 +323,6 @@ def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=
         dropped_bias_threshold=DROPPED_BIAS_THRESHOLD,
         noise_floor_rule=NOISE_FLOOR_RULE,
     )
-    if "wave_speed" in ensemble.dims:
-        ds.attrs["wave_speed"] = ", ".join(ensemble["wave_speed"].values.tolist())
     if study.sobol.transform != "none":
         ds["output"].attrs["long_name"] = f"model output, {study.sobol.transform} of it analysed (sobol.transform)"
     return ds
@@ -435,7 +419,6 @@ def indices_dataset(
     parameter_2) when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim
     ``n_base``), the dummy's noise floors, the round-off floors and the ``*_above_noise`` flags.
     """
-    D = len(names)
     keep = np.ones(N, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
     if keep.shape != (N,):
         raise ValueError(f"keep has shape {keep.shape}, expected ({N},)")
@@ -451,16 +434,12 @@ def indices_dataset(
     order = np.arange(N).reshape(R, N // R)
     prefix_rows = {n: order[:, : n // R].ravel() for n in prefixes}
     outputs = list(values)
-    keys = ("S1", "S1_conf", "ST", "ST_conf", "S2", "S2_conf", "conv", "constant", "mean", "var")
-    res = {k: [] for k in keys + ("S1_rep", "ST_rep", "S2_rep", "var_rep")}
-
-    def analyse(yy, kk, so):
-        if interval == "replicates":
-            return replicate_indices(yy.ravel(), D, so, R, confidence_level, kk)
-        return salib_indices(yy[kk].ravel(), names, so, bootstrap, confidence_level, seed)
-
+    design = IndexDesign(
+        tuple(names), N, second_order, keep, prefix_rows, interval, R, confidence_level, bootstrap, seed
+    )
+    results = []
     for i_out, name in enumerate(outputs):
-        _analyse_output(res, name, values[name], analyse, N, D, second_order, keep, prefix_rows, interval)
+        results.append(_analyse_output(name, values[name], design))
         if progress is not None:
             progress(f"Sobol' indices of {name} ({i_out + 1}/{len(outputs)} outputs)")
     coords = {
@@ -469,9 +448,9 @@ def indices_dataset(
         "n_base": ("n_base", prefixes, {"long_name": "base sample size of the nested prefix", "units": "1"}),
     }
     ds = xr.Dataset(coords=coords)
-    ds = _index_variables(ds, res, names, second_order, confidence_level, interval, R)
+    ds = _index_variables(ds, results, design)
     if interval == "replicates":
-        ds = _replicate_variables(ds, res, R, second_order)
+        ds = _replicate_variables(ds, results, design)
     used = [int(keep[prefix_rows[n]].sum()) for n in prefixes]
     ds["n_base_used"] = (
         "n_base",
@@ -480,10 +459,10 @@ def indices_dataset(
     )
     ds["constant_output"] = (
         "output",
-        np.array(res["constant"]),
+        np.array([r.full["constant"] for r in results]),
         {"long_name": "output does not vary over the design (all indices set to 0)", "units": "1"},
     )
-    _output_moments(ds, res)
+    _output_moments(ds, results)
     rtol = max(ROUNDOFF_RTOL, ROUNDOFF_RTOL if output_rtol is None else float(output_rtol))
     _noise(ds, names, second_order, rtol)
     ds.attrs["noise_floor_rule"] = NOISE_FLOOR_RULE
@@ -495,66 +474,101 @@ def indices_dataset(
     return ds
 
 
-def _analyse_output(res, name, values, analyse, N, D, second_order, keep, prefix_rows, interval) -> None:
-    """The indices of one output on the whole design and on the nested prefixes, appended to ``res``."""
-    step = 2 * D + 2 if second_order else D + 2
+@dataclass(frozen=True)
+class IndexDesign:
+    """What every output of one :func:`indices_dataset` call shares: the design and how it is analysed."""
+
+    names: tuple[str, ...]
+    N: int
+    second_order: bool
+    keep: np.ndarray  # (N,) blocks used
+    prefix_rows: Mapping[int, np.ndarray]  # base rows of each nested prefix, by its size
+    interval: str
+    R: int
+    confidence_level: float
+    bootstrap: int
+    seed: int
+
+    @property
+    def D(self) -> int:
+        return len(self.names)
+
+    @property
+    def step(self) -> int:
+        return 2 * self.D + 2 if self.second_order else self.D + 2
+
+    def indices(self, y: np.ndarray, keep: np.ndarray, second_order: bool) -> dict:
+        """The indices of the rows ``y`` (rows, block) with blocks ``keep``, by the design's interval."""
+        if self.interval == "replicates":
+            return replicate_indices(y.ravel(), self.D, second_order, self.R, self.confidence_level, keep)
+        return salib_indices(
+            y[keep].ravel(), list(self.names), second_order, self.bootstrap, self.confidence_level, self.seed
+        )
+
+
+@dataclass(frozen=True)
+class OutputIndices:
+    """The indices of one output: on the whole design, on the nested prefixes, and its moments."""
+
+    name: str
+    full: Mapping[str, np.ndarray]  # as salib_indices or replicate_indices return them
+    convergence: tuple[Mapping[str, np.ndarray], ...]  # S1 and ST on each prefix, in prefix order
+    mean: float
+    variance: float
+
+
+def _analyse_output(name: str, values, design: IndexDesign) -> OutputIndices:
+    """The indices of one output on the whole design and on the nested prefixes."""
+    N, D, step, keep = design.N, design.D, design.step, design.keep
     y = np.asarray(values, dtype=float)
     if y.shape != (N * step,):
         raise ValueError(f"output {name} has shape {y.shape}, expected ({N * step},) = N x block size")
     y = y.reshape(N, step)
-    if not np.all(np.isfinite(y[keep])):
+    kept = y[keep]
+    if not np.all(np.isfinite(kept)):
         raise ValueError(f"output {name} is not finite in a kept block")
     # S1 and ST use only the rows A, AB_j and B of each block: the convergence record drops BA_j
-    first = y[:, list(range(D + 1)) + [step - 1]] if second_order else y
+    first = y[:, list(range(D + 1)) + [step - 1]] if design.second_order else y
     conv = []
-    for n, rows in prefix_rows.items():
+    for n, rows in design.prefix_rows.items():
         if keep[rows].sum() < 4:
             raise ValueError(f"only {int(keep[rows].sum())} valid blocks in the prefix of {n}; raise N")
-        conv.append(analyse(first[rows], keep[rows], False))
-    full = analyse(y, keep, second_order)
-    for k in ("S1", "S1_conf", "ST", "ST_conf"):
-        res[k].append(full[k])
-    if second_order:
-        res["S2"].append(full["S2"])
-        res["S2_conf"].append(full["S2_conf"])
-    if interval == "replicates":
-        res["S1_rep"].append(full["S1_replicate"])
-        res["ST_rep"].append(full["ST_replicate"])
-        res["var_rep"].append(full["variance_replicate"])
-        if second_order:
-            res["S2_rep"].append(full["S2_replicate"])
-    res["conv"].append(conv)
-    res["constant"].append(full["constant"])
-    res["mean"].append(float(y[keep].mean()))
-    res["var"].append(float(y[keep].var()))
+        conv.append(design.indices(first[rows], keep[rows], False))
+    full = design.indices(y, keep, design.second_order)
+    return OutputIndices(name, full, tuple(conv), float(kept.mean()), float(kept.var()))
 
 
-def _index_variables(ds, res, names, second_order, confidence_level, interval, R) -> xr.Dataset:
+def _index_variables(ds, results: list[OutputIndices], design: IndexDesign) -> xr.Dataset:
     """S1, ST (and S2) with their half-widths and the convergence record, from the per-output results."""
-    lvl = f"{100 * confidence_level:g} %"
-    how = "bootstrap" if interval == "bootstrap" else f"Student-t (over {R} replicates)"
+    lvl = f"{100 * design.confidence_level:g} %"
+    how = "bootstrap" if design.interval == "bootstrap" else f"Student-t (over {design.R} replicates)"
+    names = list(design.names)
     for k in ("S1", "ST"):
-        ds[k] = (("output", "parameter"), np.array(res[k]), {"long_name": INDEX_TEXT[k], "units": "1"})
+        ds[k] = (
+            ("output", "parameter"),
+            np.array([r.full[k] for r in results]),
+            {"long_name": INDEX_TEXT[k], "units": "1"},
+        )
         ds[f"{k}_conf"] = (
             ("output", "parameter"),
-            np.array(res[f"{k}_conf"]),
+            np.array([r.full[f"{k}_conf"] for r in results]),
             {"long_name": f"half-width of the {lvl} {how} confidence interval of {k}", "units": "1"},
         )
-    if second_order:
+    if design.second_order:
         ds = ds.assign_coords(parameter_2=("parameter_2", names, {"long_name": "second parameter of S2", "units": "1"}))
         ds["S2"] = (
             ("output", "parameter", "parameter_2"),
-            np.array(res["S2"]),
+            np.array([r.full["S2"] for r in results]),
             {"long_name": INDEX_TEXT["S2"] + " (upper triangle; NaN on and below the diagonal)", "units": "1"},
         )
         ds["S2_conf"] = (
             ("output", "parameter", "parameter_2"),
-            np.array(res["S2_conf"]),
+            np.array([r.full["S2_conf"] for r in results]),
             {"long_name": f"half-width of the {lvl} {how} confidence interval of S2", "units": "1"},
         )
     for k in ("S1", "ST"):
         for suffix in ("", "_conf"):
-            arr = np.array([[c[f"{k}{suffix}"] for c in conv] for conv in res["conv"]])  # (output, n_base, D)
+            arr = np.array([[c[f"{k}{suffix}"] for c in r.convergence] for r in results])  # (output, n_base, D)
             ds[f"{k}{suffix}_convergence"] = (
                 ("n_base", "output", "parameter"),
                 arr.transpose(1, 0, 2),
@@ -566,8 +580,9 @@ def _index_variables(ds, res, names, second_order, confidence_level, interval, R
     return ds
 
 
-def _replicate_variables(ds, res, R, second_order) -> xr.Dataset:
+def _replicate_variables(ds, results: list[OutputIndices], design: IndexDesign) -> xr.Dataset:
     """The per-replicate indices and variances (dim ``replicate``), so a reader can check the interval."""
+    R, second_order = design.R, design.second_order
     ds = ds.assign_coords(
         replicate=("replicate", np.arange(R), {"long_name": "independent scrambling of the design", "units": "1"})
     )
@@ -575,7 +590,7 @@ def _replicate_variables(ds, res, R, second_order) -> xr.Dataset:
         dims = ("output", "replicate", "parameter") + (("parameter_2",) if k == "S2" else ())
         ds[f"{k}_replicate"] = (
             dims,
-            np.array(res[f"{k}_rep"]),
+            np.array([r.full[f"{k}_replicate"] for r in results]),
             {
                 "long_name": f"{k} of each replicate alone (N / R base rows; numerator / its own variance)",
                 "units": "1",
@@ -583,7 +598,7 @@ def _replicate_variables(ds, res, R, second_order) -> xr.Dataset:
         )
     ds["output_variance_replicate"] = (
         ("output", "replicate"),
-        np.array(res["var_rep"]),
+        np.array([r.full["variance_replicate"] for r in results]),
         {
             "long_name": "variance of the A and B rows of each replicate (the denominator of its indices)",
             "units": "1",
@@ -593,16 +608,16 @@ def _replicate_variables(ds, res, R, second_order) -> xr.Dataset:
     return ds
 
 
-def _output_moments(ds, res) -> None:
+def _output_moments(ds, results: list[OutputIndices]) -> None:
     """Mean and variance of each analysed output (in place)."""
     ds["output_mean"] = (
         "output",
-        res["mean"],
+        [r.mean for r in results],
         {"long_name": "mean of the analysed output", "units": "1", "scale": "that of each output (see ensemble.nc)"},
     )
     ds["output_variance"] = (
         "output",
-        res["var"],
+        [r.variance for r in results],
         {
             "long_name": "variance of the analysed output",
             "units": "1",
