@@ -153,3 +153,48 @@ def test_bootstrap_streamed_over_row_chunks_equals_salib():
     fast = _fast_indices(y, len(NAMES), True, 60, 0.9, study.bootstrap_seed(7), chunk_elements=60 * 37)
     for key in ("S1", "S1_conf", "ST", "ST_conf", "S2", "S2_conf"):
         np.testing.assert_allclose(fast[key], ref[key], rtol=0, atol=1e-12, equal_nan=True, err_msg=key)
+
+
+def test_estimator_core_is_salibs_estimators():
+    """The numerators every path calls, over Var Y, are SALib's first_order, total_order and second_order."""
+    from SALib.analyze import sobol as salib
+
+    from granular.study.sobol import (
+        closed_second_order_numerator,
+        first_order_numerator,
+        interaction_effect,
+        total_order_numerator,
+    )
+
+    N, D = 2**9, len(NAMES)
+    y = ishigami(study.unit_design(NAMES, N, second_order=True, seed=2))
+    Yb = ((y - y.mean()) / y.std()).reshape(N, 2 * D + 2)
+    A, B, AB, BA = Yb[:, 0], Yb[:, -1], Yb[:, 1 : D + 1], Yb[:, D + 1 : 2 * D + 1]
+    var = np.var(np.r_[A, B])
+    S1 = first_order_numerator(A[:, None], AB, B[:, None]) / var  # all parameters at once, as the replicate path
+    ST = total_order_numerator(A[:, None], AB) / var
+    for j in range(D):
+        assert S1[j] == pytest.approx(salib.first_order(A, AB[:, j], B), abs=1e-14)
+        assert ST[j] == pytest.approx(salib.total_order(A, AB[:, j], B), abs=1e-14)
+        for k in range(j + 1, D):
+            S2 = interaction_effect(closed_second_order_numerator(A, AB[:, k], BA[:, j], B) / var, S1[j], S1[k])
+            assert S2 == pytest.approx(salib.second_order(A, AB[:, j], AB[:, k], BA[:, j], B), abs=1e-14)
+
+
+def test_per_wave_speed_concatenates_and_joins_attributes():
+    """One analysis per wave speed, concatenated on wave_speed; named attributes joined, the rest the first part's."""
+    import xarray as xr
+
+    from granular.study.outputs import per_wave_speed
+
+    speeds = ["isothermal", "isentropic"]
+    ens = xr.Dataset({"t": (("wave_speed", "sample"), np.arange(6.0).reshape(2, 3))}, coords={"wave_speed": speeds})
+
+    def one(e, w):
+        return xr.Dataset({"total": ((), float(e["t"].sum()))}, attrs={"verdict": f"{w} ok", "N": 3})
+
+    ds = per_wave_speed(ens, one, joined={"verdict": " | ".join, "absent": list})
+    assert ds["total"].values.tolist() == [3.0, 12.0] and ds["wave_speed"].values.tolist() == speeds
+    assert ds.attrs == {"verdict": "isothermal ok | isentropic ok", "N": 3, "wave_speed": "isothermal, isentropic"}
+    flat = per_wave_speed(ens.isel(wave_speed=0, drop=True), one, joined={"verdict": " | ".join})
+    assert flat.attrs == {"verdict": "None ok", "N": 3} and "wave_speed" not in flat.dims
