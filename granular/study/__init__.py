@@ -40,7 +40,7 @@ from .design import (
     unit_design,
 )
 from .evaluation import audit_escalates, bed_lags, evaluate, expected_switches, gather
-from .outputs import output_values, scene_outputs, scene_variables, scene_wave_speeds
+from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
 from .separation_check import claim_holds, separation, separation_variables, verdict
 from .sobol import (
     bootstrap_seed,
@@ -61,6 +61,7 @@ __all__ = [
     "FIDELITY_CODES",
     "FULL_REASONS",
     "OPTIONS",
+    "Output",
     "PARAMETER_ORDER",
     "SAMPLER",
     "STUDY_FIDELITIES",
@@ -82,7 +83,6 @@ __all__ = [
     "make_scene",
     "memory_estimate",
     "model_parameters",
-    "output_values",
     "parameter_box",
     "problem",
     "provenance",

@@ -8,6 +8,7 @@ the fidelities that run it.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import xarray as xr
 
@@ -16,7 +17,45 @@ from .attrs import effect_order
 from .spec import Study
 
 
-def scene_outputs(scene: Scene, fidelity: str = "reduced", transform: str = "none") -> list[str]:
+@dataclass(frozen=True)
+class Output:
+    """An output the study analyses: an ensemble variable, or the ratio or difference of two.
+
+    ``name`` is its label in sobol.nc (``t_e_over_t_flow``); ``parts`` the ensemble variables it is
+    computed from; ``combine`` how (``variable``, ``ratio`` or ``difference``).
+    """
+
+    name: str
+    parts: tuple[str, ...]
+    combine: str = "variable"
+
+    @classmethod
+    def variable(cls, name: str) -> Output:
+        return cls(name, (name,))
+
+    @classmethod
+    def ratio(cls, num: str, den: str) -> Output:
+        return cls(f"{num}_over_{den}", (num, den), "ratio")
+
+    @classmethod
+    def difference(cls, a: str, b: str) -> Output:
+        return cls(f"{a}_minus_{b}", (a, b), "difference")
+
+    def values(self, ensemble: xr.Dataset) -> xr.DataArray:
+        """The output's values in ``ensemble`` (ratios and differences computed from their parts)."""
+        if self.combine == "variable":
+            return ensemble[self.name]
+        a, b = (ensemble[p] for p in self.parts)
+        if self.combine == "ratio":
+            da = a / b
+            da.attrs = {"long_name": f"{self.parts[0]} / {self.parts[1]}", "units": "1"}
+        else:
+            da = a - b
+            da.attrs = {"long_name": f"{self.parts[0]} - {self.parts[1]}", "units": a.attrs.get("units", "1")}
+        return da
+
+
+def scene_outputs(scene: Scene, fidelity: str = "reduced", transform: str = "none") -> list[Output]:
     """The outputs whose Sobol' indices the study computes for a scene.
 
     The wave time (t_e or t_d), t_flow, tau_lin (t_arrest in arrest scenes) and the ratio
@@ -26,11 +65,11 @@ def scene_outputs(scene: Scene, fidelity: str = "reduced", transform: str = "non
     """
     wave = scene.wave_time
     third = "t_arrest" if scene.kind == "arrest" else "tau_lin"
-    out = [wave, "t_flow", third, f"{wave}_over_t_flow"]
+    out = [*map(Output.variable, (wave, "t_flow", third)), Output.ratio(wave, "t_flow")]
     if fidelity == "full":
-        out.append("t_bed")
+        out.append(Output.variable("t_bed"))
         if transform != "log10":
-            out.append("t_flow_minus_t_flow_reduced")
+            out.append(Output.difference("t_flow", "t_flow_reduced"))
     return out
 
 
@@ -52,21 +91,6 @@ def scene_variables(scene: Scene, fidelity: str) -> list[str]:
 def scene_wave_speeds(study: Study, scene: Scene) -> list[str] | None:
     """The wave speeds a scene is evaluated at; None for erosion scenes (the option does not apply)."""
     return None if scene.regime == "erosion" else list(study.wave_speed)
-
-
-def output_values(ensemble: xr.Dataset, output: str) -> xr.DataArray:
-    """An output of the ensemble by name, ratios (``a_over_b``) computed from their parts."""
-    if "_over_" in output:
-        num, den = output.split("_over_")
-        da = ensemble[num] / ensemble[den]
-        da.attrs = {"long_name": f"{num} / {den}", "units": "1"}
-        return da
-    if "_minus_" in output:
-        a, b = output.split("_minus_")
-        da = ensemble[a] - ensemble[b]
-        da.attrs = {"long_name": f"{a} - {b}", "units": ensemble[a].attrs.get("units", "1")}
-        return da
-    return ensemble[output]
 
 
 def scene_effects(scene: Scene, study: Study, used=None) -> list[str]:

@@ -11,7 +11,7 @@ from .. import cf
 from ..codes import Fidelity, Reason
 from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text
 from .attrs import PER_PARAMETER as _PER_PARAMETER
-from .outputs import output_values, per_wave_speed
+from .outputs import Output, per_wave_speed
 from .spec import Study
 
 #: What the check reads of the ensemble beside the wave time: the ratio's denominator, validity, and
@@ -61,7 +61,7 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     sep = study.separation
     thr = sep.threshold
     wave = scene.wave_time
-    ratio = output_values(ens, f"{wave}_over_t_flow").values.astype(float)
+    ratio = Output.ratio(wave, "t_flow").values(ens).values.astype(float)
     valid = ens["valid"].values.astype(bool) & np.isfinite(ratio)
     ratio = np.where(valid, ratio, np.nan)
     r = ratio[valid]

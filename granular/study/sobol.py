@@ -18,7 +18,7 @@ import xarray as xr
 
 from ..model import STATUS
 from .attrs import BLOCK_TEXT, DROPPED_BIAS_THRESHOLD, DUMMY, ESTIMATOR, INDEX_TEXT, design_attrs, transformed
-from .outputs import output_values, per_wave_speed, scene_outputs
+from .outputs import Output, per_wave_speed, scene_outputs
 from .spec import Study
 
 #: Relative accuracy assumed of an output computed in closed form: a few hundred roundings of eps / 2,
@@ -266,22 +266,15 @@ def replicate_indices(
 def sobol_variables(study: Study, scene_name: str) -> list[str]:
     """The ensemble variables :func:`sobol_indices` reads for a scene (its outputs' parts, status, valid)."""
     scene = study.scene(scene_name).scene
-    parts = []
-    for name in scene_outputs(scene, study.fidelity, study.sobol.transform):
-        for sep in ("_over_", "_minus_"):
-            if sep in name:
-                parts += name.split(sep)
-                break
-        else:
-            parts.append(name)
+    parts = [p for o in scene_outputs(scene, study.fidelity, study.sobol.transform) for p in o.parts]
     return list(dict.fromkeys([*parts, "status", "valid"]))
 
 
-def kept_blocks(ensemble_1d: xr.Dataset, outputs: list[str], N: int, step: int) -> np.ndarray:
+def kept_blocks(ensemble_1d: xr.Dataset, outputs: list[Output], N: int, step: int) -> np.ndarray:
     """Boolean (N,): blocks whose every row is a valid sample with finite outputs."""
     ok = ensemble_1d["valid"].values.astype(bool).copy()
-    for name in outputs:
-        ok &= np.isfinite(output_values(ensemble_1d, name).values)
+    for o in outputs:
+        ok &= np.isfinite(o.values(ensemble_1d).values)
     return ok.reshape(N, step).all(axis=1)
 
 
@@ -346,15 +339,15 @@ def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
             " set invalid_samples: drop to drop those blocks, or narrow the parameter box"
         )
     values = {}
-    for name in outputs:
-        y = output_values(ens, name).values
+    for o in outputs:
+        y = o.values(ens).values
         if study.sobol.transform == "log10":
             with np.errstate(divide="ignore", invalid="ignore"):
                 y = np.log10(y)
             bad = ~np.isfinite(y.reshape(N, step)[keep])
             if bad.any():
-                raise RuntimeError(f"{scene.label()}: log10 of {name} is not finite in {int(bad.sum())} samples")
-        values[transformed(name, study.sobol.transform)] = y
+                raise RuntimeError(f"{scene.label()}: log10 of {o.name} is not finite in {int(bad.sum())} samples")
+        values[transformed(o.name, study.sobol.transform)] = y
     try:
         return indices_dataset(
             values,

@@ -169,7 +169,7 @@ def test_user_scene_kinds(default):
     }
     default["parameters"]["alpha"] = {"distribution": "uniform", "lower": 0.37, "upper": 0.42}
     cfg = study.resolve_config(default)
-    assert study.scene_outputs(cfg.scene("stop").scene)[-2] == "t_arrest"
+    assert study.scene_outputs(cfg.scene("stop").scene)[-2].name == "t_arrest"
 
 
 # ------------------------------------------------------------------ one source: granular.study.config.OPTIONS
