@@ -1,6 +1,7 @@
-"""The compiled kernels: whether their on-disk cache is built, a one-line notice when a call must
-compile, and :func:`build_missing` to build the cache once (``python -m granular.precompile``, which
-the main-job install runs).
+"""The compiled kernels: whether their on-disk cache is built and a one-line notice when a call must
+compile. Building the cache (a warm-up through the public API) is :mod:`granular.precompile`, which
+sits above the model: this module is imported by the model (:mod:`.reduced`, :mod:`.full`) and
+imports nothing of it.
 
 numba compiles a kernel on its first call and caches the machine code on disk (``cache=True``:
 ``granular/__pycache__``, or ``NUMBA_CACHE_DIR``); later processes load it in milliseconds. The
@@ -13,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import subprocess
 import sys
 from pathlib import Path
 
@@ -65,33 +65,6 @@ def announce(family: str) -> None:
         )
 
 
-def build(family: str) -> None:
-    """Compile and cache ``family`` by one small evaluation that reaches every kernel of it."""
-    from . import Parameters, Scene, timescales
-
-    _announced.update(FAMILIES)  # building is the point here: no notice
-    params = Parameters()
-    if family == "reduced":
-        timescales(Scene.step(28.0, 29.0), params, fidelity="reduced")
-    else:
-        for scene in (Scene.step(28.0, 29.0), Scene.step(28.0, 27.0)):
-            timescales(scene, params, fidelity="full")
-    from .simulate import simulate
-
-    simulate(Scene.step(28.0, 27.0), params, fidelity=family, t_end=50.0, n_out=11)
-
-
-def build_missing(log=print) -> list[str]:
-    """Build every family whose cache is missing, each in its own process (they compile in parallel)."""
-    missing = [f for f in FAMILIES if not is_cached(f)]
-    if not missing:
-        return []
-    log(
-        f"granular: compiling the model kernels once ({', '.join(missing)}; about {max(COMPILE_SECONDS[f] for f in missing)} s)"
-    )
-    code = "import sys; from granular import kernels; kernels.build(sys.argv[1])"
-    procs = [subprocess.Popen([sys.executable, "-c", code, f]) for f in missing]
-    codes = [p.wait() for p in procs]
-    if any(codes):
-        raise RuntimeError(f"granular.kernels: building {missing} failed (exit codes {codes})")
-    return missing
+def quiet() -> None:
+    """No compile notice in this process (for :mod:`granular.precompile`, whose point is to compile)."""
+    _announced.update(FAMILIES)

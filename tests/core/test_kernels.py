@@ -41,3 +41,38 @@ def test_families_name_real_kernels():
     for module, entries in kernels.FAMILIES.values():
         for entry in entries:
             assert hasattr(getattr(modules[module], entry), "signatures"), f"{module}.{entry} is not a numba kernel"
+
+
+def _imports(path):
+    """(module imported, whether inside a function) for every import statement of a source file."""
+    import ast
+
+    tree = ast.parse(path.read_text())
+    local = {id(n) for f in ast.walk(tree) if isinstance(f, ast.FunctionDef) for n in ast.walk(f)}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from ((a.name, id(node) in local) for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            yield ("." * node.level + (node.module or ""), id(node) in local)
+
+
+def test_the_warm_up_sits_above_the_kernels():
+    """kernels (imported by the model) imports nothing of granular; precompile (the warm-up) imports the model
+    at its top, no function-local import; no module of the package imports precompile."""
+    from pathlib import Path
+
+    package = Path(kernels.__file__).parent
+    assert all(not name.startswith((".", "granular")) for name, _ in _imports(package / "kernels.py"))
+    warm_up = list(_imports(package / "precompile.py"))
+    assert {".", ".model", ".simulate"} <= {name for name, _ in warm_up} and not any(local for _, local in warm_up)
+    for path in package.rglob("*.py"):
+        if path.name != "precompile.py":
+            assert "precompile" not in {name.rsplit(".", 1)[-1] for name, _ in _imports(path)}, path
+
+
+def test_precompile_builds_a_family_silently(tmp_path):
+    built = _run("from granular import precompile; precompile.build('reduced')", tmp_path)
+    assert built.returncode == 0, built.stderr
+    assert "granular: compiling" not in built.stderr
+    check = _run("from granular import kernels; print(kernels.is_cached('reduced'))", tmp_path)
+    assert check.stdout.split() == ["True"]

@@ -7,7 +7,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.logging import logger
 from snakemake.utils import validate
 
-from granular.kernels import build_missing as build_kernels
+from granular.precompile import build_missing as build_kernels
 from granular.study import ConfigError, check_memory, resolve_config, shard_slice, unnamed_study_name
 
 # granular's own checks first: their messages name the key in plain words; the schema then
