@@ -1,4 +1,4 @@
-"""Fixtures shared by the test packages: the repository root, the workflow-script loader and a tiny study.
+"""Fixtures shared by the test packages: the repository root, a tiny study and checks of written files.
 
 Tests mirror the package: ``tests/core`` (closures, parameters, scenes, model, full model, simulate),
 ``tests/study`` (config, design, evaluation, Sobol', separation, io), ``tests/accuracy``,
@@ -8,24 +8,14 @@ Tests mirror the package: ``tests/core`` (closures, parameters, scenes, model, f
 from __future__ import annotations
 
 import copy
-import importlib.util
 from pathlib import Path
 
 import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = ROOT / "workflow" / "scripts"
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 DEFAULT_CONFIG = ROOT / "config" / "config.yaml"
-
-
-def load_script(name: str):
-    """A workflow script of ``workflow/scripts`` as a module (its ``main`` callable without Snakemake)."""
-    spec = importlib.util.spec_from_file_location(f"workflow_script_{name}", SCRIPTS / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def default_config() -> dict:
@@ -56,12 +46,6 @@ def snakemake_merged(base: dict, study_file: dict) -> dict:
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
-
-
-@pytest.fixture(scope="session")
-def script():
-    """``script(name)``: load a workflow script as a module."""
-    return load_script
 
 
 def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = None) -> list[Path]:
@@ -129,6 +113,29 @@ def assert_same_variables(path_a, path_b) -> int:
 def same_variables():
     """``same_variables(a, b)``: assert two netCDF files hold the same arrays (:func:`assert_same_variables`)."""
     return assert_same_variables
+
+
+def assert_drawn_png(path, size: tuple[int, int] | None = None) -> None:
+    """``path`` decodes as a PNG (matplotlib.image.imread) of ``size`` = (width, height) pixels if given, with
+    something drawn on it: at least 1 % of its pixels differ from the background (its commonest colour),
+    in more than 10 colours."""
+    import matplotlib.image
+    import numpy as np
+
+    img = matplotlib.image.imread(path)  # raises on anything that is not an image
+    assert img.ndim == 3 and img.shape[2] in (3, 4), f"{path}: not an RGB(A) image, shape {img.shape}"
+    if size is not None:
+        assert (img.shape[1], img.shape[0]) == tuple(size), f"{path}: {img.shape[1]} x {img.shape[0]} px, not {size}"
+    pixels = np.round(img.reshape(-1, img.shape[2]) * 255).astype(np.uint8)
+    colours, counts = np.unique(pixels, axis=0, return_counts=True)
+    drawn = 1.0 - counts.max() / counts.sum()
+    assert drawn > 0.01 and len(colours) > 10, f"{path}: blank ({drawn:.2%} drawn, {len(colours)} colours)"
+
+
+@pytest.fixture(scope="session")
+def drawn_png():
+    """``drawn_png(path, size=None)``: assert a PNG of that size with something drawn (:func:`assert_drawn_png`)."""
+    return assert_drawn_png
 
 
 def cf_problems(path) -> list[str]:

@@ -1,7 +1,8 @@
 """What accuracy costs: work-precision studies of the three fidelities and of the obvious alternatives.
 
-Pure functions that compute the studies and return ``xarray.Dataset``; files are written by the
-workflow scripts (``workflow/scripts/accuracy_*.py``) through :mod:`granular.io`. One stage per module:
+Pure functions that compute the studies and return ``xarray.Dataset``; files are written by
+:mod:`.steps` (one function of files per rule, each workflow script ``workflow/scripts/accuracy_*.py``
+one call of one) through :mod:`granular.io`. One stage per module:
 
 * :mod:`.case` — a case (one parameter set of one scene, :func:`make_case`) and the output grid;
 * :mod:`.box` — the parameter box, the default study's (:func:`default_box`), and samples of it;
@@ -15,8 +16,9 @@ workflow scripts (``workflow/scripts/accuracy_*.py``) through :mod:`granular.io`
   (:func:`cost_ladder`, the Sobol' estimation cost: the real error of the indices against an
   independent high-N reference and the reported half-width, against N and CPU time, for SALib's
   bootstrap and for R replicates; also the interval calibration on Ishigami and Sobol' G);
-* :mod:`.report` — the Markdown tables (:func:`markdown_summary`); :mod:`.plots` — the figures
-  (imported on its own: ``from granular.accuracy import plots``, it loads matplotlib).
+* :mod:`.benchmark` — the benchmark's measurements (``python -m granular.benchmark`` is the command);
+* :mod:`.report` — the Markdown tables (:func:`markdown_summary`); :mod:`.plots` — the figures and
+  :mod:`.steps` — the rules (each imported on its own, ``from granular.accuracy import plots``: they load matplotlib).
 
 Definitions used throughout (also written into the datasets' attributes):
 

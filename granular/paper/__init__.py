@@ -1,8 +1,9 @@
 """The paper's figures: the curves of Figs. 1-4 of Jenkins & Berzi (2016) and the figures drawn from them.
 
 Two layers, as everywhere in ``granular``: :mod:`.curves` computes (model in, Dataset out, no
-files), :mod:`.figures` takes those Datasets and returns matplotlib Figures (no files either; the
-workflow scripts write both through :mod:`granular.io`).
+files), :mod:`.figures` takes those Datasets and returns matplotlib Figures (no files either);
+:mod:`.steps` writes both through :mod:`granular.io`, one function of files per rule (imported on its
+own: ``from granular.paper import steps``).
 """
 
 from .curves import (

@@ -9,7 +9,7 @@ import pytest
 import granular
 from granular import _full, accuracy, io, study
 from granular import closures as cl
-from granular.accuracy import plots
+from granular.accuracy import plots, steps
 
 
 @pytest.fixture(scope="module")
@@ -177,7 +177,7 @@ def test_small_studies_and_table(small_studies):
     assert "| deposition |" in text and "Fidelity ladder" in text
 
 
-def test_table_script_writes_the_markdown_from_the_study_files(small_studies, script, tmp_path, cf_check):
+def test_table_step_writes_the_markdown_from_the_study_files(small_studies, tmp_path, cf_check):
     red, lad, sob, wp = small_studies
     paths = {}
     for name, ds in (("work_precision_deposition", wp), ("reduced_resolution", red), ("fidelity_ladder", lad),
@@ -188,7 +188,7 @@ def test_table_script_writes_the_markdown_from_the_study_files(small_studies, sc
                           tmp_path / "benchmark.json")  # fmt: skip
     out = tmp_path / "accuracy.md"
     lines = []
-    script("accuracy_table").main(
+    steps.table(
         work=[paths["work_precision_deposition"]],
         reduced=paths["reduced_resolution"],
         ladder=paths["fidelity_ladder"],

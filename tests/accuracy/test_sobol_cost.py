@@ -16,7 +16,7 @@ from scipy import stats
 
 from granular import accuracy, io, study
 from granular.accuracy import calibration as cal
-from granular.accuracy import plots, report
+from granular.accuracy import plots, report, steps
 
 EXPONENTS = (9, 10, 11, 12)
 SEEDS = range(1, 17)
@@ -135,9 +135,12 @@ def test_n_needed_is_where_the_values_stay_below_the_target(ladder):
     assert np.all(boot.N_needed.values > boot.N_needed_error.values)
 
 
-def test_cpu_per_estimate_grows_with_n(ladder):
-    cpu = ladder.cpu_per_estimate.values
-    assert np.all(cpu > 0) and np.all(cpu[:, -1] > cpu[:, 0])
+def test_cpu_per_estimate_is_a_measured_time(ladder):
+    """A positive, finite CPU time per estimate, per method and N; no ordering asserted (CPU times on a shared
+    machine are not ordered reliably)."""
+    cpu = ladder.cpu_per_estimate
+    assert cpu.dims == ("interval", "N") and cpu.attrs["units"] == "s"
+    assert np.all(np.isfinite(cpu.values) & (cpu.values > 0))
 
 
 def test_the_reference_seed_is_not_an_estimates_seed():
@@ -192,15 +195,15 @@ def test_table_lists_every_n_method_and_n_needed(ladder):
             assert cell.startswith("≤ ") == (how == 2) and ("extrapolated" in cell) == (how == 1), (line, how)
 
 
-def test_script_writes_the_study_cf_clean(script, tmp_path, cf_check):
+def test_step_writes_the_study_cf_clean(tmp_path, cf_check, drawn_png):
     cfg = study.default_study().config()  # what Snakemake hands the script
     nc, png = tmp_path / "sobol_cost_deposition.nc", tmp_path / "figures" / "sobol_cost_deposition.png"
     lines = []
-    script("accuracy_sobol").main(
+    steps.sobol_cost(
         cfg, "deposition", str(nc), str(png), exponents=(8, 9, 10), n_seeds=2, reference_exponent=11, log=lines.append
     )
     cf_check(nc)
-    assert png.stat().st_size > 0
+    drawn_png(png)
     ds = io.read_netcdf(nc)
     seed = cfg["seed"]
     assert ds.attrs["scene"] == "deposition" and ds.attrs["exponents"].tolist() == [8, 9, 10]

@@ -14,6 +14,7 @@ import xarray as xr  # noqa: E402
 import granular  # noqa: E402
 from granular import closures as cl  # noqa: E402
 from granular import paper  # noqa: E402
+from granular.paper import steps as paper_steps  # noqa: E402
 
 P = granular.Parameters()
 
@@ -162,8 +163,7 @@ def test_flux_from_rest_starts_at_zero_and_rises_to_the_final_state(rest_long):
 # --------------------------------------------------------------------------- files
 
 
-def test_scripts_write_self_describing_netcdf_and_nonempty_figures(tmp_path, script, cf_check):
-    curves, figure = script("paper_curves"), script("paper_figure")
+def test_steps_write_self_describing_netcdf_and_drawn_figures(tmp_path, cf_check, drawn_png):
     open_before = plt.get_fignums()
     small = {
         "steps": {"t_end": 50.0, "n_out": 51},
@@ -172,7 +172,7 @@ def test_scripts_write_self_describing_netcdf_and_nonempty_figures(tmp_path, scr
         "frontier": {"phi0": [24.0, 28.0]},
     }
     for kind, opts in small.items():
-        nc = curves.main(kind, tmp_path / f"{kind}.nc", {}, opts)
+        nc = paper_steps.curves(kind, tmp_path / f"{kind}.nc", {}, opts)
         cf_check(nc)  # CF-1.10: units UDUNITS parses, scales in their own attribute, no fill on coordinates
         with xr.open_dataset(nc) as ds:
             for name, var in ds.data_vars.items():
@@ -185,20 +185,22 @@ def test_scripts_write_self_describing_netcdf_and_nonempty_figures(tmp_path, scr
         ("fig4_from_rest", "from_rest"),
         ("fig_frontier", "frontier"),
     ):
-        png = figure.main(name, tmp_path / f"{kind}.nc", tmp_path / f"{name}.png")
-        assert png.stat().st_size > 10_000
-        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        png = paper_steps.figure(name, tmp_path / f"{kind}.nc", tmp_path / f"{name}.png", dpi=50)
+        with xr.open_dataset(tmp_path / f"{kind}.nc") as ds:
+            fig = paper_steps.FIGURES[name](ds)
+        drawn_png(png, size=tuple(int(round(50 * x)) for x in fig.get_size_inches()))  # the figure's size at 50 dpi
+        plt.close(fig)
     assert not list(tmp_path.glob(".*"))  # written atomically: no temporary file left behind
     assert plt.get_fignums() == open_before  # and every figure it drew closed
 
 
-def test_scripts_refuse_unknown_kinds_and_options(tmp_path, script):
+def test_steps_refuse_unknown_kinds_and_options(tmp_path):
     with pytest.raises(ValueError, match="kind"):
-        script("paper_curves").main("fig5", tmp_path / "x.nc")
+        paper_steps.curves("fig5", tmp_path / "x.nc")
     with pytest.raises(ValueError, match="figure"):
-        script("paper_figure").main("fig5", tmp_path / "x.nc", tmp_path / "x.png")
+        paper_steps.figure("fig5", tmp_path / "x.nc", tmp_path / "x.png")
     with pytest.raises(TypeError, match="phi1_erosion"):  # an option of another kind is an error, not ignored
-        script("paper_curves").main("from_rest", tmp_path / "x.nc", {}, {"phi1_erosion": 30.0})
+        paper_steps.curves("from_rest", tmp_path / "x.nc", {}, {"phi1_erosion": 30.0})
     assert not (tmp_path / "x.nc").exists()
 
 

@@ -1,5 +1,7 @@
 """The rules' steps (granular.steps): a scene in one job and the same scene sharded write the same numbers."""
 
+from pathlib import Path
+
 import pytest
 
 
@@ -24,8 +26,16 @@ def test_one_job_and_shards_write_identical_variables(both, same_variables):
     assert compared > 50
 
 
-def test_one_job_draws_the_figures_it_is_given(both):
-    _, _, figures = both
-    for path in figures.values():
-        with open(path, "rb") as f:
-            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+def test_one_job_draws_the_figures_it_is_given(both, drawn_png):
+    """The figure named (and no other) as a decodable PNG of the figure's size at io.write_figure's dpi, not blank."""
+    import inspect
+
+    from granular import io, plotting
+
+    one, _, figures = both
+    assert sorted(p.name for p in Path(figures["ratio_distribution"]).parent.glob("*.png")) == [
+        "ratio_distribution.png"
+    ]
+    dpi = inspect.signature(io.write_figure).parameters["dpi"].default
+    width, height = plotting.ratio_distribution(io.read_netcdf(one[-1])).get_size_inches() * dpi  # separation.nc
+    drawn_png(figures["ratio_distribution"], size=(round(width), round(height)))

@@ -1,7 +1,9 @@
 """The Snakemake workflow end to end on a tiny study (N = 2^6): locally, through a real submit-based
 executor (cluster-generic with a local submit command), and with configs that must fail early."""
 
+import base64
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -67,11 +69,26 @@ def test_tiny_study_writes_every_result(tiny):
     assert "separation claim FAILS in some scene" in proc.stdout + proc.stderr
 
 
-def test_report_includes_the_figures(tiny):
+TINY_FIGURES = ("indices", "convergence", "ratio_distribution", "worst_ratio", "ratio_angle")
+# a report item: its path, then (after its caption and job properties) the file as a base64 data URI
+REPORT_IMAGE = re.compile(
+    r'"(results/[^"]+\.png)": \{"name".*?"data_uri": "data:image/png;[^"]*?base64,([A-Za-z0-9+/=]+)"', re.S
+)
+
+
+def test_report_embeds_every_figure(tiny):
+    """The self-contained report holds each figure of each scene once, as the very bytes of the file written."""
     workdir, _ = tiny
     run(workdir, TINY, "--report", str(workdir / "report.html"))  # no --cores: every rule's threads are fixed
     html = (workdir / "report.html").read_text(errors="ignore")
-    assert "indices.png" in html and "worst_ratio.png" in html
+    images = REPORT_IMAGE.findall(html)
+    expected = {
+        f"results/tiny/{s}/figures/{f}.png" for s in ("erosion", "deposition", "ease", "steepen") for f in TINY_FIGURES
+    }
+    assert sorted(path for path, _ in images) == sorted(expected)  # each once, no other
+    assert html.count("data:image/png;") == len(expected)
+    for path, data in images:
+        assert base64.b64decode(data) == (workdir / path).read_bytes(), path
 
 
 def test_sharded_path_through_a_submitting_executor(tiny, tmp_path):

@@ -1,8 +1,8 @@
 # What accuracy costs (issue 5): `snakemake -c2 accuracy` writes results/accuracy/ (netCDF, PNG,
-# accuracy.md, benchmark.json). Not part of the default target. The benchmark declares two threads,
-# a fixed number (not workflow.cores, which is unset under --report, --lint and cluster executors):
-# with -c2 on the two-core machine it measures on, nothing else runs beside it. The other studies
-# are single-threaded.
+# accuracy.md, benchmark.json). Not part of the default target. Each rule's script is one call of
+# granular.accuracy.steps. The benchmark declares two threads, a fixed number (not workflow.cores,
+# which is unset under --report, --lint and cluster executors): with -c2 on the two-core machine it
+# measures on, nothing else runs beside it. The other studies are single-threaded.
 #
 # The box of the studies is the default study's: the scripts read it from the resolved config
 # (granular.study.parameter_box(config)); the rules name it in their params so that a change of it
@@ -99,6 +99,9 @@ rule accuracy_sobol:
         "../scripts/accuracy_sobol.py"
 
 
+# The benchmark's in-process measurements (granular.accuracy.benchmark). The whole study's wall time
+# (default_study_s) is not measured here, since a rule does not run the workflow it is part of: the file
+# says so, and `python -m granular.benchmark --with-study` measures it from the command line.
 rule accuracy_benchmark:
     output:
         f"{ACC}/benchmark.json",
@@ -107,8 +110,10 @@ rule accuracy_benchmark:
     conda:
         "../envs/granular.yaml"
     threads: 2
-    shell:
-        "python -m granular.benchmark --with-study --out {output} > {log} 2>&1"
+    params:
+        cap=3.0,  # CPU-time cap per scipy run, seconds (the benchmark's own default)
+    script:
+        "../scripts/accuracy_benchmark.py"
 
 
 rule accuracy_table:
