@@ -1,0 +1,205 @@
+"""Benchmark: the sharded pipeline's own cost beside the model's, stage by stage, as N grows.
+
+Run ``python -m granular.bench.pipeline --exponents 17 18 19``. For each N = 2^k and each scene it
+runs the rules' functions of :mod:`granular.steps` in order, each in a fresh process as Snakemake
+runs a job: :func:`~granular.steps.sample`, one :func:`~granular.steps.evaluate_shard` per shard,
+:func:`~granular.steps.gather` and :func:`~granular.steps.analyse`, on the default study with
+``second_order: true``, ``shards: 4`` and fidelity ``reduced`` (``--fidelity`` to change it).
+
+Each stage reports its CPU time (``time.process_time`` around the call, imports and kernel loading
+excluded) and the peak resident memory of its process (``ru_maxrss``, imports included, as a job
+holds them). A shard's CPU splits into the model (``granular.study.evaluate``) and the rest
+(reading the samples, writing the shard): the pipeline's own CPU is everything but the model, and
+the ratio pipeline / model is the number to compare across machines. Every number comes from this
+one run on this machine; absolute seconds move with the machine and its load, the ratios and their
+growth with N much less.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+STAGES = ("sample", "shards", "gather", "analyse")
+
+
+def study_for(N: int, *, shards: int = 4, fidelity: str = "reduced", second_order: bool = True, scenes=None):
+    """The default study at ``N`` with the paper's two steps (or ``scenes``), S2 and ``shards`` shards."""
+    from .. import study as st
+
+    default = st.default_study().config()
+    scenes = scenes or ("erosion", "deposition")
+    return st.resolve_config(
+        {
+            **default,
+            "N": N,
+            "second_order": second_order,
+            "shards": shards,
+            "fidelity": fidelity,
+            "scenes": {name: default["scenes"][name] for name in scenes},
+        }
+    )
+
+
+def _files(out: Path, study) -> dict:
+    return {
+        "samples": str(out / "samples.nc"),
+        "shards": [str(out / "shards" / f"{i:03d}.nc") for i in range(study.shards)],
+        "ensemble": str(out / "ensemble.nc"),
+        "sobol": str(out / "sobol.nc"),
+        "separation": str(out / "separation.nc"),
+    }
+
+
+def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
+    """One stage in this process: CPU of the call, of the model within it, and the process's peak memory."""
+    from .. import steps
+    from .. import study as st
+
+    files = _files(Path(out), study)
+    quiet = lambda line: None  # noqa: E731
+    model_cpu = [0.0]
+    if stage == "shard":
+        _warm_model(study, scene)
+        evaluate = st.evaluate
+
+        def timed(*args, **kwargs):
+            t = time.process_time()
+            try:
+                return evaluate(*args, **kwargs)
+            finally:
+                model_cpu[0] += time.process_time() - t
+
+        st.evaluate = timed
+    t0 = time.process_time()
+    if stage == "sample":
+        steps.sample(study, scene, files["samples"], log=quiet)
+    elif stage == "shard":
+        steps.evaluate_shard(study, scene, shard, files["samples"], files["shards"][shard], log=quiet)
+    elif stage == "gather":
+        steps.gather(study, scene, files["samples"], files["shards"], files["ensemble"], log=quiet)
+    elif stage == "analyse":
+        sf = steps.SceneFiles(files["samples"], files["ensemble"], files["sobol"], files["separation"])
+        steps.analyse(study, scene, sf, log=quiet)
+    cpu = time.process_time() - t0
+    return {"cpu": cpu, "model_cpu": model_cpu[0], "maxrss_MB": _maxrss_mb()}
+
+
+def _warm_model(study, scene: str) -> None:
+    """Load the model's compiled kernels (a few samples of the scene), so the shard's CPU is the work."""
+    from .. import study as st
+
+    small = study.replace(N=32, shards=1)
+    st.evaluate(small, scene, st.sample(small, scene))
+
+
+def _maxrss_mb() -> float:
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 2**10  # bytes on macOS, kB on Linux
+
+
+def _child(conn, config, scene, stage, out, shard):
+    from .. import study as st
+
+    try:
+        conn.send(_stage(st.resolve_config(config), scene, stage, out, shard))
+    except BaseException as err:  # noqa: BLE001 - reported to the parent
+        conn.send({"error": f"{type(err).__name__}: {err}"})
+    finally:
+        conn.close()
+
+
+def run_stage(study, scene: str, stage: str, out: str, shard: int | None = None, *, fresh: bool = True) -> dict:
+    """One stage, in a fresh process (``fresh``, as a workflow job) or in this one."""
+    if not fresh:
+        return _stage(study, scene, stage, out, shard)
+    ctx = mp.get_context("spawn")
+    parent, child = ctx.Pipe(duplex=False)
+    # the study goes as its resolved config (a Study does not pickle)
+    proc = ctx.Process(target=_child, args=(child, study.config(), scene, stage, out, shard))
+    proc.start()
+    child.close()
+    result = parent.recv()
+    proc.join()
+    if "error" in result:
+        raise RuntimeError(f"{scene} {stage}: {result['error']}")
+    return result
+
+
+def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
+    """Every stage of one scene into ``out``; per-stage CPU (s) and peak memory (MB)."""
+    out = str(out)
+    res = {"sample": run_stage(study, scene, "sample", out, fresh=fresh)}
+    shards = [run_stage(study, scene, "shard", out, i, fresh=fresh) for i in range(study.shards)]
+    res["shards"] = {
+        "cpu": sum(s["cpu"] for s in shards),
+        "model_cpu": sum(s["model_cpu"] for s in shards),
+        "maxrss_MB": max(s["maxrss_MB"] for s in shards),
+        "per_shard_cpu": [s["cpu"] for s in shards],
+    }
+    res["gather"] = run_stage(study, scene, "gather", out, fresh=fresh)
+    res["analyse"] = run_stage(study, scene, "analyse", out, fresh=fresh)
+    model = res["shards"]["model_cpu"]
+    own = sum(res[s]["cpu"] for s in STAGES) - model
+    res["model_cpu"] = model
+    res["pipeline_cpu"] = own
+    res["ratio"] = own / model if model > 0 else float("nan")
+    return res
+
+
+def run(exponents, *, scenes=None, fidelity: str = "reduced", shards: int = 4, fresh: bool = True, keep=None) -> dict:
+    """``{N: {scene: run_scene(...)}}`` for N = 2^k over ``exponents``; files in a temporary directory (or ``keep``)."""
+    results = {}
+    with tempfile.TemporaryDirectory(prefix="granular-bench-") as tmp:
+        root = Path(keep or tmp)
+        for k in exponents:
+            study = study_for(2**k, shards=shards, fidelity=fidelity, scenes=scenes)
+            results[2**k] = {
+                name: run_scene(study, name, root / f"N{2**k}" / name, fresh=fresh) for name in study.scenes
+            }
+    return results
+
+
+def table(results: dict) -> str:
+    """The results as a text table: one row per N and scene."""
+    head = (
+        f"{'N':>9} {'scene':<11} {'sample':>7} {'shards':>7} {'(model)':>8} {'gather':>7} {'analyse':>8}"
+        f" {'pipe/model':>10} {'peak MB (sample/shard/gather/analyse)':>38}"
+    )
+    lines = [head, "-" * len(head)]
+    for N, scenes in results.items():
+        for name, r in scenes.items():
+            peaks = "/".join(f"{r[s]['maxrss_MB']:.0f}" for s in STAGES)
+            lines.append(
+                f"{'2^' + str(N.bit_length() - 1):>9} {name:<11} {r['sample']['cpu']:7.2f} {r['shards']['cpu']:7.2f}"
+                f" {r['model_cpu']:8.2f} {r['gather']['cpu']:7.2f} {r['analyse']['cpu']:8.2f}"
+                f" {r['ratio']:10.2f} {peaks:>38}"
+            )
+    lines.append("CPU seconds per scene (process_time of the step call); shards: the sum over the shards, (model) the")
+    lines.append("model's part of it; pipe/model: (sample + shards - model + gather + analyse) / model")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--exponents", type=int, nargs="+", default=[17, 18], help="N = 2^k for each k")
+    ap.add_argument("--scenes", nargs="+", default=None, help="scenes of the default study (erosion deposition)")
+    ap.add_argument("--fidelity", default="reduced", help="study fidelity (reduced keeps the model cheap)")
+    ap.add_argument("--shards", type=int, default=4)
+    ap.add_argument("--json", default=None, help="also write the results to this JSON file")
+    args = ap.parse_args(argv)
+    results = run(args.exponents, scenes=args.scenes, fidelity=args.fidelity, shards=args.shards)
+    print(f"fidelity {args.fidelity}, second_order true, shards {args.shards}")
+    print(table(results))
+    if args.json:
+        Path(args.json).write_text(json.dumps({str(k): v for k, v in results.items()}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
