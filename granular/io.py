@@ -39,8 +39,17 @@ import yaml
 #: Packages whose versions go into every file's ``package_versions`` attribute.
 VERSIONED_PACKAGES = ("granular", "numpy", "scipy", "numba", "SALib", "xarray", "netCDF4", "matplotlib", "snakemake")
 
-#: zlib level: 4 is within a few per cent of level 9 on these files at a fraction of the time.
-COMPRESSION_LEVEL = 4
+#: zlib level. Level 1 writes these files 1.35-1.8x faster than level 4 and 8-14 % larger (2^18 x 14
+#: rows, floats unshuffled: the ensemble 3.9 s and 79 MB against 5.3 s and 73 MB, the design 1.6 s and
+#: 32 MB against 2.9 s and 28 MB); reading costs the same.
+COMPRESSION_LEVEL = 1
+
+#: Whether a variable of this dtype kind goes through HDF5's byte shuffle before zlib. Integers and flags:
+#: yes (a block index compresses 5x better). Floats: no. Their repeats are whole 8-byte values (the
+#: rows of a Sobol' block share most outputs; the design's values have few significant bits) and
+#: shuffling the bytes apart hides them: unshuffled, a 2^18 x 14-row ensemble is 79 MB rather than
+#: 129 MB and writes 1.8x faster.
+SHUFFLE = {"f": False, "i": True, "u": True, "b": True}
 
 CONVENTIONS = "CF-1.10"
 
@@ -77,7 +86,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         Extra global attributes (see :func:`provenance`); values that netCDF cannot store
         natively (dicts, None, booleans, lists of strings) are converted to text.
     compress : bool
-        zlib compression (level ``COMPRESSION_LEVEL``) on numeric variables.
+        zlib compression (level ``COMPRESSION_LEVEL``, byte shuffle by :data:`SHUFFLE`) on numeric variables.
 
     Returns
     -------
@@ -103,7 +112,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
     for name, var in out.variables.items():
         enc = {}
         if compress and var.dtype.kind in "fiub" and var.ndim > 0:
-            enc.update(zlib=True, complevel=COMPRESSION_LEVEL)
+            enc.update(zlib=True, complevel=COMPRESSION_LEVEL, shuffle=SHUFFLE[var.dtype.kind])
         if var.dtype.kind == "f" and name in out.data_vars:
             enc["_FillValue"] = np.nan
         elif name in out.coords:

@@ -102,22 +102,45 @@ def unit_design(
     With ``replicates`` R > 1 the N base rows are R independent scramblings of N / R rows each, one
     after the other (replicate r holds blocks r N/R .. (r + 1) N/R - 1; seeds from
     :func:`replicate_seeds`): randomized QMC, whose R estimates are i.i.d. (:func:`replicate_of`).
+    The columns are those of :func:`unit_columns`.
     """
-    from SALib.sample import sobol as sobol_sample
+    return np.column_stack(list(unit_columns(names, N, second_order=second_order, seed=seed, replicates=replicates)))
 
+
+def unit_columns(names: list[str], N: int, *, second_order: bool = False, seed: int = 0, replicates: int = 1):
+    """The columns of :func:`unit_design`, one at a time (an iterator of arrays of N x block size rows), so
+    a job holds one column of the unit design rather than all of them.
+
+    SALib's ``SALib.sample.sobol.sample`` on [0, 1] (no groups, no skipped values), bit for bit, in
+    array operations: SALib fills its matrix one element at a time in Python (~25 s at N = 2^19 with
+    S2, more than a shard of the model). Its base sequence is SciPy's scrambled Sobol' sequence in
+    2 D dimensions seeded with the replicate's seed, A its first D columns and B the rest; block i is
+    A_i, AB_1..AB_D (A_i with column k from B_i), [BA_1..BA_D (B_i with column k from A_i)], B_i; its
+    scaling to the bounds [0, 1] is x * 1 + 0, the same numbers.
+    """
     if not isinstance(N, int) or N < 1 or N & (N - 1):
         raise ValueError(f"N = {N!r} is not a power of two (the Sobol' sequence needs one)")
     if not isinstance(replicates, int) or replicates < 1 or N % replicates or (N // replicates) & (N // replicates - 1):
         raise ValueError(f"replicates = {replicates!r} must divide N = {N} into a power of two of base rows each")
-    prob = {"num_vars": len(names), "names": list(names), "bounds": [[0.0, 1.0]] * len(names)}
+    from scipy.stats import qmc  # scipy.stats costs ~0.6 s of a job's start: only the jobs that sample
+
+    D = len(names)
     seeds = [seed] if replicates == 1 else replicate_seeds(seed, replicates)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # any SALib warning (e.g. on balance properties) is a bug here
-        parts = [
-            sobol_sample.sample(prob, N // replicates, calc_second_order=second_order, scramble=True, seed=s)
-            for s in seeds
-        ]
-    return parts[0] if replicates == 1 else np.concatenate(parts)
+        warnings.simplefilter("error")  # any warning (e.g. on balance properties) is a bug here
+        bases = [qmc.Sobol(d=2 * D, scramble=True, seed=s).random(N // replicates) for s in seeds]
+    base = np.concatenate(bases)  # (N, 2 D): replicate r's base rows are r N/R .. (r + 1) N/R - 1
+    step = 2 * D + 2 if second_order else D + 2
+    for j in range(D):
+        a, b = base[:, j], base[:, D + j]
+        col = np.empty((N, step))
+        col[:, : D + 1] = a[:, None]  # A and AB_k, k != j
+        col[:, 1 + j] = b  # AB_j
+        if second_order:
+            col[:, D + 1 : 2 * D + 1] = b[:, None]  # BA_k, k != j
+            col[:, D + 1 + j] = a  # BA_j
+        col[:, step - 1] = b  # B
+        yield col.reshape(N * step)
 
 
 def replicate_seeds(seed: int, replicates: int) -> list[int]:
@@ -145,24 +168,25 @@ def sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
     prob = problem(study, scene_name)
     N = study.N
     R = study.sobol.R
-    U = unit_design(prob["names"], N, second_order=study.second_order, seed=study.seed, replicates=R)
-    n, step = U.shape[0], study.block_size(scene_name)
+    columns = unit_columns(prob["names"], N, second_order=study.second_order, seed=study.seed, replicates=R)
+    step = study.block_size(scene_name)
+    n = N * step
     ds = xr.Dataset(coords={"sample": ("sample", np.arange(n), {"long_name": "sample index", "units": "1"})})
-    for j, name in enumerate(prob["names"]):
+    for name, u in zip(prob["names"], columns, strict=True):  # one column of the unit design at a time
         if name == DUMMY:
             ds[name] = (
                 "sample",
-                U[:, j],
+                u,
                 {"long_name": "dummy parameter the model ignores (noise floor)", "units": "1"},
             )
             continue
         spec = study.input_spec(scene_name, name)
         if name in ANGLE_ATTRS:
-            ds[name] = ("sample", transform(spec, U[:, j]), {**ANGLE_ATTRS[name], "distribution": _dist(spec)})
+            ds[name] = ("sample", transform(spec, u), {**ANGLE_ATTRS[name], "distribution": _dist(spec)})
             continue
         ds[name] = (
             "sample",
-            transform(spec, U[:, j]),
+            transform(spec, u),
             {
                 "long_name": Parameters.description(name),
                 **units.PARAMETER.get(name, {"units": "1"}),
