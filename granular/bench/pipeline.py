@@ -59,15 +59,13 @@ def _files(out: Path, study) -> dict:
 
 def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
     """One stage in this process: CPU of the call, of the model within it, and the process's peak memory."""
-    from .. import steps
     from .. import study as st
 
     files = _files(Path(out), study)
-    quiet = lambda line: None  # noqa: E731
     model_cpu = [0.0]
+    evaluate = st.evaluate
     if stage == "shard":
         _warm_model(study, scene)
-        evaluate = st.evaluate
 
         def timed(*args, **kwargs):
             t = time.process_time()
@@ -76,8 +74,20 @@ def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
             finally:
                 model_cpu[0] += time.process_time() - t
 
-        st.evaluate = timed
-    t0 = time.process_time()
+        st.evaluate = timed  # granular.steps calls st.evaluate: the model's share of the shard
+    try:
+        t0 = time.process_time()
+        _call(study, scene, stage, files, shard)
+        cpu = time.process_time() - t0
+    finally:
+        st.evaluate = evaluate
+    return {"cpu": cpu, "model_cpu": model_cpu[0], "maxrss_MB": _maxrss_mb()}
+
+
+def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None:
+    from .. import steps
+
+    quiet = lambda line: None  # noqa: E731
     if stage == "sample":
         steps.sample(study, scene, files["samples"], log=quiet)
     elif stage == "shard":
@@ -87,8 +97,8 @@ def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
     elif stage == "analyse":
         sf = steps.SceneFiles(files["samples"], files["ensemble"], files["sobol"], files["separation"])
         steps.analyse(study, scene, sf, log=quiet)
-    cpu = time.process_time() - t0
-    return {"cpu": cpu, "model_cpu": model_cpu[0], "maxrss_MB": _maxrss_mb()}
+    else:
+        raise ValueError(f"stage {stage!r} is not one of sample, shard, gather, analyse")
 
 
 def _warm_model(study, scene: str) -> None:
@@ -160,9 +170,10 @@ def run(exponents, *, scenes=None, fidelity: str = "reduced", shards: int = 4, f
         root = Path(keep or tmp)
         for k in exponents:
             study = study_for(2**k, shards=shards, fidelity=fidelity, scenes=scenes)
-            results[2**k] = {
-                name: run_scene(study, name, root / f"N{2**k}" / name, fresh=fresh) for name in study.scenes
-            }
+            results[2**k] = {}
+            for name in study.scenes:
+                results[2**k][name] = r = run_scene(study, name, root / f"N{2**k}" / name, fresh=fresh)
+                print(f"N = 2^{k} {name}: pipeline / model {r['ratio']:.2f}", file=sys.stderr, flush=True)
     return results
 
 
