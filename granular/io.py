@@ -133,9 +133,11 @@ def _atomic(path, write: Callable[[str], object], suffix: str = ".tmp") -> Path:
         # mkstemp creates the file 0600 and os.replace keeps that: give results the usual mode
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except (OSError, RuntimeError) as err:  # netCDF4 and HDF5 report a full disk as RuntimeError
+    except (OSError, RuntimeError) as err:  # netCDF4 and HDF5 report a full disk as RuntimeError('NetCDF: ...')
         Path(tmp).unlink(missing_ok=True)
-        raise WriteError(path, err) from err
+        if isinstance(err, OSError) or str(err).startswith(("NetCDF", "HDF")):
+            raise WriteError(path, err) from err
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -153,11 +155,11 @@ class WriteError(OSError):
             free = ""
         code = getattr(cause, "errno", None)
         reason = os.strerror(code) if code else str(cause) or type(cause).__name__
-        super().__init__(
-            code,
+        text = (
             f"could not write {path}: {reason}{free}. Nothing was written at that path (the partial"
-            " temporary file was removed); free space or choose another results directory, then rerun",
+            " temporary file was removed); free space or choose another results directory, then rerun"
         )
+        super().__init__(*((code, text) if code else (text,)))
         self.path = path
 
 

@@ -433,7 +433,7 @@ def unnamed_study_name(user_config: Mapping, files: list[str]) -> str | None:
             "study: --config changes the default study but does not name it, so it would replace"
             " results/default/; add study=NAME (a name of letters, digits, '_', '-' and '.')"
         )
-    stem = Path(files[-1]).name.split(".")[0]
+    stem = Path(files[-1]).stem  # ease.narrow.yaml -> ease.narrow: names differ where files do
     name = re.sub(r"[^A-Za-z0-9_.-]", "_", stem).lstrip(".") or "study"
     if name == DEFAULTS["study"]:
         raise ConfigError(

@@ -29,13 +29,17 @@ from .spec import Study
 #: sharded jobs hold less (gather at 2^20 with S2: 130 bytes per row).
 MEMORY_BASE_BYTES = 350e6
 MEMORY_PER_ROW_BYTES = 400
+#: Sharded, the largest job is gather or analyse: 1.95 GB at 2^19 x 14 rows (analyse), 1.9 GB at 2^20 x 14.
+MEMORY_PER_ROW_BYTES_SHARDED = 270
 
 
 def memory_estimate(study: Study, scene_name: str) -> int:
-    """Bytes the largest job of a scene needs, about (:data:`MEMORY_PER_ROW_BYTES` per design row and wave speed)."""
+    """Bytes the largest job of a scene needs, about (:data:`MEMORY_PER_ROW_BYTES` per design row and
+    wave speed in one job, :data:`MEMORY_PER_ROW_BYTES_SHARDED` when sharded)."""
     speeds = study.scene(scene_name).wave_speeds
     rows = study.N * study.block_size(scene_name) * (len(speeds) if speeds else 1)
-    return int(MEMORY_BASE_BYTES + MEMORY_PER_ROW_BYTES * rows)
+    per_row = MEMORY_PER_ROW_BYTES if study.shards == 1 else MEMORY_PER_ROW_BYTES_SHARDED
+    return int(MEMORY_BASE_BYTES + per_row * rows)
 
 
 def check_memory(study: Study, available: int) -> None:
@@ -44,15 +48,17 @@ def check_memory(study: Study, available: int) -> None:
         need = memory_estimate(study, name)
         if need > available:
             raise ConfigError(
-                f"N = {study.N}: scene {name} needs about {need / 1e9:.1f} GB in one job"
+                f"N = {study.N}: scene {name} needs about {need / 1e9:.1f} GB in its largest job"
                 f" ({study.N * study.block_size(name)} design rows), and this machine has {available / 1e9:.1f} GB;"
-                f" lower N (N = {_fitting_N(study, name, available)} fits) or run on a machine with more memory"
+                f" lower N (N = {_fitting_N(study, name, available)} fits)"
+                + ("" if study.shards > 1 else ", raise shards (sharded jobs hold less per row)")
+                + " or run on a machine with more memory"
             )
 
 
 def _fitting_N(study: Study, scene_name: str, available: int) -> int:
     N = study.N
-    while N > 4 and memory_estimate(study.replace(N=N, shards=1), scene_name) > available:
+    while N > 4 and memory_estimate(study.replace(N=N, shards=min(study.shards, N)), scene_name) > available:
         N //= 2
     return N
 

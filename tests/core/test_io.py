@@ -106,6 +106,16 @@ def test_a_fault_while_writing_says_where_and_leaves_nothing(tmp_path, monkeypat
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sobol.nc"]
 
 
+def test_other_errors_are_not_called_a_write_fault(tmp_path, monkeypatch):
+    def broken(self, *args, **kwargs):
+        raise RuntimeError("a bug, not the disk")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
+    with pytest.raises(RuntimeError, match="a bug, not the disk") as err:
+        io.write_netcdf(_noise(10), tmp_path / "x.nc")
+    assert not isinstance(err.value, io.WriteError) and list(tmp_path.iterdir()) == []
+
+
 def test_a_really_full_disk(tmp_path):
     """The same on a real 256 kB file system (tmpfs; skipped where this process may not mount one)."""
     import shutil

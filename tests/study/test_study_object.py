@@ -80,12 +80,21 @@ def test_the_same_study_in_three_key_orders_writes_identical_files(tmp_path, whi
 def test_a_study_file_without_a_name_is_named_after_the_file():
     """Item 2: a study file without ``study`` wrote into results/default/, replacing the default study's files."""
     assert study.unnamed_study_name({"N": 512, "wave_speed": "isentropic"}, ["studies/wide-e.yaml"]) == "wide-e"
+    assert study.unnamed_study_name({"N": 512}, ["ease.narrow.yaml"]) == "ease.narrow"  # not 'ease' for two files
     assert study.unnamed_study_name({"study": "mine", "N": 512}, ["x.yaml"]) is None
     assert study.unnamed_study_name({}, []) is None  # the default study itself
     with pytest.raises(study.ConfigError, match="--config .* add study=NAME"):
         study.unnamed_study_name({"N": 512}, [])
     with pytest.raises(study.ConfigError, match="default study's: set study: NAME"):
         study.unnamed_study_name({"N": 512}, ["other/default.yaml"])
+
+
+def test_the_memory_check_knows_sharded_jobs_hold_less():
+    s = study.default_study().replace(N=2**21, second_order=True, wave_speed=["isothermal", "isentropic"])
+    with pytest.raises(study.ConfigError, match=r"GB in its largest job.*raise shards"):
+        study.check_memory(s, 25e9)
+    study.check_memory(s.replace(shards=64), 25e9)  # 2^21 x 16 rows x 2 speeds at 270 B: 18 GB
+    assert study.memory_estimate(s.replace(shards=64), "ease") < study.memory_estimate(s, "ease")
 
 
 def test_an_erosion_scene_does_not_depend_on_the_wave_speed():

@@ -123,7 +123,7 @@ def test_sharded_path_through_a_submitting_executor(tiny, tmp_path):
         ({"N": 100}, "N = 100 is not a power of two"),
         ({"parameters": {"Z": {"distribution": "uniform", "lower": 6.0, "upper": 4.0}}}, "parameters.Z: lower"),
         ({"parameters": {"e": {"distribution": "uniform", "lower": 0.55, "upper": 0.7}}}, "parameters.e.upper"),
-        ({"N": 2**30, "shards": 1}, "GB in one job"),  # too large for this machine: refused with what it needs
+        ({"N": 2**30, "shards": 1}, "GB in its largest job"),  # too large for this machine: refused with what it needs
     ],
 )
 def test_wrong_config_fails_before_any_job(tmp_path, change, key):
