@@ -10,7 +10,15 @@ from __future__ import annotations
 from enum import IntEnum, IntFlag
 
 
-class Status(IntEnum):
+class Meaning:
+    """The CF flag meaning of a code: its member name in lower case."""
+
+    @property
+    def meaning(self) -> str:
+        return self.name.lower()
+
+
+class Status(Meaning, IntEnum):
     """Validity status of a sample (``status`` in every file); 0 and 1 are valid (:data:`VALID`)."""
 
     FLOWING = 0
@@ -26,39 +34,26 @@ class Status(IntEnum):
     FLOW_DOES_NOT_ARREST_IN_AN_ARREST_SCENE_TAN_PHI1_ABOVE_ALPHA = 10
     NO_FLOW_FROM_REST_TAN_PHI1_AT_OR_BELOW_ALPHA = 11
 
-    @property
-    def meaning(self) -> str:
-        """The CF flag meaning: the member's name in lower case."""
-        return self.name.lower()
-
 
 #: The statuses of a sample inside the model.
 VALID = (Status.FLOWING, Status.ARRESTS)
 
 
-class Fidelity(IntEnum):
+class Fidelity(Meaning, IntEnum):
     """The fidelity that produced a sample (``fidelity_used``)."""
 
     CLOSED_FORM = 1
     REDUCED = 2
     FULL = 3
 
-    @property
-    def meaning(self) -> str:
-        return self.name.lower()
 
-
-class Reason(IntFlag):
+class Reason(Meaning, IntFlag):
     """Why the full model ran on a sample (bits of ``full_reason``, CF flag_masks)."""
 
     RATIO_ABOVE_THRESHOLD = 1
     AUDIT = 2
     BED_LAG_ESCALATION = 4
     FULL_FIDELITY = 8
-
-    @property
-    def meaning(self) -> str:
-        return self.name.lower()
 
 
 def meanings(codes) -> dict[int, str]:

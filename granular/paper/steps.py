@@ -9,25 +9,25 @@ from collections.abc import Callable
 
 from .. import io
 from ..parameters import Parameters
-from . import curves as _curves
-from . import figures as _figures
+from . import curves as curve_builders
+from . import figures as figure_painters
 
 Log = Callable[[str], None]
 
 #: curves name -> the function that computes them
 KINDS = {
-    "steps": _curves.step_curves,  # Figs. 1 and 2
-    "timescales": _curves.timescale_curves,  # Fig. 3
-    "from_rest": _curves.from_rest_curves,  # Fig. 4
-    "frontier": _curves.frontier_curves,  # where the separation claim stops holding (issue 10)
+    "steps": curve_builders.step_curves,  # Figs. 1 and 2
+    "timescales": curve_builders.timescale_curves,  # Fig. 3
+    "from_rest": curve_builders.from_rest_curves,  # Fig. 4
+    "frontier": curve_builders.frontier_curves,  # where the separation claim stops holding (issue 10)
 }
 #: figure name -> the function that draws it from its curves
 FIGURES = {
-    "fig1_bed": _figures.plot_bed,
-    "fig2_flux": _figures.plot_flux,
-    "fig3_timescales": _figures.plot_timescales,
-    "fig4_from_rest": _figures.plot_from_rest,
-    "fig_frontier": _figures.plot_frontier,
+    "fig1_bed": figure_painters.plot_bed,
+    "fig2_flux": figure_painters.plot_flux,
+    "fig3_timescales": figure_painters.plot_timescales,
+    "fig4_from_rest": figure_painters.plot_from_rest,
+    "fig_frontier": figure_painters.plot_frontier,
 }
 
 

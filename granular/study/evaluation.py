@@ -136,16 +136,21 @@ def audit_escalates(study: Study, scene: Scene, samples: xr.Dataset, wave_speed:
         quiet = red["valid"].values & ((wave / red["t_flow"]).values <= thr)
     if not quiet.any():
         return False
-    quiet = np.flatnonzero(quiet)
-    full = timescales(
-        scene.take(quiet),
-        take_parameters(params, quiet),
+    full = full_model_on(study, scene, params, np.flatnonzero(quiet), wave_speed)
+    return bool(bed_lags(scene, full, thr).any())
+
+
+def full_model_on(study: Study, scene: Scene, params: Parameters, rows: np.ndarray, wave_speed: str) -> xr.Dataset:
+    """The full model on some rows of a design: statuses, not refusals, for rows that break the scene's
+    regime (invalid samples are the study's to drop, not a mistake in the call)."""
+    return timescales(
+        scene.take(rows),
+        take_parameters(params, rows),
         wave_speed=wave_speed,
         fidelity="full",
         rtol=study.rtol,
         refuse_broken_regime=False,
     )
-    return bool(bed_lags(scene, full, thr).any())
 
 
 def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
@@ -251,14 +256,7 @@ def _evaluate_chunk(study, scene, params, wave_speed, audit, blocks, escalate) -
         lags = np.zeros(n, dtype=bool)
         idx = np.flatnonzero(reason)
         if idx.size:
-            full = timescales(
-                scene.take(idx),
-                take_parameters(params, idx),
-                wave_speed=wave_speed,
-                fidelity="full",
-                rtol=study.rtol,
-                refuse_broken_regime=False,
-            )
+            full = full_model_on(study, scene, params, idx, wave_speed)
             splice_full(ds, full, idx, scene)
             t_bed[idx] = full["t_bed"].values
             n_switch[idx] = full["n_switch"].values

@@ -84,20 +84,20 @@ def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
     phi1_hi, key1_hi = _angle_end(cfg, scene_name, "phi1", "upper")
     phi1_lo, key1_lo = _angle_end(cfg, scene_name, "phi1", "lower")
     tan1_hi, tan1_lo = math.tan(math.radians(phi1_hi)), math.tan(math.radians(phi1_lo))
-    if checks.at_or_above_dense_limit(tan1_hi, e_grid).any():
-        out.append(
-            f"tan(phi1 = {phi1_hi:g} deg) = {tan1_hi:.4f} >= k(e = {e_at_min:.4g}) = {k_min:.4f}, the dense limit of"
-            f" Eq. (16): change {key_e}{e_limit(tan1_hi)}{_or_angle(key1_hi, 'below', deg_k)}"
-        )
+
+    def dense_limit(key, phi, tan, angle_key, what):
+        if checks.at_or_above_dense_limit(tan, e_grid).any():
+            out.append(
+                f"tan({key} = {phi:g} deg) = {tan:.4f} >= k(e = {e_at_min:.4g}) = {k_min:.4f}{what}: change"
+                f" {key_e}{e_limit(tan)}{_or_angle(angle_key, 'below', deg_k)}"
+            )
+
+    dense_limit("phi1", phi1_hi, tan1_hi, key1_hi, ", the dense limit of Eq. (16)")
     if kind != "from_rest":
         phi0_hi, key0_hi = _angle_end(cfg, scene_name, "phi0", "upper")
         phi0_lo, key0_lo = _angle_end(cfg, scene_name, "phi0", "lower")
         tan0_hi, tan0_lo = math.tan(math.radians(phi0_hi)), math.tan(math.radians(phi0_lo))
-        if checks.at_or_above_dense_limit(tan0_hi, e_grid).any():
-            out.append(
-                f"tan(phi0 = {phi0_hi:g} deg) = {tan0_hi:.4f} >= k(e = {e_at_min:.4g}) = {k_min:.4f}: change"
-                f" {key_e}{e_limit(tan0_hi)}{_or_angle(key0_hi, 'below', deg_k)}"
-            )
+        dense_limit("phi0", phi0_hi, tan0_hi, key0_hi, "")
         if checks.no_flow_before(tan0_lo, a_hi):
             out.append(
                 f"tan(phi0 = {phi0_lo:g} deg) = {tan0_lo:.4f} <= alpha = {a_hi:g}: no flow before the step;"
