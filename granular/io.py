@@ -104,8 +104,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
             f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}"
         )
     out = ds.copy()
-    out.attrs = {**_netcdf_attrs(ds.attrs), **_netcdf_attrs(dict(provenance or {}))}
-    out.attrs = {**cf_global_attrs(out.attrs, path), **out.attrs}
+    out.attrs = _global_attrs(ds.attrs, provenance, path)
     for name in list(out.variables):
         out[name].attrs = _netcdf_attrs(out[name].attrs)
     encoding = {}
@@ -120,6 +119,12 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         if enc:
             encoding[name] = enc
     return _atomic(path, lambda tmp: out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding))
+
+
+def _global_attrs(attrs: Mapping, provenance: Mapping | None, path: Path) -> dict:
+    """A file's global attributes as :func:`write_netcdf` writes them: its own, provenance, then CF's."""
+    out = {**_netcdf_attrs(attrs), **_netcdf_attrs(dict(provenance or {}))}
+    return {**cf_global_attrs(out, path), **out}
 
 
 def _atomic(path, write: Callable[[str], object], suffix: str = ".tmp") -> Path:
@@ -251,15 +256,18 @@ def _open(path, **kwargs) -> xr.Dataset:
     return xr.open_dataset(path, engine="netcdf4", **kwargs)
 
 
-def read_netcdf(path, variables=None) -> xr.Dataset:
+def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None) -> xr.Dataset:
     """Open a netCDF file written by :func:`write_netcdf` fully into memory (the file is closed on return).
 
     ``variables`` (optional): load only these data variables (and the coordinates), so a job that
-    needs a few outputs of a large ensemble holds only those.
+    needs a few outputs of a large ensemble holds only those. ``rows`` (optional, dim -> slice): load
+    only these rows (a shard of the design reads its own, decompressing only the chunks they lie in).
     """
     with _open(path) as ds:
         if variables is not None:
             ds = ds[list(variables)]
+        if rows:
+            ds = ds.isel(rows)
         return ds.load()
 
 
@@ -309,3 +317,103 @@ def _netcdf_attrs(attrs: Mapping) -> dict:
         else:
             out[key] = value
     return out
+
+
+def concat_netcdf(paths, out_path, attrs: Mapping, provenance: Mapping | None = None, *, dim: str = "sample"):
+    """Files of :func:`write_netcdf` with the same variables, one after the other along ``dim``, into one
+    file with global attributes ``attrs`` and ``provenance`` (as :func:`write_netcdf` merges them).
+
+    Copies the files' compressed chunks as they are (HDF5 direct chunk I/O): the values are those of
+    the files bit for bit, nothing is decompressed or compressed again and no variable is held in
+    memory. Variables without ``dim`` (coordinates such as ``wave_speed``) come from the first file.
+    Returns None, writing nothing, when the chunks cannot tile the output (a file's length along
+    ``dim`` not a multiple of its chunk, except the last file's, or chunk shapes that differ): then
+    the caller concatenates the values.
+    """
+    import netCDF4
+
+    paths = [str(p) for p in paths]
+    plan = _chunk_plan(paths, dim)
+    if plan is None:
+        return None
+    out_path = Path(out_path)
+
+    def write(tmp):
+        with netCDF4.Dataset(paths[0]) as src, netCDF4.Dataset(tmp, "w", format="NETCDF4") as out:
+            for key, value in _global_attrs(attrs, provenance, out_path).items():
+                out.setncattr(key, value)
+            _mirror_structure(src, out, dim, plan)
+        _copy_chunks(paths, tmp, plan)
+
+    return _atomic(out_path, write)
+
+
+@contextlib.contextmanager
+def _h5(path, mode="r"):
+    import h5py
+
+    with h5py.File(path, mode) as f:
+        yield f
+
+
+def _chunk_plan(paths: list[str], dim: str) -> dict | None:
+    """``{"length": total, "offsets": [...], "chunked": {name: axis}}`` when the files hold the same
+    variables along ``dim``, chunked alike, and each file but the last fills whole chunks; else None."""
+    import netCDF4
+
+    lengths, layout = [], None
+    for i, path in enumerate(paths):
+        with netCDF4.Dataset(path) as f:
+            if dim not in f.dimensions:
+                return None
+            lengths.append(len(f.dimensions[dim]))
+            along = {n: (v.dimensions.index(dim), v.chunking()) for n, v in f.variables.items() if dim in v.dimensions}
+        if layout is None:
+            layout = along
+        if along != layout or any(c == "contiguous" for _, c in along.values()):
+            return None
+        if i < len(paths) - 1 and any(lengths[-1] % c[axis] for axis, c in along.values()):
+            return None
+    offsets = [0, *np.cumsum(lengths)[:-1].tolist()]
+    return {"length": int(sum(lengths)), "offsets": offsets, "chunked": {n: a for n, (a, _) in layout.items()}}
+
+
+def _mirror_structure(src, out, dim: str, plan: dict) -> None:
+    """The variables of ``src`` (netCDF4.Dataset) in ``out``: same types, filters, chunk shapes, fill
+    values and attributes, ``dim`` of the plan's length; values only of the variables without ``dim``."""
+    for name, d in src.dimensions.items():
+        out.createDimension(name, plan["length"] if name == dim else len(d))
+    for name, var in src.variables.items():
+        filters = var.filters() or {}
+        chunking = var.chunking()
+        attrs = {k: var.getncattr(k) for k in var.ncattrs() if k != "_FillValue"}
+        new = out.createVariable(
+            name,
+            var.datatype,
+            var.dimensions,
+            zlib=bool(filters.get("zlib")),
+            complevel=filters.get("complevel", 4) or 4,
+            shuffle=bool(filters.get("shuffle")),
+            contiguous=chunking == "contiguous",
+            chunksizes=None if chunking == "contiguous" else chunking,
+            fill_value=var.getncattr("_FillValue") if "_FillValue" in var.ncattrs() else None,
+        )
+        new.setncatts(attrs)
+        if name not in plan["chunked"]:
+            var.set_auto_maskandscale(False)
+            new.set_auto_maskandscale(False)
+            new[...] = var[...]
+
+
+def _copy_chunks(paths: list[str], out_path: str, plan: dict) -> None:
+    """Every chunk of every file's variables along the dim, at its offset in the output."""
+    with _h5(out_path, "r+") as out:
+        for path, offset in zip(paths, plan["offsets"], strict=True):
+            with _h5(path) as f:
+                for name, axis in plan["chunked"].items():
+                    src, dst = f[name].id, out[name].id
+                    for j in range(src.get_num_chunks()):
+                        at = list(src.get_chunk_info(j).chunk_offset)
+                        mask, data = src.read_direct_chunk(tuple(at))
+                        at[axis] += offset
+                        dst.write_direct_chunk(tuple(at), data, filter_mask=mask)

@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
+import numpy as np
 import xarray as xr
 
 from . import io
@@ -46,21 +47,43 @@ def sample(study: Study, scene: str, out_path: str, log: Log = print) -> xr.Data
 
 def evaluate_shard(study: Study, scene: str, shard: int, samples_path: str, out_path: str, log: Log = print) -> None:
     """The model over one shard of the samples (samples.nc -> shards/NNN.nc)."""
-    samples = io.read_netcdf(samples_path)
-    io.write_netcdf(_evaluate(study, scene, shard, samples, log), out_path, provenance=st.provenance(study, scene))
+    rows = st.shard_slice(study, shard, scene)
+    samples = io.read_netcdf(samples_path, rows={"sample": rows})  # its own rows, not the whole design
+    audit = _audit_rows(samples_path) if study.fidelity == "adaptive" else None
+    ds = _evaluate(study, scene, shard, samples, log, rows=rows, audit_samples=audit)
+    io.write_netcdf(ds, out_path, provenance=st.provenance(study, scene))
     log(f"{scene} shard {shard + 1}/{study.shards} -> {out_path}")
+
+
+def _audit_rows(samples_path: str) -> xr.Dataset:
+    """The rows of the whole design that adaptive fidelity's audit runs (every shard decides on them alike)."""
+    with io.open_netcdf(samples_path) as ds:
+        idx = np.flatnonzero(ds["audit"].values)
+        return xr.Dataset({name: (var.dims, var.values[idx], var.attrs) for name, var in ds.data_vars.items()})
 
 
 def gather(
     study: Study, scene: str, samples_path: str, shard_paths: list[str], out_path: str, log: Log = print
 ) -> None:
-    """The shards of one scene into one ensemble (shards/*.nc -> ensemble.nc)."""
+    """The shards of one scene into one ensemble (shards/*.nc -> ensemble.nc).
+
+    The shards' compressed chunks are copied as they are (:func:`granular.io.concat_netcdf`): the job
+    neither decompresses nor compresses nor holds the ensemble. Shards whose chunks cannot tile the
+    ensemble (unequal shards) are concatenated in memory instead, one variable read at a time.
+    """
+    provenance = st.provenance(study, scene)
     with contextlib.ExitStack() as stack:
-        # shards opened lazily: the concatenation reads each variable once, so the job holds the
-        # ensemble once rather than the shards and their concatenation (2^19 x 14 rows: ~1 GB, not 2)
         n_samples = stack.enter_context(io.open_netcdf(samples_path)).sizes["sample"]
         shards = [stack.enter_context(io.open_netcdf(p)) for p in shard_paths]
-        _write_ensemble(study, scene, st.gather(shards, n_samples).load(), out_path, log)
+        attrs = st.gathered_attrs(shards, n_samples)
+        attrs.pop("shard", None)
+        if io.concat_netcdf(shard_paths, out_path, attrs, provenance) is None:
+            # opened lazily: the concatenation reads each variable once, so the job holds the ensemble
+            # once rather than the shards and their concatenation
+            _write_ensemble(study, scene, st.gather(shards, n_samples).load(), out_path, log)
+            return
+    n_bad = int((~io.read_netcdf(out_path, variables=["valid"])["valid"].values).sum())
+    log(f"{scene}: gathered {len(shard_paths)} shards, {n_samples} samples, {n_bad} invalid -> {out_path}")
 
 
 def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None:
@@ -115,12 +138,17 @@ def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = p
     return holds
 
 
-def _evaluate(study: Study, scene: str, shard: int, samples: xr.Dataset, log: Log) -> xr.Dataset:
-    rows = st.shard_slice(study, shard, scene)
-    part = samples.isel(sample=rows)
+def _evaluate(study: Study, scene: str, shard: int, samples: xr.Dataset, log: Log, rows=None, audit_samples=None):
+    """The model over shard ``shard``: ``samples`` the whole design, or (``rows`` given) the shard's rows
+    alone with ``audit_samples`` the design's audit rows (adaptive fidelity)."""
+    if rows is None:
+        rows = st.shard_slice(study, shard, scene)
+        part, audit_samples = samples.isel(sample=rows), samples
+    else:
+        part = samples
     label = f"{scene} shard {shard + 1}/{study.shards}: "
     # the audit is decided on the whole design, so every shard takes the same decision
-    ds = st.evaluate(study, scene, part, audit_samples=samples, progress=log, label=label)
+    ds = st.evaluate(study, scene, part, audit_samples=audit_samples, progress=log, label=label)
     ds.attrs["shard"] = shard
     log(f"{label}{part.sizes['sample']} samples (rows {rows.start}..{rows.stop - 1}) evaluated")
     return ds

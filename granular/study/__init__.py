@@ -39,7 +39,7 @@ from .design import (
     transform,
     unit_design,
 )
-from .evaluation import audit_escalates, bed_lags, evaluate, expected_switches, gather
+from .evaluation import audit_escalates, bed_lags, evaluate, expected_switches, gather, gathered_attrs
 from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
 from .separation_check import claim_holds, separation, separation_variables, verdict
 from .sobol import (
@@ -78,6 +78,7 @@ __all__ = [
     "evaluate",
     "expected_switches",
     "gather",
+    "gathered_attrs",
     "indices_dataset",
     "kept_blocks",
     "make_scene",

@@ -156,23 +156,33 @@ def full_model_on(study: Study, scene: Scene, params: Parameters, rows: np.ndarr
 def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
     """Concatenate shard datasets along ``sample``; checks that they cover 0..n_samples-1 once, in order.
 
-    The ``effects`` of the ensemble are those of any shard; the full model's evaluation counts add up.
+    The ``effects`` of the ensemble are those of any shard; the full model's evaluation counts add up
+    (:func:`gathered_attrs`).
     """
     if not shards:
         raise ValueError("gather: no shards")
     ds = xr.concat(shards, dim="sample", data_vars="all", coords="minimal", compat="override", join="override")
-    got = ds["sample"].values
+    ds.attrs = gathered_attrs(shards, n_samples)
+    return ds
+
+
+def gathered_attrs(shards: list[xr.Dataset], n_samples: int) -> dict:
+    """The ensemble's global attributes from its shards (opened lazily or not), after checking that
+    their ``sample`` coordinates cover 0..n_samples-1 once, in order."""
+    if not shards:
+        raise ValueError("gather: no shards")
+    got = np.concatenate([sh["sample"].values for sh in shards])
     if got.size != n_samples or not np.array_equal(got, np.arange(n_samples)):
         raise ValueError(f"gather: the shards cover {got.size} samples, not 0..{n_samples - 1} exactly once in order")
-    ds.attrs = dict(shards[0].attrs)
-    ds.attrs["shards"] = len(shards)
-    ds.attrs["effects"] = ", ".join(
+    attrs = dict(shards[0].attrs)
+    attrs["shards"] = len(shards)
+    attrs["effects"] = ", ".join(
         effect_order(e.strip() for sh in shards for e in sh.attrs.get("effects", "").split(",") if e.strip())
     )
     for k in COUNTERS:
-        if k in ds.attrs:
-            ds.attrs[k] = int(sum(int(sh.attrs[k]) for sh in shards))
-    return ds
+        if k in attrs:
+            attrs[k] = int(sum(int(sh.attrs[k]) for sh in shards))
+    return attrs
 
 
 def bed_lags(scene: Scene, full: xr.Dataset, threshold: float) -> np.ndarray:

@@ -134,3 +134,50 @@ def test_a_really_full_disk(tmp_path):
         assert list(mnt.iterdir()) == []
     finally:
         subprocess.run(["umount", str(mnt)], check=True)
+
+
+def _parts(tmp_path, sizes):
+    """Files of write_netcdf holding consecutive rows of one dataset with NaNs, a string coordinate and flags."""
+    rng = np.random.default_rng(7)
+    n = sum(sizes)
+    t = rng.random((2, n))
+    t[:, ::7] = np.nan
+    ds = xr.Dataset(
+        {
+            "t_d": (("wave_speed", "sample"), t, {"long_name": "deposition time", "units": "1"}),
+            "valid": (("wave_speed", "sample"), rng.random((2, n)) > 0.3, {"long_name": "valid", "units": "1"}),
+            "block": ("sample", np.repeat(np.arange(n // 5 + 1), 5)[:n], {"long_name": "block", "units": "1"}),
+        },
+        coords={"sample": np.arange(n), "wave_speed": ["isothermal", "isentropic"]},
+        attrs={"scene": "x"},
+    )
+    edges = np.cumsum([0, *sizes])
+    paths = [
+        io.write_netcdf(ds.isel(sample=slice(a, b)), tmp_path / f"{i:03d}.nc")
+        for i, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True))
+    ]
+    return ds, paths
+
+
+def test_concat_copies_the_chunks_into_the_file_a_concatenation_writes(tmp_path):
+    ds, paths = _parts(tmp_path, [40, 40, 40])
+    out = io.concat_netcdf(paths, tmp_path / "all.nc", {"scene": "x", "shards": 3}, provenance={"seed": 3})
+    back = io.read_netcdf(out)
+    assert back.attrs["shards"] == 3 and back.attrs["seed"] == 3 and back.attrs["Conventions"].startswith("CF")
+    with netCDF4.Dataset(out) as nc:
+        assert nc["t_d"].chunking() == [2, 40]  # the parts' chunks, copied, not recompressed
+    reference = io.read_netcdf(
+        io.write_netcdf(xr.concat([io.read_netcdf(p) for p in paths], "sample"), tmp_path / "r.nc")
+    )
+    assert set(back.variables) == set(reference.variables)
+    for name, var in reference.variables.items():
+        got = back[name]
+        assert got.dtype == var.dtype and got.dims == var.dims and got.attrs == var.attrs, name
+        assert np.array_equal(got.values, var.values, equal_nan=var.dtype.kind == "f"), name
+    assert np.isnan(back["t_d"].values).sum() == np.isnan(ds["t_d"].values).sum() > 0
+
+
+def test_concat_declines_parts_whose_chunks_cannot_tile(tmp_path):
+    _, paths = _parts(tmp_path, [40, 41, 40])
+    assert io.concat_netcdf(paths, tmp_path / "all.nc", {}) is None
+    assert not (tmp_path / "all.nc").exists()
