@@ -91,20 +91,22 @@ def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print) -> No
     and the figures, from the files: each stage reads only what it needs, so the job holds one stage's
     data at a time (at N = 2^19 with S2 the gather alone holds ~1.8 GB: it is a job of its own)."""
     t0 = time.perf_counter()
-    ens = io.read_netcdf(files.ensemble, variables=st.sobol_variables(study, scene))
+    for_sobol = st.sobol_variables(study, scene)
+    with io.open_netcdf(files.ensemble) as lazy:
+        wanted = st.separation_variables(study, scene, lazy.data_vars)
+        # one read of what both stages use (t_wave, t_flow, valid, status): each variable decompressed once
+        ens = lazy[list(dict.fromkeys([*for_sobol, *wanted]))].load()
 
     def progress(line):
         log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
 
-    ds = st.sobol_indices(study, scene, ens, progress=progress)
-    del ens
+    ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress)
+    ens = ens[wanted]  # the Sobol'-only outputs go before the design's inputs come in
     io.write_netcdf(ds, files.sobol, provenance=st.provenance(study, scene))
     log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
-    with io.open_netcdf(files.ensemble) as ens:
-        wanted = st.separation_variables(study, scene, ens.data_vars)
     inputs = io.read_netcdf(files.samples, variables=[*study.inputs(scene), "block", "replicate"])
-    sep = st.separation(study, scene, inputs, io.read_netcdf(files.ensemble, variables=wanted))
-    del inputs
+    sep = st.separation(study, scene, inputs, ens)
+    del inputs, ens
     io.write_netcdf(sep, files.separation, provenance=st.provenance(study, scene))
     log(st.verdict(sep))
     del sep

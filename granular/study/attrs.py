@@ -160,3 +160,12 @@ def provenance(study: Study, scene_name: str | None = None) -> dict:
     if study.fidelity in ("adaptive", "full"):
         extra["rtol"] = study.rtol
     return io.provenance(study.config(), **extra)
+
+
+def t_quantile(p: float, df: int) -> float:
+    """The ``p`` quantile of Student's t with ``df`` degrees of freedom: ``scipy.stats.t.ppf(p, df)``
+    bit for bit (it is ``scipy.special.stdtrit`` behind argument checks), without importing
+    scipy.stats (~0.6 s of CPU in a job that needs one number from it)."""
+    from scipy.special import stdtrit
+
+    return float(stdtrit(df, p))

@@ -9,7 +9,7 @@ import xarray as xr
 
 from .. import cf
 from ..codes import Fidelity, Reason
-from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text
+from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text, t_quantile
 from .attrs import PER_PARAMETER as _PER_PARAMETER
 from .outputs import Output, per_wave_speed
 from .spec import Study
@@ -118,13 +118,13 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     ds = ds.assign_coords(bin=("bin", np.arange(nb), {"long_name": "equal-count bin of the parameter", "units": "1"}))
     lo = np.empty((len(names), nb))
     hi = np.empty((len(names), nb))
-    mx = np.empty((len(names), nb))
+    mx = np.full((len(names), nb), -np.inf)  # an empty bin's maximum
     for i, n in enumerate(names):
         x = samples[n].values[valid]
         edges = np.quantile(x, np.linspace(0, 1, nb + 1))
         which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, nb - 1)
         lo[i], hi[i] = edges[:-1], edges[1:]
-        mx[i] = [r[which == b].max() if np.any(which == b) else -np.inf for b in range(nb)]
+        np.maximum.at(mx[i], which, r)  # one pass, not one per bin
     ds["bin_lower"] = (
         ("parameter", "bin"),
         lo,
@@ -219,8 +219,6 @@ def fraction_above(ratio, valid, threshold: float, samples: xr.Dataset, confiden
     Sobol' design is uniform on the box, so each replicate's fraction is unbiased and the R fractions
     are i.i.d.; the estimate pools them (above / valid over all rows), its interval is the replicate
     spread of the linearised ratio, as for the indices (:func:`granular.study.replicate_indices`)."""
-    from scipy import stats
-
     above = (valid & (np.nan_to_num(ratio, nan=-np.inf) > threshold)).astype(float)
     est = float(above.sum() / valid.sum())
     rep = samples["replicate"].values if "replicate" in samples else np.zeros(valid.size, dtype=int)
@@ -230,7 +228,7 @@ def fraction_above(ratio, valid, threshold: float, samples: xr.Dataset, confiden
     a = np.bincount(rep, weights=above, minlength=R)
     v = np.bincount(rep, weights=valid.astype(float), minlength=R)
     resid = (a - est * v) / v.mean()
-    t = stats.t.ppf(0.5 + confidence_level / 2, R - 1)
+    t = t_quantile(0.5 + confidence_level / 2, R - 1)
     return est, float(t * resid.std(ddof=1) / np.sqrt(R))
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 from ..model import STATUS
+from . import attrs as _attrs
 from .attrs import BLOCK_TEXT, DROPPED_BIAS_THRESHOLD, DUMMY, ESTIMATOR, INDEX_TEXT, design_attrs, transformed
 from .outputs import Output, per_wave_speed, scene_outputs
 from .spec import Study
@@ -209,8 +210,6 @@ def replicate_indices(
     the per-replicate indices ``S1_replicate, ST_replicate`` (R, D) and ``S2_replicate`` (R, D, D),
     ``variance_replicate`` (R,) and ``constant``.
     """
-    from scipy import stats
-
     step = 2 * D + 2 if second_order else D + 2
     R = replicates
     Y = np.asarray(Y, dtype=float)
@@ -242,7 +241,7 @@ def replicate_indices(
                 BA_j, AB_k = y.T[D + 1 + js], y.T[1 + ks]  # (pairs, rows), C-contiguous: each pair a 1-D mean
                 closed = closed_second_order_numerator(A, AB_k, BA_j, B, _last_mean)
                 num["S2"][r] = interaction_effect(closed, num["S1"][r, js], num["S1"][r, ks])
-    t = stats.t.ppf(0.5 + conf / 2, R - 1) if R > 1 else np.nan
+    t = _attrs.t_quantile(0.5 + conf / 2, R - 1) if R > 1 else np.nan
     dbar = den.mean()
     out = {"constant": constant, "variance_replicate": den * sd**2}
     for k in ("S1", "ST", "S2") if second_order else ("S1", "ST"):

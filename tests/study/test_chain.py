@@ -101,6 +101,13 @@ def test_separation_invariants(erosion):
     for j, name in enumerate(sep["parameter"].values):
         assert sep["worst_parameters"].values[0, j] == samples[name].values[i]
     assert float(sep["max_ratio_in_bin"].max()) == ratio.max()
+    nb = sep.sizes["bin"]
+    for j, name in enumerate(sep["parameter"].values):  # each bin's maximum over the samples inside it
+        x = samples[name].values
+        for b in range(nb):
+            lo, hi = sep["bin_lower"].values[j, b], sep["bin_upper"].values[j, b]
+            inside = (x >= lo) & ((x < hi) if b < nb - 1 else (x <= hi))
+            assert sep["max_ratio_in_bin"].values[j, b] == (ratio[inside].max() if inside.any() else -np.inf)
     assert bool(sep["claim_holds"]) == (ratio.max() < cfg.separation.threshold)
     assert "HOLDS" in study.verdict(sep)
 

@@ -198,3 +198,11 @@ def test_per_wave_speed_concatenates_and_joins_attributes():
     assert ds.attrs == {"verdict": "isothermal ok | isentropic ok", "N": 3, "wave_speed": "isothermal, isentropic"}
     flat = per_wave_speed(ens.isel(wave_speed=0, drop=True), one, joined={"verdict": " | ".join})
     assert flat.attrs == {"verdict": "None ok", "N": 3} and "wave_speed" not in flat.dims
+
+
+@pytest.mark.parametrize("df", [1, 2, 3, 4, 9, 39])
+@pytest.mark.parametrize("p", [0.5, 0.95, 0.975, 0.995])
+def test_t_quantile_is_scipy_stats_t_ppf(p, df):
+    from scipy import stats
+
+    assert study.attrs.t_quantile(p, df) == stats.t.ppf(p, df)
