@@ -89,7 +89,7 @@ def gather(
 def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None:
     """Everything after the ensemble: Sobol' indices (sobol.nc), the separation check (separation.nc)
     and the figures, from the files: each stage reads only what it needs, so the job holds one stage's
-    data at a time (at N = 2^19 with S2 the gather alone holds ~1.8 GB: it is a job of its own)."""
+    data at a time (at N = 2^19 with S2 about 1.4 GB, the largest job of a sharded scene)."""
     t0 = time.perf_counter()
     for_sobol = st.sobol_variables(study, scene)
     with io.open_netcdf(files.ensemble) as lazy:

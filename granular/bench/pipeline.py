@@ -9,10 +9,12 @@ runs a job: :func:`~granular.steps.sample`, one :func:`~granular.steps.evaluate_
 Each stage reports its CPU time (``time.process_time`` around the call, imports and kernel loading
 excluded) and the peak resident memory of its process (``ru_maxrss``, imports included, as a job
 holds them). A shard's CPU splits into the model (``granular.study.evaluate``) and the rest
-(reading the samples, writing the shard): the pipeline's own CPU is everything but the model, and
-the ratio pipeline / model is the number to compare across machines. Every number comes from this
-one run on this machine; absolute seconds move with the machine and its load, the ratios and their
-growth with N much less.
+(reading the samples, writing the shard), and the model's into its compiled kernels
+(``granular.reduced.evaluate``, ``granular.full.evaluate``) and the datasets around them: the
+pipeline's own CPU is everything but the model, and the ratio pipeline / model is the number to
+compare across machines; ``serial_over_shards`` is (sample + gather + analyse) / the shards' CPU.
+Every number comes from this one run on this machine; absolute seconds move with the machine and
+its load, the ratios and their growth with N much less.
 """
 
 from __future__ import annotations
@@ -58,30 +60,40 @@ def _files(out: Path, study) -> dict:
 
 
 def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
-    """One stage in this process: CPU of the call, of the model within it, and the process's peak memory."""
+    """One stage in this process: CPU of the call, of the model and of its compiled kernels within it,
+    and the process's peak memory."""
+    from .. import full, reduced
     from .. import study as st
 
     files = _files(Path(out), study)
-    model_cpu = [0.0]
-    evaluate = st.evaluate
+    timers = {"model_cpu": [0.0], "kernel_cpu": [0.0]}
+    # granular.steps calls st.evaluate (the model's share of the shard); the model calls the kernels'
+    # entries reduced.evaluate and full.evaluate (the numerical work alone, without building datasets)
+    wrapped = [(st, "evaluate", "model_cpu"), (reduced, "evaluate", "kernel_cpu"), (full, "evaluate", "kernel_cpu")]
+    originals = [getattr(mod, name) for mod, name, _ in wrapped]
     if stage == "shard":
         _warm_model(study, scene)
-
-        def timed(*args, **kwargs):
-            t = time.process_time()
-            try:
-                return evaluate(*args, **kwargs)
-            finally:
-                model_cpu[0] += time.process_time() - t
-
-        st.evaluate = timed  # granular.steps calls st.evaluate: the model's share of the shard
+        for (mod, name, key), fn in zip(wrapped, originals, strict=True):
+            setattr(mod, name, _timed(fn, timers[key]))
     try:
         t0 = time.process_time()
         _call(study, scene, stage, files, shard)
         cpu = time.process_time() - t0
     finally:
-        st.evaluate = evaluate
-    return {"cpu": cpu, "model_cpu": model_cpu[0], "maxrss_MB": _maxrss_mb()}
+        for (mod, name, _), fn in zip(wrapped, originals, strict=True):
+            setattr(mod, name, fn)
+    return {"cpu": cpu, **{k: v[0] for k, v in timers.items()}, "maxrss_MB": _maxrss_mb()}
+
+
+def _timed(fn, total: list):
+    def timed(*args, **kwargs):
+        t = time.process_time()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            total[0] += time.process_time() - t
+
+    return timed
 
 
 def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None:
@@ -150,6 +162,7 @@ def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
     res["shards"] = {
         "cpu": sum(s["cpu"] for s in shards),
         "model_cpu": sum(s["model_cpu"] for s in shards),
+        "kernel_cpu": sum(s["kernel_cpu"] for s in shards),
         "maxrss_MB": max(s["maxrss_MB"] for s in shards),
         "per_shard_cpu": [s["cpu"] for s in shards],
     }
@@ -158,8 +171,12 @@ def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
     model = res["shards"]["model_cpu"]
     own = sum(res[s]["cpu"] for s in STAGES) - model
     res["model_cpu"] = model
+    res["kernel_cpu"] = res["shards"]["kernel_cpu"]
     res["pipeline_cpu"] = own
     res["ratio"] = own / model if model > 0 else float("nan")
+    # the issue's target: sample + gather + analyse against the shard jobs' CPU
+    serial = sum(res[s]["cpu"] for s in ("sample", "gather", "analyse"))
+    res["serial_over_shards"] = serial / res["shards"]["cpu"]
     return res
 
 
@@ -180,8 +197,8 @@ def run(exponents, *, scenes=None, fidelity: str = "reduced", shards: int = 4, f
 def table(results: dict) -> str:
     """The results as a text table: one row per N and scene."""
     head = (
-        f"{'N':>9} {'scene':<11} {'sample':>7} {'shards':>7} {'(model)':>8} {'gather':>7} {'analyse':>8}"
-        f" {'pipe/model':>10} {'peak MB (sample/shard/gather/analyse)':>38}"
+        f"{'N':>9} {'scene':<11} {'sample':>7} {'shards':>7} {'(model)':>8} {'(kernel)':>8} {'gather':>7}"
+        f" {'analyse':>8} {'pipe/model':>10} {'serial/shards':>13} {'peak MB (sample/shard/gather/analyse)':>38}"
     )
     lines = [head, "-" * len(head)]
     for N, scenes in results.items():
@@ -189,11 +206,14 @@ def table(results: dict) -> str:
             peaks = "/".join(f"{r[s]['maxrss_MB']:.0f}" for s in STAGES)
             lines.append(
                 f"{'2^' + str(N.bit_length() - 1):>9} {name:<11} {r['sample']['cpu']:7.2f} {r['shards']['cpu']:7.2f}"
-                f" {r['model_cpu']:8.2f} {r['gather']['cpu']:7.2f} {r['analyse']['cpu']:8.2f}"
-                f" {r['ratio']:10.2f} {peaks:>38}"
+                f" {r['model_cpu']:8.2f} {r['kernel_cpu']:8.2f} {r['gather']['cpu']:7.2f} {r['analyse']['cpu']:8.2f}"
+                f" {r['ratio']:10.2f} {r['serial_over_shards']:13.2f} {peaks:>38}"
             )
     lines.append("CPU seconds per scene (process_time of the step call); shards: the sum over the shards, (model) the")
-    lines.append("model's part of it; pipe/model: (sample + shards - model + gather + analyse) / model")
+    lines.append("model's part of it, (kernel) the compiled kernels' part of that; pipe/model: (sample + shards")
+    lines.append(
+        "- model + gather + analyse) / model; serial/shards: (sample + gather + analyse) / shards (the target)"
+    )
     return "\n".join(lines)
 
 

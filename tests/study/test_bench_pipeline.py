@@ -22,7 +22,9 @@ def test_every_stage_has_a_cpu_time_and_a_peak(measured):
     for stage in pipeline.STAGES:
         assert r[stage]["cpu"] > 0 and r[stage]["maxrss_MB"] > 0
     assert len(r["shards"]["per_shard_cpu"]) == 3
-    assert 0 < r["model_cpu"] <= r["shards"]["cpu"]
+    assert 0 < r["kernel_cpu"] <= r["model_cpu"] <= r["shards"]["cpu"]
+    serial = sum(r[s]["cpu"] for s in ("sample", "gather", "analyse"))
+    assert r["serial_over_shards"] == pytest.approx(serial / r["shards"]["cpu"])
     assert r["pipeline_cpu"] == pytest.approx(sum(r[s]["cpu"] for s in pipeline.STAGES) - r["model_cpu"])
     assert "2^6" in pipeline.table(results)
 
