@@ -383,7 +383,9 @@ def _mirror_structure(src, out, dim: str, plan: dict) -> None:
     values and attributes, ``dim`` of the plan's length; values only of the variables without ``dim``."""
     for name, d in src.dimensions.items():
         out.createDimension(name, plan["length"] if name == dim else len(d))
-    for name, var in src.variables.items():
+    # xarray writes a concatenation's data variables first, then its coordinates
+    names = sorted(src.variables, key=lambda n: n in src.dimensions)
+    for name, var in ((n, src.variables[n]) for n in names):
         filters = var.filters() or {}
         chunking = var.chunking()
         attrs = {k: var.getncattr(k) for k in var.ncattrs() if k != "_FillValue"}

@@ -61,7 +61,7 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     sep = study.separation
     thr = sep.threshold
     wave = scene.wave_time
-    ratio = Output.ratio(wave, "t_flow").values(ens).values.astype(float)
+    ratio = Output.ratio(wave, "t_flow").values(ens).values.astype(float, copy=False)
     valid = ens["valid"].values.astype(bool) & np.isfinite(ratio)
     ratio = np.where(valid, ratio, np.nan)
     r = ratio[valid]

@@ -224,7 +224,7 @@ def replicate_indices(
         raise ValueError(f"a replicate keeps {int(kept.sum(axis=1).min())} of {n} blocks; at least 2 needed")
     # the indices are invariant to the output's scale; centring on the pooled mean keeps S1's
     # numerator free of round-off (SALib normalises the same way)
-    sel = Yb[kept]
+    sel = Yb.reshape(-1, step) if kept.all() else Yb[kept]  # the same rows; no copy when no block is dropped
     mu, sd = sel.mean(), sel.std()
     constant = not sd > 0
     js, ks = np.triu_indices(D, 1) if second_order else (np.zeros(0, int), np.zeros(0, int))
@@ -232,7 +232,7 @@ def replicate_indices(
     den = np.zeros(R)
     if not constant:
         for r in range(R):
-            y = (Yb[r][kept[r]] - mu) / sd
+            y = ((Yb[r] if kept[r].all() else Yb[r][kept[r]]) - mu) / sd
             A, B, AB = y[:, 0], y[:, -1], y[:, 1 : D + 1]
             den[r] = np.var(np.r_[A, B])
             num["S1"][r] = first_order_numerator(A[:, None], AB, B[:, None])

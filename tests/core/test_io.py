@@ -151,6 +151,7 @@ def _parts(tmp_path, sizes):
         coords={"sample": np.arange(n), "wave_speed": ["isothermal", "isentropic"]},
         attrs={"scene": "x"},
     )
+    ds["phi1"] = ("sample", rng.random(n), {"long_name": "slope", "units": "degree"})  # after the coordinates
     edges = np.cumsum([0, *sizes])
     paths = [
         io.write_netcdf(ds.isel(sample=slice(a, b)), tmp_path / f"{i:03d}.nc")
@@ -166,10 +167,10 @@ def test_concat_copies_the_chunks_into_the_file_a_concatenation_writes(tmp_path)
     assert back.attrs["shards"] == 3 and back.attrs["seed"] == 3 and back.attrs["Conventions"].startswith("CF")
     with netCDF4.Dataset(out) as nc:
         assert nc["t_d"].chunking() == [2, 40]  # the parts' chunks, copied, not recompressed
-    reference = io.read_netcdf(
-        io.write_netcdf(xr.concat([io.read_netcdf(p) for p in paths], "sample"), tmp_path / "r.nc")
-    )
-    assert set(back.variables) == set(reference.variables)
+    written = io.write_netcdf(xr.concat([io.read_netcdf(p) for p in paths], "sample"), tmp_path / "r.nc")
+    reference = io.read_netcdf(written)
+    with netCDF4.Dataset(out) as a, netCDF4.Dataset(written) as b:
+        assert list(a.variables) == list(b.variables)  # in the order xarray writes a concatenation
     for name, var in reference.variables.items():
         got = back[name]
         assert got.dtype == var.dtype and got.dims == var.dims and got.attrs == var.attrs, name
