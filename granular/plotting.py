@@ -274,7 +274,7 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
             hi = ds["bin_upper"].sel(parameter=p).values
             mx = ds["max_ratio_in_bin"].sel(parameter=p).values
             ax.step(np.r_[lo, hi[-1]], np.r_[mx, mx[-1]], where="post", color="C3", label="max in bin")
-            if "loguniform" in samples[p].attrs.get("distribution", ""):
+            if samples[p].attrs.get("distribution", "").startswith("distribution = log"):
                 ax.set_xscale("log")
                 _lean_log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
             if col == 0:

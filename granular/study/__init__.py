@@ -3,7 +3,8 @@
 Pure functions over a frozen :class:`Study` and ``xarray.Dataset`` objects; no Snakemake and no files here (files go
 through :mod:`granular.io`; the workflow's thin scripts glue the two). The data flow, one module a stage:
 
-    config.py      config --resolve_config--> Study  (every key's default and rule: OPTIONS; spec.py: the Study)
+    config.py      config --resolve_config--> Study  (every key's default and rule: OPTIONS; spec.py: the Study;
+                   distributions.py: the inputs' distributions, their checks and inverse CDFs)
     design.py      Study --problem, sample--> samples;  shard_slice
     evaluation.py  samples --evaluate (per shard, adaptive fidelity)--> shards --gather--> ensemble
     sobol.py       ensemble --sobol_indices--> sobol  (indices_dataset, salib_indices)
@@ -15,7 +16,6 @@ beside ``outputs.py`` (what a scene produces) and ``attrs.py`` (names, codes and
 from .attrs import DUMMY, ESTIMATOR, FIDELITY_CODES, FULL_REASONS, SAMPLER, provenance
 from .config import (
     DEFAULTS,
-    DISTRIBUTIONS,
     OPTIONS,
     STUDY_FIDELITIES,
     ConfigError,
@@ -39,6 +39,7 @@ from .design import (
     transform,
     unit_design,
 )
+from .distributions import DISTRIBUTIONS
 from .evaluation import audit_escalates, bed_lags, evaluate, expected_switches, gather
 from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
 from .separation_check import claim_holds, separation, separation_variables, verdict

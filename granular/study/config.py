@@ -21,10 +21,16 @@ import numpy as np
 
 from ..parameters import Parameters
 from ..scenes import FIDELITIES, KINDS, RTOL_RANGE, WAVE_SPEEDS, Scene
+from .distributions import (
+    ANGLE_DISTRIBUTIONS,
+    check_angle_distribution,
+    check_distribution,
+)
 from .spec import (
     PARAMETER_ORDER,
     SCENE_KEY_ORDER,
     AdaptiveOptions,
+    ConfigError,
     FigureOptions,
     SeparationOptions,
     SobolOptions,
@@ -35,19 +41,10 @@ from .spec import (
 )
 from .validity import validity_problems
 
-DISTRIBUTIONS = ("uniform", "loguniform", "truncnormal", "constant")
 STUDY_FIDELITIES = (*FIDELITIES, "adaptive")
-#: The keys each distribution takes (besides ``distribution``).
-DISTRIBUTION_KEYS = {
-    "uniform": ("lower", "upper"),
-    "loguniform": ("lower", "upper"),
-    "truncnormal": ("lower", "upper", "mean", "sd"),
-    "constant": ("value",),
-}
 SCENE_KEYS = ("kind", "phi0", "phi1")
 #: The scene angles that may be uncertain inputs, in design order, and the distributions they take (degrees).
 ANGLES = ("phi0", "phi1")
-ANGLE_DISTRIBUTIONS = ("uniform", "truncnormal", "constant")
 #: Study and scene names become directories of results/ and Snakemake wildcard values: letters,
 #: digits, '_', '-' and '.', not starting with '.', so no name can escape results/ ('..', '/x')
 #: or act as a pattern ('a|b').
@@ -57,10 +54,6 @@ NAME_RULE = "letters, digits, '_', '-' and '.' only, not starting with '.'"
 
 #: Fewest base rows per replicate: the convergence record's N/4 prefix keeps 2 rows in each.
 MIN_REPLICATE_ROWS = 8
-
-
-class ConfigError(ValueError):
-    """A study config that cannot run; the message names the offending key."""
 
 
 @dataclass(frozen=True)
@@ -543,7 +536,7 @@ def _angle(spec, key, where):
         raise ConfigError(f"{where}.{key} is missing (an angle in degrees)")
     v = spec[key]
     if isinstance(v, Mapping):
-        dist = _check_angle_distribution(v, f"{where}.{key}")
+        dist = check_angle_distribution(v, f"{where}.{key}")
         if dist == "constant":
             return float(v["value"])
         return np.array([float(v["lower"]), float(v["upper"])])
@@ -552,38 +545,6 @@ def _angle(spec, key, where):
             f"{where}.{key} = {v!r} must be an angle in degrees or a distribution ({', '.join(ANGLE_DISTRIBUTIONS)})"
         )
     return float(v)
-
-
-def _check_distribution_keys(spec: Mapping, dist: str, where: str, unit: str = "") -> None:
-    """The keys of a ``dist`` distribution at ``where``: exactly those it takes, each a finite number."""
-    keys = set(spec) - {"distribution"}
-    if keys != set(DISTRIBUTION_KEYS[dist]):
-        extra, missing = sorted(keys - set(DISTRIBUTION_KEYS[dist])), sorted(set(DISTRIBUTION_KEYS[dist]) - keys)
-        what = f"unknown key {where}.{extra[0]!r}" if extra else f"missing key {where}.{missing[0]!r}"
-        hint = f" (if merged from the default study, which a study file extends key by key, set {', '.join(extra)} to null)"
-        raise ConfigError(
-            f"{what}: a {dist} distribution takes {', '.join(sorted(DISTRIBUTION_KEYS[dist]))}"
-            + (hint if extra else "")
-        )
-    for key in sorted(keys):
-        v = spec[key]
-        if not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v):
-            raise ConfigError(f"{where}.{key} = {v!r} must be a finite number{unit}")
-
-
-def _check_angle_distribution(spec: Mapping, where: str) -> str:
-    dist = spec.get("distribution")
-    if dist not in ANGLE_DISTRIBUTIONS:
-        raise ConfigError(f"{where}.distribution = {dist!r} is not one of {ANGLE_DISTRIBUTIONS} (angles in degrees)")
-    _check_distribution_keys(spec, dist, where, " (degrees)")
-    for key in ("value", "lower", "upper"):
-        if key in spec and not 0.0 < spec[key] < 90.0:
-            raise ConfigError(f"{where}.{key} = {spec[key]!r} deg is outside the allowed range 0 < angle < 90 deg")
-    if dist != "constant" and not spec["lower"] < spec["upper"]:
-        raise ConfigError(f"{where}: lower = {spec['lower']!r} must be below upper = {spec['upper']!r}")
-    if dist == "truncnormal" and spec["sd"] <= 0:
-        raise ConfigError(f"{where}.sd = {spec['sd']!r} must be > 0")
-    return dist
 
 
 def _check_one_regime(kind, phi0, phi1, where) -> None:
@@ -607,22 +568,7 @@ def check_parameter(name: str, spec) -> None:
     where = f"parameters.{name}"
     if name not in Parameters.names():
         raise ConfigError(f"unknown parameter {where}; known: {', '.join(Parameters.names())}")
-    if not isinstance(spec, Mapping) or "distribution" not in spec:
-        raise ConfigError(f"{where} must be a mapping with a 'distribution' ({', '.join(DISTRIBUTIONS)})")
-    dist = spec["distribution"]
-    if dist not in DISTRIBUTIONS:
-        raise ConfigError(f"{where}.distribution = {dist!r} is not one of {DISTRIBUTIONS}")
-    _check_distribution_keys(spec, dist, where)
-    if dist == "constant":
-        bounds = {"value": spec["value"]}
-    else:
-        if not spec["lower"] < spec["upper"]:
-            raise ConfigError(f"{where}: lower = {spec['lower']!r} must be below upper = {spec['upper']!r}")
-        bounds = {"lower": spec["lower"], "upper": spec["upper"]}
-    if dist == "loguniform" and spec["lower"] <= 0:
-        raise ConfigError(f"{where}.lower = {spec['lower']!r} must be > 0 for a loguniform distribution")
-    if dist == "truncnormal" and spec["sd"] <= 0:
-        raise ConfigError(f"{where}.sd = {spec['sd']!r} must be > 0")
+    bounds = check_distribution(spec, where)
     for key, v in bounds.items():
         try:
             Parameters.check(name, v)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Mapping
 
 import numpy as np
 import xarray as xr
@@ -20,8 +19,8 @@ import xarray as xr
 from .. import cf, units
 from ..parameters import Parameters
 from .attrs import DUMMY, SAMPLER, VARIABLES
-from .config import ConfigError
-from .spec import Study
+from .distributions import transform
+from .spec import ConfigError, Study
 
 #: Peak memory of a scene's job, measured in one process (the one-job shape, reduced fidelity, the
 #: ease scene: 379, 552 and 782 MB at N = 2^14, 2^16, 2^17 and 730 MB at 2^16 with S2, ru_maxrss):
@@ -72,24 +71,6 @@ def problem(study: Study, scene_name: str | None = None) -> dict:
 
 def block_size(study: Study, scene_name: str | None = None) -> int:
     return study.block_size(scene_name)
-
-
-def transform(spec: Mapping, u: np.ndarray) -> np.ndarray:
-    """Map unit-interval values ``u`` to a parameter's distribution by its inverse CDF."""
-    dist = spec["distribution"]
-    if dist == "uniform":
-        return spec["lower"] + u * (spec["upper"] - spec["lower"])
-    if dist == "loguniform":
-        lo, hi = math.log10(spec["lower"]), math.log10(spec["upper"])
-        return 10.0 ** (lo + u * (hi - lo))
-    if dist == "truncnormal":
-        from scipy import stats  # imported here: scipy.stats alone costs ~0.6 s of every job's start
-
-        a = (spec["lower"] - spec["mean"]) / spec["sd"]
-        b = (spec["upper"] - spec["mean"]) / spec["sd"]
-        x = stats.truncnorm.ppf(u, a, b, loc=spec["mean"], scale=spec["sd"])
-        return np.clip(x, spec["lower"], spec["upper"])
-    raise ConfigError(f"distribution {dist!r} cannot be sampled")
 
 
 def unit_design(

@@ -10,7 +10,8 @@ from pathlib import Path
 
 from ..parameters import Parameters
 from ..scenes import KINDS
-from .config import ANGLE_DISTRIBUTIONS, DEFAULT_STUDY_FILE, DISTRIBUTION_KEYS, NAME_PATTERN, NAME_RULE, OPTIONS, Option
+from .config import DEFAULT_STUDY_FILE, NAME_PATTERN, NAME_RULE, OPTIONS, Option
+from .distributions import ANGLE_DISTRIBUTIONS, DISTRIBUTION_KEYS
 
 SCHEMA_PATH = Path("workflow") / "schemas" / "config.schema.yaml"
 REFERENCE_PATH = Path("config") / "README.md"
@@ -55,13 +56,14 @@ def _null_keys(keys) -> dict:
 
 def _parameter_schema() -> dict:
     variants = [{"type": "null"}]
-    for dists in (("uniform", "loguniform"), ("truncnormal",), ("constant",)):
+    for dists in (("uniform", "loguniform"), ("truncnormal",), ("lognormal",), ("constant",)):
         keys = DISTRIBUTION_KEYS[dists[0]]
         props: dict = {"distribution": {"enum": list(dists)} if len(dists) > 1 else {"const": dists[0]}}
         props.update(_null_keys(keys))
         props.update({k: {"type": "number"} for k in keys})
-        if "sd" in keys:
-            props["sd"] = {"type": "number", "exclusiveMinimum": 0}
+        for positive in ("sd", "median", "sigma"):
+            if positive in keys:
+                props[positive] = {"type": "number", "exclusiveMinimum": 0}
         variants.append(
             {"type": "object", "additionalProperties": False, "required": ["distribution", *keys], "properties": props}
         )

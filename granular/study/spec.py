@@ -28,8 +28,12 @@ PARAMETER_ORDER = ("c_hat", "xi", "S", "Z", "e") + tuple(
 #: The scene angles that may be uncertain, in design order (after the parameters).
 ANGLE_ORDER = ("phi0", "phi1")
 #: Canonical key order of a distribution entry and of a scene entry.
-DISTRIBUTION_KEY_ORDER = ("distribution", "lower", "upper", "mean", "sd", "value")
+DISTRIBUTION_KEY_ORDER = ("distribution", "lower", "upper", "mean", "sd", "median", "sigma", "value")
 SCENE_KEY_ORDER = ("kind", "phi0", "phi1")
+
+
+class ConfigError(ValueError):
+    """A study config that cannot run; the message names the offending key."""
 
 
 def canonical_entry(entry, order=DISTRIBUTION_KEY_ORDER):

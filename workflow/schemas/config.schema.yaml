@@ -220,7 +220,11 @@ properties:
                   const: uniform
                 mean:
                   type: 'null'
+                median:
+                  type: 'null'
                 sd:
+                  type: 'null'
+                sigma:
                   type: 'null'
                 value:
                   type: 'null'
@@ -243,6 +247,10 @@ properties:
               properties:
                 distribution:
                   const: truncnormal
+                median:
+                  type: 'null'
+                sigma:
+                  type: 'null'
                 value:
                   type: 'null'
                 lower:
@@ -272,7 +280,11 @@ properties:
                   type: 'null'
                 mean:
                   type: 'null'
+                median:
+                  type: 'null'
                 sd:
+                  type: 'null'
+                sigma:
                   type: 'null'
                 upper:
                   type: 'null'
@@ -299,7 +311,11 @@ properties:
                   const: uniform
                 mean:
                   type: 'null'
+                median:
+                  type: 'null'
                 sd:
+                  type: 'null'
+                sigma:
                   type: 'null'
                 value:
                   type: 'null'
@@ -322,6 +338,10 @@ properties:
               properties:
                 distribution:
                   const: truncnormal
+                median:
+                  type: 'null'
+                sigma:
+                  type: 'null'
                 value:
                   type: 'null'
                 lower:
@@ -351,7 +371,11 @@ properties:
                   type: 'null'
                 mean:
                   type: 'null'
+                median:
+                  type: 'null'
                 sd:
+                  type: 'null'
+                sigma:
                   type: 'null'
                 upper:
                   type: 'null'
@@ -391,7 +415,11 @@ properties:
             - loguniform
           mean:
             type: 'null'
+          median:
+            type: 'null'
           sd:
+            type: 'null'
+          sigma:
             type: 'null'
           value:
             type: 'null'
@@ -410,6 +438,10 @@ properties:
         properties:
           distribution:
             const: truncnormal
+          median:
+            type: 'null'
+          sigma:
+            type: 'null'
           value:
             type: 'null'
           lower:
@@ -425,6 +457,33 @@ properties:
         additionalProperties: false
         required:
         - distribution
+        - lower
+        - upper
+        - median
+        - sigma
+        properties:
+          distribution:
+            const: lognormal
+          mean:
+            type: 'null'
+          sd:
+            type: 'null'
+          value:
+            type: 'null'
+          lower:
+            type: number
+          upper:
+            type: number
+          median:
+            type: number
+            exclusiveMinimum: 0
+          sigma:
+            type: number
+            exclusiveMinimum: 0
+      - type: object
+        additionalProperties: false
+        required:
+        - distribution
         - value
         properties:
           distribution:
@@ -433,7 +492,11 @@ properties:
             type: 'null'
           mean:
             type: 'null'
+          median:
+            type: 'null'
           sd:
+            type: 'null'
+          sigma:
             type: 'null'
           upper:
             type: 'null'
