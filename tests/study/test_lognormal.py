@@ -31,18 +31,25 @@ def _truncated_lognormal_cdf(x, median, sigma, lower, upper):
     return (phi(z(x)) - phi(z(lower))) / (phi(z(upper)) - phi(z(lower)))
 
 
-def test_lognormal_samples_follow_the_truncated_lognormal(default):
-    default["parameters"]["S"] = dict(S_LOGNORMAL)
+@pytest.mark.parametrize(
+    "box",
+    [
+        {},  # bounds at -3.8 and +3.8 sigma: barely truncated
+        {"lower": 2.0e8, "upper": 3.0e9},  # -1.3 and +0.9 sigma: truncation shapes the whole sample
+    ],
+)
+def test_lognormal_samples_follow_the_truncated_lognormal(default, box):
+    spec = {**S_LOGNORMAL, **box}
+    default["parameters"]["S"] = spec
     samples = design.sample(study.resolve_config(default), "erosion")
     s = np.sort(samples["S"].values)
-    assert s.min() >= S_LOGNORMAL["lower"] and s.max() <= S_LOGNORMAL["upper"]
+    assert s.min() >= spec["lower"] and s.max() <= spec["upper"]
     ecdf = np.arange(1, s.size + 1) / s.size
-    args = (S_LOGNORMAL[k] for k in ("median", "sigma", "lower", "upper"))
-    ks = np.max(np.abs(ecdf - _truncated_lognormal_cdf(s, *args)))
+    ks = np.max(np.abs(ecdf - _truncated_lognormal_cdf(s, *(spec[k] for k in ("median", "sigma", "lower", "upper")))))
     # Saltelli rows repeat the base points, so the sample is not i.i.d.; QMC points still track the CDF closely
     assert ks < 0.02, ks
-    # wide bounds (+-3.8 sigma) barely move the median
-    assert abs(math.log(np.median(s) / S_LOGNORMAL["median"])) < 0.05
+    if not box:
+        assert abs(math.log(np.median(s) / spec["median"])) < 0.05
 
 
 def test_a_lognormal_study_passes_the_schema_and_is_drawn_on_a_log_axis(default):
