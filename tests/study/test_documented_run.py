@@ -189,3 +189,36 @@ def test_the_example_study_file_is_accepted():
     assert set(cfg.scenes) == {"deposition", "steepen", "steep", "start"}
     assert cfg.parameters["xi"] == {"distribution": "constant", "value": 0.0}
     assert "alpha" in cfg.uncertain_parameters
+
+
+def _documented_global_attributes(text: str) -> tuple[set[str], set[str]]:
+    """(every file's global attributes, the provenance attributes) as docs/study.md lists them: the
+    backticked names of the sentence "every file has the global attributes ..." and of the section
+    "Global attributes of every file (provenance)"."""
+    name = re.compile(r"`([A-Za-z_]+)`")
+    every = text.split("every file has the global attributes", 1)[1].split("\n\n", 1)[0]
+    provenance = text.split("### Global attributes of every file (provenance)", 1)[1].split("###", 1)[0]
+    return set(name.findall(every.split(".\n", 1)[0])), set(name.findall(provenance))
+
+
+def test_the_documented_global_attributes_are_the_files(default_run):
+    """The attributes docs/study.md says every file has are those every file has (wave_speed: deposition
+    only); any other global attribute of a file is named on the page too."""
+    text = (ROOT / "docs" / "study.md").read_text()
+    every, provenance = _documented_global_attributes(text)
+    assert {"Conventions", "references", "seed", "config", "wave_speed"} <= every | provenance
+    import netCDF4
+
+    files = sorted(default_run.glob("*/*.nc"))
+    assert len(files) >= 12
+    common = None
+    for path in files:
+        with netCDF4.Dataset(path) as ds:
+            present = set(ds.ncattrs())
+            if ds.getncattr("regime") == "erosion":  # no flow wave in erosion: no wave_speed attribute
+                assert "wave_speed" not in present, path
+                present.add("wave_speed")
+        common = present if common is None else common & present
+        undocumented = sorted(a for a in present if f"`{a}`" not in text)
+        assert not undocumented, (path.relative_to(default_run), undocumented)
+    assert common == every | provenance, sorted(common ^ (every | provenance))
