@@ -222,3 +222,42 @@ def test_the_documented_global_attributes_are_the_files(default_run):
         undocumented = sorted(a for a in present if f"`{a}`" not in text)
         assert not undocumented, (path.relative_to(default_run), undocumented)
     assert common == every | provenance, sorted(common ^ (every | provenance))
+
+
+def _s2_table(text: str) -> list[tuple[int, str, str, str, str]]:
+    """The rows of docs/study.md's "What N second-order indices need" table: (N, S2 ± half-width, floor, flag)."""
+    section = text.split("**What N second-order indices need.**", 1)[1].split("\n\n", 2)[1]
+    rows = []
+    for row in section.splitlines()[2:]:
+        n, value, floor, flag = (c.strip() for c in row.strip("|").split("|"))
+        rows.append((2 ** int(n.split()[0].split("^")[1]), value, floor, flag))
+    return rows
+
+
+def _within_print(value: float, printed: str) -> bool:
+    decimals = len(printed.split(".")[1]) if "." in printed else 0
+    return abs(value - float(printed)) <= 0.5 * 10.0**-decimals + 1e-12
+
+
+def test_the_s2_table_is_the_run(tmp_path):
+    """The cheap rows (N up to 2^11) of the S2 table, rerun: ĉ × S on t_e / t_flow, its half-width, the
+    S2 noise floor and the flag, each as printed."""
+    import xarray as xr
+
+    rows = [r for r in _s2_table((ROOT / "docs" / "study.md").read_text()) if r[0] <= 2**11]
+    assert len(rows) >= 2 and {r[3] for r in rows} == {"yes", "no"}
+    for N, value, floor, flag in rows:
+        cfg = default_config()
+        cfg.update(N=N, second_order=True, fidelity="reduced")
+        cfg["scenes"] = {"erosion": cfg["scenes"]["erosion"]}
+        out = tmp_path / str(N)
+        out.mkdir()
+        with xr.open_dataset(run_scene_steps(cfg, "erosion", out)[-2]) as s:
+            ratio = s.sel(output="t_e_over_t_flow", parameter="c_hat", parameter_2="S")
+            s2, hw = float(ratio.S2), float(ratio.S2_conf)
+            got_floor = float(s.noise_floor_S2.sel(output="t_e_over_t_flow"))
+            flagged = bool(ratio.S2_above_noise)
+        printed, printed_hw = (v.strip() for v in value.split("±"))
+        assert _within_print(s2, printed) and _within_print(hw, printed_hw), (N, s2, hw, value)
+        assert _within_print(got_floor, floor), (N, got_floor, floor)
+        assert flagged == (flag == "yes"), (N, flagged, flag)
