@@ -10,5 +10,15 @@ from .parameters import Parameters
 from .scenes import EFFECTS, Scene
 from .simulate import simulate
 
-__all__ = ["EFFECTS", "STATUS", "Parameters", "Scene", "closures", "simulate", "timescales"]
+__all__ = ["EFFECTS", "STATUS", "Parameters", "Scene", "closures", "run_study", "simulate", "timescales"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # run_study reads and writes files (granular.io, granular.steps): imported on first use, so that
+    # ``import granular`` stays the model alone
+    if name == "run_study":
+        from .run import run_study
+
+        return run_study
+    raise AttributeError(f"module 'granular' has no attribute {name!r}")

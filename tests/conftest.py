@@ -52,22 +52,11 @@ def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = Non
     """One scene of ``cfg`` into ``out`` through :mod:`granular.steps`, as the rules run it: one
     ``scene`` job with one shard, else ``sample``, every ``evaluate_shard``, ``gather`` and ``analyse``.
     Returns the netCDF files written: samples, the shards (if any), ensemble, sobol, separation."""
-    from granular import steps, study
+    from granular import run, steps, study
 
-    quiet = lambda line: None  # noqa: E731
     cfg = study.resolve_config(cfg)
-    files = steps.SceneFiles(*(str(out / f"{n}.nc") for n in ("samples", "ensemble", "sobol", "separation")),
-                             figures=figures or {})  # fmt: skip
-    if cfg.shards == 1:
-        steps.scene(cfg, scene, files, log=quiet)
-        shards = []
-    else:
-        steps.sample(cfg, scene, files.samples, log=quiet)
-        shards = [out / f"shards/{i:03d}.nc" for i in range(cfg.shards)]
-        for i, path in enumerate(shards):
-            steps.evaluate_shard(cfg, scene, i, files.samples, str(path), log=quiet)
-        steps.gather(cfg, scene, files.samples, [str(p) for p in shards], files.ensemble, log=quiet)
-        steps.analyse(cfg, scene, files, log=quiet)
+    files = steps.SceneFiles(*(str(out / f"{n}.nc") for n in run.SCENE_FILES), figures=figures or {})
+    shards = run.run_scene(cfg, scene, files, out, log=lambda line: None)
     return [Path(files.samples), *shards, *(Path(p) for p in (files.ensemble, files.sobol, files.separation))]
 
 

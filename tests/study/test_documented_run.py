@@ -261,3 +261,31 @@ def test_the_s2_table_is_the_run(tmp_path):
         assert _within_print(s2, printed) and _within_print(hw, printed_hw), (N, s2, hw, value)
         assert _within_print(got_floor, floor), (N, got_floor, floor)
         assert flagged == (flag == "yes"), (N, flagged, flag)
+
+
+def test_the_python_example_runs(capsys):
+    """docs/study.md's run_study example, executed as written."""
+    blocks = ["\n".join(b) for b in _code_blocks((ROOT / "docs" / "study.md").read_text())]
+    (example,) = [b for b in blocks if "granular.run_study(" in b and b.startswith("import granular")]
+    namespace: dict = {}
+    exec(compile(example, "docs/study.md", "exec"), namespace)
+    result = namespace["result"]
+    assert set(result.scenes) == {"erosion", "deposition"} and len(result.verdict) == 3
+    assert result.directory is None
+    printed = capsys.readouterr().out
+    assert "claim HOLDS" in printed and "c_hat" in printed
+    assert namespace["st"].sizes == {"parameter": 6}
+
+
+def test_the_readme_example_runs(capsys):
+    """README.md's short example, executed as written (its printed numbers checked where it quotes them)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    blocks = ["\n".join(b) for b in _code_blocks((ROOT / "README.md").read_text())]
+    (example,) = [b for b in blocks if "granular.Parameters()" in b and "run_study" in b]
+    namespace: dict = {}
+    exec(compile(example, "README.md", "exec"), namespace)
+    t_e, t_flow = (float(v) for v in capsys.readouterr().out.splitlines()[0].split())
+    assert round(t_e, 4) == 1.0e-3 and round(t_flow) == 67  # "~1.0e-3 and ~67 time units"
+    assert namespace["result"].study.N == 256 and len(namespace["result"].verdict) == 5

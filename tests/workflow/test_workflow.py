@@ -225,3 +225,30 @@ def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tmp_path, sa
         assert (one / "figures/ratio_angle.png").stat().st_size > 10_000
         for name in ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"):
             same_variables(one / name, two / name)
+
+
+def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_variables):
+    """granular.run_study on the study file Snakemake ran: the same files, variable by variable and
+    attribute by attribute (apart from when and how each was made), and datasets equal to its files."""
+    import granular
+
+    workdir, _ = tiny
+    result = granular.run_study(workdir / "study.yaml", tmp_path / "tiny", log=lambda line: None)
+    assert result.study.name == "tiny" and set(result.scenes) == {"deposition", "ease", "erosion", "steepen"}
+    snakemake_run = workdir / "results" / "tiny"
+    compared = 0
+    for scene in result.scenes:
+        for name in ("samples", "ensemble", "sobol", "separation"):
+            ours, theirs = tmp_path / "tiny" / scene / f"{name}.nc", snakemake_run / scene / f"{name}.nc"
+            compared += same_variables(ours, theirs)
+            with netCDF4.Dataset(ours) as a, netCDF4.Dataset(theirs) as b:
+                skip = {"created", "history"}
+                assert {k: a.getncattr(k) for k in a.ncattrs() if k not in skip} == {
+                    k: b.getncattr(k) for k in b.ncattrs() if k not in skip
+                }, (scene, name)
+            with xr.open_dataset(theirs) as disk:
+                xr.testing.assert_identical(getattr(result[scene], name).drop_attrs(), disk.load().drop_attrs())
+    assert compared > 100
+    assert "\n".join(result.verdict) + "\n" == (snakemake_run / "verdict.txt").read_text()
+    with pytest.raises(FileExistsError, match="overwrite=True"):
+        granular.run_study(workdir / "study.yaml", tmp_path / "tiny", log=lambda line: None)

@@ -8,6 +8,7 @@ from snakemake.logging import logger
 from snakemake.utils import validate
 
 from granular.precompile import build_missing as build_kernels
+from granular.run import figure_names
 from granular.study import ConfigError, check_memory, resolve_config, shard_slice, unnamed_study_name
 
 # granular's own checks first: their messages name the key in plain words; the schema then
@@ -53,15 +54,16 @@ def study_targets():
     return files + [f"{RESULTS}/verdict.txt"]
 
 
-# figure name -> report category; second-order indices only where the study computes them
-FIGURES = {
+# figure -> report category; which figures a scene gets (second_order only with S2): granular.run.figure_names
+_FIGURE_CATEGORY = {
     "indices": "Sobol' indices",
     "convergence": "Sobol' indices",
-    **({"second_order": "Sobol' indices"} if STUDY.second_order else {}),
+    "second_order": "Sobol' indices",
     "ratio_distribution": "Separation of time scales",
     "worst_ratio": "Separation of time scales",
     "ratio_angle": "Separation of time scales",
 }
+FIGURES = {name: _FIGURE_CATEGORY[name] for name in figure_names(STUDY)}
 FIGURE_FORMAT = STUDY.figures.format
 
 

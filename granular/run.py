@@ -1,0 +1,174 @@
+"""A study run in this process, the way ``snakemake -c2`` runs it: ``granular.run_study("my_study.yaml")``.
+
+The same steps as the workflow's rules (:mod:`granular.steps`), in the same order and with the same
+study: a study file is merged onto the default study key by key, as ``--configfile`` merges it, and a
+file that sets no name is named after itself. The files are written (into ``out``, or a temporary
+directory that is removed afterwards) and read back, so the datasets returned hold the numbers of a
+Snakemake run of the same study, bit for bit.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import tempfile
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import xarray as xr
+import yaml
+
+from . import io, steps
+from . import study as st
+from .study import ConfigError, Study
+
+#: The figures of a scene, in drawing order; ``second_order`` only in studies with second-order indices.
+FIGURES = ("indices", "convergence", "second_order", "ratio_distribution", "worst_ratio", "ratio_angle")
+#: The netCDF files of a scene, as the workflow names them.
+SCENE_FILES = ("samples", "ensemble", "sobol", "separation")
+
+
+def figure_names(study: Study) -> list[str]:
+    """The figures the workflow draws for each scene of ``study``."""
+    return [f for f in FIGURES if f != "second_order" or study.second_order]
+
+
+def merge_onto(default: Mapping, given: Mapping) -> dict:
+    """``given`` merged onto ``default`` key by key at every depth, as Snakemake merges ``--configfile``
+    (a mapping updates a mapping; anything else, ``null`` included, replaces what was there)."""
+    out = copy.deepcopy(dict(default))
+    for key, value in given.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merge_onto(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def load_study(source: str | os.PathLike | Mapping | Study | None = None) -> Study:
+    """The study of a study file (YAML), of a dict written like one, or a :class:`Study` as it is.
+
+    A file or dict holds what differs from the default study (``config/config.yaml``, packaged as
+    :func:`granular.study.default_study`). A file that sets no ``study`` name is named after the file,
+    as the workflow names it; a dict that sets none is refused, there being no file to name it after.
+    None: the default study.
+    """
+    if source is None:
+        return st.default_study()
+    if isinstance(source, Study):
+        return source
+    if isinstance(source, Mapping):
+        given, files = dict(source), []
+    else:
+        path = Path(source)
+        try:
+            given = yaml.safe_load(path.read_text()) or {}
+        except OSError as err:
+            raise ConfigError(f"study file {path}: {err.strerror}") from None
+        if not isinstance(given, Mapping):
+            raise ConfigError(f"study file {path}: holds a {type(given).__name__}, not a mapping of study keys")
+        files = [str(path)]
+    if given and "study" not in given and not files:
+        raise ConfigError("study: a study given as a dict must set its name (study: NAME)")
+    name = st.unnamed_study_name(given, files)
+    cfg = merge_onto(st.default_study().config(), given)
+    if name is not None:
+        cfg["study"] = name
+    return st.resolve_config(cfg)
+
+
+@dataclass(frozen=True)
+class SceneResult:
+    """One scene's datasets, as the workflow writes them, and its figures (name -> path) when drawn."""
+
+    samples: xr.Dataset
+    ensemble: xr.Dataset
+    sobol: xr.Dataset
+    separation: xr.Dataset
+    figures: Mapping[str, Path] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """A study run in this process: the study, each scene's datasets (``result["erosion"].sobol``), the
+    verdict lines (verdict.txt) and whether the separation claim holds in every scene."""
+
+    study: Study
+    scenes: Mapping[str, SceneResult]
+    verdict: tuple[str, ...]
+    holds: bool
+    directory: Path | None
+
+    def __getitem__(self, scene: str) -> SceneResult:
+        return self.scenes[scene]
+
+
+def run_study(
+    source: str | os.PathLike | Mapping | Study | None = None,
+    out: str | os.PathLike | None = None,
+    *,
+    figures: bool = False,
+    overwrite: bool = False,
+    log: Callable[[str], None] = print,
+) -> StudyResult:
+    """Run a study in this process and return its datasets: what ``snakemake -c2 --configfile FILE``
+    writes into ``results/<study>/``, the same numbers bit for bit.
+
+    ``source``: a study file, a dict of the same keys, or a :class:`Study` (none: the default study).
+    ``out``: the directory to write the files into, laid out as ``results/<study>/`` (``<scene>/*.nc``,
+    ``verdict.txt``, with ``figures=True`` ``<scene>/figures/*``); None writes them to a temporary
+    directory and keeps only the datasets, loaded into memory. Files already there are not replaced
+    unless ``overwrite``. Progress goes to ``log`` one line per step.
+    """
+    study = load_study(source)
+    st.check_memory(study, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    if out is None:
+        with tempfile.TemporaryDirectory(prefix=f"granular-{study.name}-") as tmp:
+            return _run(study, Path(tmp), figures, log, keep=False)
+    directory = Path(out)
+    existing = [p for p in _targets(study, directory) if p.exists()]
+    if existing and not overwrite:
+        raise FileExistsError(
+            f"run_study: {existing[0]} exists ({len(existing)} of the study's files are already in {directory});"
+            " pass overwrite=True to replace them, or another out"
+        )
+    return _run(study, directory, figures, log, keep=True)
+
+
+def _targets(study: Study, directory: Path) -> list[Path]:
+    names = [f"{f}.nc" for f in SCENE_FILES]
+    return [directory / s / n for s in study.scenes for n in names] + [directory / "verdict.txt"]
+
+
+def _run(study: Study, directory: Path, figures: bool, log, keep: bool) -> StudyResult:
+    fmt = study.figures.format
+    scenes = {}
+    for name in study.scenes:
+        where = directory / name
+        drawn = {f: str(where / "figures" / f"{f}.{fmt}") for f in figure_names(study)} if figures else {}
+        files = steps.SceneFiles(*(str(where / f"{f}.nc") for f in SCENE_FILES), figures=drawn)
+        run_scene(study, name, files, where, log)
+        datasets = [io.read_netcdf(getattr(files, f)) for f in SCENE_FILES]
+        scenes[name] = SceneResult(*datasets, figures={f: Path(p) for f, p in drawn.items()})
+    verdict_path = directory / "verdict.txt"
+    holds = steps.verdict([str(directory / s / "separation.nc") for s in study.scenes], str(verdict_path), False, log)
+    lines = tuple(verdict_path.read_text().splitlines())
+    return StudyResult(study, scenes, lines, holds, directory if keep else None)
+
+
+def run_scene(
+    study: Study, name: str, files: steps.SceneFiles, where: Path, log: Callable[[str], None] = print
+) -> list[Path]:
+    """One scene as the rules run it: one ``scene`` job, or ``sample``, every ``evaluate_shard`` (into
+    ``where/shards/``), ``gather`` and ``analyse``. Returns the shard files written (none for one shard)."""
+    if study.shards == 1:
+        steps.scene(study, name, files, log=log)
+        return []
+    steps.sample(study, name, files.samples, log=log)
+    shards = [str(where / "shards" / f"{i:03d}.nc") for i in range(study.shards)]
+    for i, path in enumerate(shards):
+        steps.evaluate_shard(study, name, i, files.samples, path, log=log)
+    steps.gather(study, name, files.samples, shards, files.ensemble, log=log)
+    steps.analyse(study, name, files, log=log)
+    return [Path(p) for p in shards]
