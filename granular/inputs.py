@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import checks
+from . import checks, labelled
 from . import closures as cl
 from .codes import Status
 from .parameters import Parameters
@@ -26,6 +26,22 @@ INITIAL_AT_DENSE_LIMIT = Status.INITIAL_SLOPE_AT_OR_ABOVE_DENSE_LIMIT_K
 NO_INITIAL_FLOW = Status.NO_INITIAL_FLOW_TAN_PHI0_AT_OR_BELOW_ALPHA
 DOES_NOT_ARREST = Status.FLOW_DOES_NOT_ARREST_IN_AN_ARREST_SCENE_TAN_PHI1_ABOVE_ALPHA
 NO_FLOW_FROM_REST = Status.NO_FLOW_FROM_REST_TAN_PHI1_AT_OR_BELOW_ALPHA
+
+
+def unlabelled(params: Parameters, scene: Scene) -> tuple[Parameters, Scene, labelled.Labels | None]:
+    """The parameters and the scene with plain numpy fields, and the labels of the ensemble (None if no
+    field or angle is an xarray.DataArray). Labelled fields and angles broadcast by dim name, so the
+    numpy ones returned all have the ensemble's shape, in the labels' dim order."""
+    values = {**params.as_dict(), "phi1": scene.phi1, "phi0": scene.phi0}
+    values, labels = labelled.broadcast(values, "the parameters and the scene")
+    if labels is None:
+        return params, scene, None
+    plain = {k: labelled.plain(v) for k, v in values.items()}
+    return (
+        Parameters(**{n: plain[n] for n in Parameters.names()}),
+        Scene(scene.kind, plain["phi1"], plain["phi0"]),
+        labels,
+    )
 
 
 def flatten(params: Parameters, scene: Scene) -> dict[str, np.ndarray]:

@@ -58,7 +58,9 @@ def timescales(
     scene : Scene
         ``Scene.step(phi0, phi1)``, ``Scene.from_rest(phi1)`` or ``Scene.arrest(phi0, phi1)``.
     params : Parameters, optional
-        Paper values by default; array fields evaluate an ensemble in one call.
+        Paper values by default; array fields evaluate an ensemble in one call. Fields and the
+        scene's angles given as ``xarray.DataArray``s broadcast by dim name, and the results carry
+        those dims and coordinates (``t_flow(S, e)``); numpy arrays give ``sample`` or ``sample_i``.
     wave_speed : {"isothermal", "isentropic"}
         Flow sound speed of the deposition wave (only deposition scenes use it).
     fidelity : {"closed_form", "reduced", "full"}
@@ -91,6 +93,7 @@ def timescales(
         tan phi1 <= alpha). Where only some samples break it they get status 10 or 11 (NaN outputs).
     """
     params = checked_scene_and_parameters("", scene, params)
+    params, scene, labels = inputs.unlabelled(params, scene)
     check_fidelity(fidelity)
     check_wave_speed(wave_speed)
     rtol = checks.real_number("", "rtol", rtol, *RTOL_RANGE)
@@ -128,7 +131,7 @@ def timescales(
         values["eroded_depth"] = values["H_inf"] - values["H0"]
     else:
         values["deposit"] = values["H0"] - values["H_inf"]
-    ds = _ensemble_dataset(values, status, good, inputs.ensemble_shape(params, scene))
+    ds = _ensemble_dataset(values, status, good, inputs.ensemble_shape(params, scene), labels)
     ds.attrs.update(
         scene=scene.label(),
         scene_kind=scene.kind,
@@ -146,10 +149,11 @@ def timescales(
     return ds
 
 
-def _ensemble_dataset(values: dict, status: np.ndarray, good: np.ndarray, shape: tuple) -> xr.Dataset:
+def _ensemble_dataset(values: dict, status: np.ndarray, good: np.ndarray, shape: tuple, labels=None) -> xr.Dataset:
     """The values computed on the ``good`` samples spread over the ensemble (NaN where the status is not
-    valid), with their metadata, ``status`` and ``valid``."""
-    n, dims = status.size, _dims(shape)
+    valid), with their metadata, ``status`` and ``valid``; over the labels' dims and coordinates when
+    the inputs were DataArrays, else ``sample`` (1-D) or ``sample_0, sample_1, ...``."""
+    n, dims = status.size, (labels.dims if labels is not None else _dims(shape))
     ds = xr.Dataset()
     for name, v in values.items():
         fill = np.nan if v.dtype.kind == "f" else 0
@@ -161,7 +165,7 @@ def _ensemble_dataset(values: dict, status: np.ndarray, good: np.ndarray, shape:
     flags = {"flag_values": np.array(list(STATUS), dtype=np.int8), "flag_meanings": " ".join(STATUS.values())}
     ds["status"] = cf.var("status", dims, status.reshape(shape), **flags)
     ds["valid"] = cf.var("valid", dims, np.isin(status, VALID_STATUS).reshape(shape))
-    return ds
+    return ds if labels is None else ds.assign_coords(labels.coords)
 
 
 def checked_scene_and_parameters(where: str, scene, params) -> Parameters:

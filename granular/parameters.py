@@ -6,6 +6,9 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+import xarray as xr
+
+from . import labelled
 
 # Random close packing of identical spheres: the bed cannot be denser.
 RANDOM_CLOSE_PACKING = 0.64
@@ -38,7 +41,8 @@ class Parameters:
     """Parameters of the Jenkins & Berzi (2016) model, defaults from Sec. III of the paper.
 
     Every field may be a float or a numpy array; arrays broadcast against each other, so one
-    call of the model evaluates a whole ensemble. Units: lengths in grain diameters d,
+    call of the model evaluates a whole ensemble. Fields may also be ``xarray.DataArray``s, which
+    broadcast by dimension name (:mod:`granular.labelled`); the results then carry their dims. Units: lengths in grain diameters d,
     stresses in rho_s g d (``S``), everything else dimensionless.
 
     Fields: ``e`` restitution (0.6), ``alpha`` yield stress ratio (0.4), ``nu`` volume fraction
@@ -62,9 +66,11 @@ class Parameters:
     _shape: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        # DataArray fields broadcast by dim name first (granular.labelled); the checks see their values
+        given, _ = labelled.broadcast({name: getattr(self, name) for name in _RANGES}, "Parameters")
         arrays = {}
         for name in _RANGES:
-            arr = _as_numbers(name, getattr(self, name))
+            arr = _as_numbers(name, labelled.plain(given[name]))
             _check_range(name, arr)
             arrays[name] = arr
         try:
@@ -73,7 +79,8 @@ class Parameters:
             shapes = {k: a.shape for k, a in arrays.items() if a.shape}
             raise ValueError(f"Parameters: array shapes do not broadcast: {shapes}") from err
         for name, arr in arrays.items():
-            object.__setattr__(self, name, arr if arr.ndim else float(arr))
+            keep = given[name] if isinstance(given[name], xr.DataArray) else arr if arr.ndim else float(arr)
+            object.__setattr__(self, name, keep)
         object.__setattr__(self, "_shape", shape)
 
     @classmethod

@@ -5,6 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import xarray as xr
+
+from . import labelled
 
 KINDS = ("step", "from_rest", "arrest")
 FIDELITIES = ("closed_form", "reduced", "full")
@@ -42,18 +45,20 @@ class Scene:
     def __post_init__(self):
         if not isinstance(self.kind, str) or self.kind not in KINDS:
             raise ValueError(f"Scene: kind = {self.kind!r} is not one of {KINDS}")
-        # the constructor takes what step/from_rest/arrest take: numbers or arrays of numbers
-        object.__setattr__(self, "phi1", _degrees("phi1", self.phi1))
-        if self.phi0 is not None:
-            object.__setattr__(self, "phi0", _degrees("phi0", self.phi0))
-        _check_angle("phi1", self.phi1)
+        # the constructor takes what step/from_rest/arrest take: numbers, arrays of numbers, or DataArrays
+        # (broadcast by dim name: granular.labelled; the checks see their values)
+        given, _ = labelled.broadcast({"phi1": self.phi1, "phi0": self.phi0}, "Scene")
+        for name in ("phi1", "phi0"):
+            if name == "phi1" or given[name] is not None:
+                angle = _degrees(name, given[name])
+                _check_angle(name, labelled.plain(angle))
+                object.__setattr__(self, name, angle)
         if self.kind == "from_rest":
             if self.phi0 is not None:
                 raise ValueError("Scene: from_rest takes no phi0 (tan phi0 = alpha by definition)")
         else:
             if self.phi0 is None:
                 raise ValueError(f"Scene: a {self.kind} scene needs phi0")
-            _check_angle("phi0", self.phi0)
             try:
                 up = np.greater(self.phi1, self.phi0)
             except ValueError as err:
@@ -164,7 +169,11 @@ def _full(shape, value) -> np.ndarray:
 
 
 def _degrees(name: str, value) -> float | np.ndarray:
-    """``value`` as a float angle or a float array of angles, or TypeError naming the field."""
+    """``value`` as a float angle or a float array of angles (a float DataArray for a DataArray), or
+    TypeError naming the field."""
+    if isinstance(value, xr.DataArray):
+        _degrees(name, value.values)
+        return value.astype(float)
     if isinstance(value, list | tuple | np.ndarray):
         arr = np.asarray(value)
         if arr.dtype.kind not in "iuf" or arr.size == 0:
