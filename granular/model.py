@@ -132,21 +132,27 @@ def timescales(
     else:
         values["deposit"] = values["H0"] - values["H_inf"]
     ds = _ensemble_dataset(values, status, good, inputs.ensemble_shape(params, scene), labels)
-    ds.attrs.update(
-        scene=scene.label(),
-        scene_kind=scene.kind,
-        regime=scene.regime,
-        fidelity=fidelity,
-        effects=", ".join(scene.effects(fidelity, wave_speed)),
-        time_units=TIME_UNITS,
-    )
-    if scene.regime == "deposition":
-        ds.attrs["wave_speed"] = wave_speed
-    if fidelity == "full":
-        ds.attrs["rtol"] = float(rtol)
-    if fidelity != "closed_form":
-        ds.attrs["quadrature_nodes"] = int(quadrature_nodes)
+    ds.attrs.update(_run_attrs(scene, wave_speed, fidelity, rtol, quadrature_nodes))
     return ds
+
+
+def _run_attrs(scene: Scene, wave_speed: str, fidelity: str, rtol: float, quadrature_nodes: int) -> dict:
+    """The global attributes of a :func:`timescales` result: what was run, and with which settings."""
+    attrs = {
+        "scene": scene.label(),
+        "scene_kind": scene.kind,
+        "regime": scene.regime,
+        "fidelity": fidelity,
+        "effects": ", ".join(scene.effects(fidelity, wave_speed)),
+        "time_units": TIME_UNITS,
+    }
+    if scene.regime == "deposition":
+        attrs["wave_speed"] = wave_speed
+    if fidelity == "full":
+        attrs["rtol"] = float(rtol)
+    if fidelity != "closed_form":
+        attrs["quadrature_nodes"] = int(quadrature_nodes)
+    return attrs
 
 
 def _ensemble_dataset(values: dict, status: np.ndarray, good: np.ndarray, shape: tuple, labels=None) -> xr.Dataset:

@@ -14,7 +14,6 @@ MAX_FUNCTION_LINES = 100
 # take it off the list), not grow. Nothing else may pass the limits.
 MODULE_EXCEPTIONS = {"granular/_full.py": 609, "granular/study/config.py": 613, "granular/study/sobol.py": 683}
 FUNCTION_EXCEPTIONS = {
-    "granular/model.py:timescales": 103,
     "granular/study/separation_check.py:_separation_1d": 104,
 }
 
