@@ -10,8 +10,9 @@ from pathlib import Path
 
 from ..parameters import Parameters
 from ..scenes import KINDS
-from .config import DEFAULT_STUDY_FILE, NAME_PATTERN, NAME_RULE, OPTIONS, Option
+from .config import DEFAULT_STUDY_FILE, OPTIONS
 from .distributions import ANGLE_DISTRIBUTIONS, DISTRIBUTION_KEYS
+from .options import NAME_PATTERN, NAME_RULE, Option
 
 SCHEMA_PATH = Path("workflow") / "schemas" / "config.schema.yaml"
 REFERENCE_PATH = Path("config") / "README.md"
@@ -36,7 +37,7 @@ def _option_schema(o: Option) -> dict:
         out["enum"] = list(o.choices)
     elif o.kind == "name":
         out.update(type="string", pattern=NAME_PATTERN)
-    elif o.kind == "wave_speeds":
+    elif o.kind == "choices":
         choices = list(o.choices)
         out["oneOf"] = [
             {"enum": choices},
@@ -147,9 +148,9 @@ def _rule_text(o: Option) -> str:
         return o.range_text()
     if o.kind == "boolean":
         return "true or false"
-    if o.kind in ("choice", "wave_speeds"):
+    if o.kind in ("choice", "choices"):
         text = " \\| ".join(f"`{c}`" for c in o.choices)
-        return text + (" or a list of them" if o.kind == "wave_speeds" else "")
+        return text + (" or a list of them" if o.kind == "choices" else "")
     if o.kind == "name":
         return NAME_RULE
     return f"non-empty list of numbers in [{o.minimum:g}, {o.maximum:g}]"
