@@ -26,6 +26,7 @@ from .distributions import (
     check_distribution,
 )
 from .options import NAME_RULE, Option, is_safe_name
+from .outputs import OUTPUT_CHOICES, check_outputs
 from .spec import (
     PARAMETER_ORDER,
     SCENE_KEY_ORDER,
@@ -159,6 +160,15 @@ OPTIONS: tuple[Option, ...] = (
         choices=("none", "log10"),
     ),
     Option(
+        "sobol.outputs",
+        "standard",
+        "choices",
+        "the outputs that get Sobol' indices: standard (t_wave, t_flow, tau_lin, t_wave_over_t_flow; at fidelity"
+        " full also t_bed, t_flow_minus_t_flow_reduced) and/or single outputs (t_wave is t_e or t_d, bed_change"
+        " eroded_depth or deposit), in the order given",
+        choices=OUTPUT_CHOICES,
+    ),
+    Option(
         "separation.threshold",
         0.01,
         "number",
@@ -241,8 +251,9 @@ def resolve_config(config: Mapping | Study) -> Study:
     """
     if isinstance(config, Study):
         return config
-    cfg = resolved_config(config)
-    return _study(cfg)
+    study = _study(resolved_config(config))
+    check_outputs(study)
+    return study
 
 
 def resolved_config(config: Mapping) -> dict:
@@ -320,7 +331,7 @@ def _study(cfg: dict) -> Study:
         invalid_samples=cfg["invalid_samples"],
         dummy_parameter=cfg["dummy_parameter"],
         progress_seconds=float(cfg["progress_seconds"]),
-        sobol=SobolOptions(**sec["sobol"]),
+        sobol=SobolOptions(**{**sec["sobol"], "outputs": tuple(sec["sobol"]["outputs"])}),
         separation=SeparationOptions(**{**sec["separation"], "quantiles": tuple(sec["separation"]["quantiles"])}),
         figures=FigureOptions(**sec["figures"]),
         adaptive=AdaptiveOptions(**sec["adaptive"]),

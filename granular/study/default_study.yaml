@@ -22,6 +22,7 @@ sobol:
   replicates: 4           # R independent scramblings of N / R base rows (a power of two, N / R >= 8)
   bootstrap: 200          # bootstrap resamples (interval: bootstrap)
   transform: none         # none | log10 (indices of log10 of each output)
+  outputs: standard       # which outputs get indices: standard and/or t_wave, q_inf, bed_change, t_bed, ... (config/README.md)
 
 separation:
   threshold: 0.01         # "much shorter": two orders of magnitude, t_wave / t_flow < 0.01

@@ -14,7 +14,7 @@ import xarray as xr
 
 from ..scenes import Scene
 from .attrs import effect_order
-from .spec import Study
+from .spec import ConfigError, Study
 
 
 @dataclass(frozen=True)
@@ -55,14 +55,50 @@ class Output:
         return da
 
 
-def scene_outputs(scene: Scene, fidelity: str = "reduced", transform: str = "none") -> list[Output]:
-    """The outputs whose Sobol' indices the study computes for a scene.
+#: What ``sobol.outputs`` may list: ``standard`` (the scene's usual outputs, below) and single outputs,
+#: named for every scene alike where scenes differ (``t_wave``: t_e or t_d; ``bed_change``:
+#: eroded_depth or deposit).
+OUTPUT_CHOICES = (
+    "standard",
+    "t_wave",
+    "t_flow",
+    "tau_lin",
+    "t_arrest",
+    "t_wave_over_t_flow",
+    "q0",
+    "H0",
+    "q_inf",
+    "H_inf",
+    "bed_change",
+    "t_bed",
+    "t_flow_minus_t_flow_reduced",
+)
 
-    The wave time (t_e or t_d), t_flow, tau_lin (t_arrest in arrest scenes) and the ratio
+
+def scene_outputs(
+    scene: Scene, fidelity: str = "reduced", transform: str = "none", chosen: tuple[str, ...] = ("standard",)
+) -> list[Output]:
+    """The outputs whose Sobol' indices the study computes for a scene: those ``chosen`` (``sobol.outputs``)
+    that the scene has, in that order, each once.
+
+    ``standard``: the wave time (t_e or t_d), t_flow, tau_lin (t_arrest in arrest scenes) and the ratio
     t_wave / t_flow; at fidelity ``full`` also t_bed and ``t_flow_minus_t_flow_reduced``, what the
     bed transient adds to t_flow (the only place xi, S and Z can act on it; left out with
     ``transform: log10``, being of either sign).
     """
+    out: list[Output] = []
+    for name in chosen:
+        for o in (
+            _standard_outputs(scene, fidelity, transform)
+            if name == "standard"
+            else [chosen_output(name, scene, fidelity, transform)]
+        ):
+            if o is not None and o not in out:
+                out.append(o)
+    return out
+
+
+def _standard_outputs(scene: Scene, fidelity: str, transform: str) -> list[Output]:
     wave = scene.wave_time
     third = "t_arrest" if scene.kind == "arrest" else "tau_lin"
     out = [*map(Output.variable, (wave, "t_flow", third)), Output.ratio(wave, "t_flow")]
@@ -71,6 +107,40 @@ def scene_outputs(scene: Scene, fidelity: str = "reduced", transform: str = "non
         if transform != "log10":
             out.append(Output.difference("t_flow", "t_flow_reduced"))
     return out
+
+
+def chosen_output(name: str, scene: Scene, fidelity: str, transform: str) -> Output | None:
+    """The output a single name of :data:`OUTPUT_CHOICES` stands for in a scene; None where the scene has
+    none (t_arrest outside arrest scenes, tau_lin in them, t_bed and the difference below fidelity full,
+    the difference under log10)."""
+    if name == "t_wave":
+        return Output.variable(scene.wave_time)
+    if name == "t_wave_over_t_flow":
+        return Output.ratio(scene.wave_time, "t_flow")
+    if name == "bed_change":
+        return Output.variable("eroded_depth" if scene.regime == "erosion" else "deposit")
+    if name in ("t_bed", "t_flow_minus_t_flow_reduced") and fidelity != "full":
+        return None
+    if name == "t_flow_minus_t_flow_reduced":
+        return None if transform == "log10" else Output.difference("t_flow", "t_flow_reduced")
+    if (name == "t_arrest") != (scene.kind == "arrest") and name in ("t_arrest", "tau_lin"):
+        return None
+    return Output.variable(name)
+
+
+def check_outputs(study: Study) -> None:
+    """ConfigError unless every name of ``sobol.outputs`` gives some scene an output and every scene gets one."""
+    chosen, args = study.sobol.outputs, (study.fidelity, study.sobol.transform)
+    for name in chosen:
+        if name != "standard" and all(chosen_output(name, sc.scene, *args) is None for sc in study.scenes.values()):
+            raise ConfigError(
+                f"sobol.outputs: {name!r} is an output of no scene of this study (t_bed and"
+                " t_flow_minus_t_flow_reduced need fidelity: full, the latter also transform: none; t_arrest an"
+                " arrest scene; tau_lin a scene that keeps flowing)"
+            )
+    for sc in study.scenes.values():
+        if not scene_outputs(sc.scene, *args, chosen):
+            raise ConfigError(f"sobol.outputs = {list(chosen)} gives scene {sc.name} no output; add standard")
 
 
 def scene_variables(scene: Scene, fidelity: str) -> list[str]:

@@ -33,6 +33,14 @@ NOISE_FLOOR_RULE = (
 )
 
 
+def is_constant(values: np.ndarray) -> bool:
+    """True when ``values`` (finite) spread over no more than :data:`ROUNDOFF_RTOL` of their largest
+    magnitude: round-off of a quantity the inputs do not reach (e.g. a steady depth, the same in every
+    sample up to a few ulps), with nothing to decompose."""
+    v = np.asarray(values, dtype=float)
+    return bool(np.ptp(v) <= ROUNDOFF_RTOL * np.max(np.abs(v)))
+
+
 def bootstrap_seed(seed: int) -> np.random.Generator:
     """The generator for SALib's bootstrap. SALib's ``analyze`` skips seeding when ``seed`` is falsy,
     so a config seed of 0 would give unreproducible confidence intervals; a Generator derived
@@ -89,7 +97,7 @@ def salib_indices(
     """
     D = len(names)
     Y = np.ascontiguousarray(Y, dtype=float)
-    if np.all(Y == Y[0]):
+    if is_constant(Y):
         z = np.zeros(D)
         out = {"S1": z, "S1_conf": z, "ST": z, "ST_conf": z, "constant": True}
         if second_order:
@@ -227,7 +235,7 @@ def replicate_indices(
     # numerator free of round-off (SALib normalises the same way)
     sel = Yb[kept]
     mu, sd = sel.mean(), sel.std()
-    constant = not sd > 0
+    constant = is_constant(sel)
     js, ks = np.triu_indices(D, 1) if second_order else (np.zeros(0, int), np.zeros(0, int))
     num = {"S1": np.zeros((R, D)), "ST": np.zeros((R, D)), "S2": np.zeros((R, len(js)))}
     den = np.zeros(R)
@@ -266,7 +274,9 @@ def replicate_indices(
 def sobol_variables(study: Study, scene_name: str) -> list[str]:
     """The ensemble variables :func:`sobol_indices` reads for a scene (its outputs' parts, status, valid)."""
     scene = study.scene(scene_name).scene
-    parts = [p for o in scene_outputs(scene, study.fidelity, study.sobol.transform) for p in o.parts]
+    parts = [
+        p for o in scene_outputs(scene, study.fidelity, study.sobol.transform, study.sobol.outputs) for p in o.parts
+    ]
     return list(dict.fromkeys([*parts, "status", "valid"]))
 
 
@@ -324,7 +334,7 @@ def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=
 def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
     names = list(study.design_names(scene_name))  # its uncertain angles are inputs of the design too
     N, step = study.N, study.block_size(scene_name)
-    outputs = scene_outputs(scene, study.fidelity, study.sobol.transform)
+    outputs = scene_outputs(scene, study.fidelity, study.sobol.transform, study.sobol.outputs)
     keep = kept_blocks(ens, outputs, N, step)
     dropped = int(N - keep.sum())
     if dropped and study.invalid_samples == "refuse":
@@ -453,7 +463,7 @@ def indices_dataset(
     ds["constant_output"] = (
         "output",
         np.array([r.full["constant"] for r in results]),
-        {"long_name": "output does not vary over the design (all indices set to 0)", "units": "1"},
+        {"long_name": "output does not vary over the design beyond round-off (all indices set to 0)", "units": "1"},
     )
     _output_moments(ds, results)
     rtol = max(ROUNDOFF_RTOL, ROUNDOFF_RTOL if output_rtol is None else float(output_rtol))

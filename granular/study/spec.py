@@ -69,6 +69,8 @@ class SobolOptions:
     replicates: int
     bootstrap: int
     transform: str
+    #: what gets indices (granular.study.outputs.OUTPUT_CHOICES; ("standard",) by default)
+    outputs: tuple[str, ...] = ("standard",)
 
     @property
     def R(self) -> int:

@@ -114,6 +114,44 @@ properties:
         enum:
         - none
         - log10
+      outputs:
+        description: 'the outputs that get Sobol'' indices: standard (t_wave, t_flow, tau_lin, t_wave_over_t_flow;
+          at fidelity full also t_bed, t_flow_minus_t_flow_reduced) and/or single outputs (t_wave is t_e
+          or t_d, bed_change eroded_depth or deposit), in the order given'
+        default: standard
+        oneOf:
+        - enum:
+          - standard
+          - t_wave
+          - t_flow
+          - tau_lin
+          - t_arrest
+          - t_wave_over_t_flow
+          - q0
+          - H0
+          - q_inf
+          - H_inf
+          - bed_change
+          - t_bed
+          - t_flow_minus_t_flow_reduced
+        - type: array
+          minItems: 1
+          uniqueItems: true
+          items:
+            enum:
+            - standard
+            - t_wave
+            - t_flow
+            - tau_lin
+            - t_arrest
+            - t_wave_over_t_flow
+            - q0
+            - H0
+            - q_inf
+            - H_inf
+            - bed_change
+            - t_bed
+            - t_flow_minus_t_flow_reduced
   separation:
     type: object
     additionalProperties: false
