@@ -28,6 +28,7 @@ import os
 import shutil
 import sys
 import tempfile
+import traceback
 from collections.abc import Callable, Iterator, Mapping
 from importlib import metadata
 from pathlib import Path
@@ -192,7 +193,8 @@ def rule_log(snakemake, *, echo: bool = True) -> Iterator[Callable[[str], None]]
     """The log of a workflow script: opens ``snakemake.log[0]`` and yields ``log(line)``.
 
     Each line goes to the log file and (``echo``) to stderr, flushed, so progress shows while a
-    job runs; whatever the script or a library prints to stdout or stderr lands in the log too.
+    job runs; whatever the script or a library prints to stdout or stderr lands in the log too, and
+    so does the traceback of an error the script raises (then re-raised).
     """
     with open(snakemake.log[0], "w") as f:
         err = sys.stderr
@@ -203,7 +205,13 @@ def rule_log(snakemake, *, echo: bool = True) -> Iterator[Callable[[str], None]]
                 print(line, file=err, flush=True)
 
         with contextlib.redirect_stdout(f), contextlib.redirect_stderr(f):
-            yield log
+            try:
+                yield log
+            except BaseException:
+                # the rule's log is where Snakemake points first; on a cluster the traceback would
+                # otherwise be only in the scheduler's job log
+                traceback.print_exc(file=f)
+                raise
 
 
 REFERENCES = (

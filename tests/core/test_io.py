@@ -134,3 +134,18 @@ def test_a_really_full_disk(tmp_path):
         assert list(mnt.iterdir()) == []
     finally:
         subprocess.run(["umount", str(mnt)], check=True)
+
+
+def test_a_failing_script_leaves_its_error_in_the_rule_log(tmp_path):
+    """The rule's log, where Snakemake points first, holds the traceback (on a cluster stderr is
+    elsewhere), and the error still fails the job."""
+    log_file = tmp_path / "rule.log"
+    rule = type("Snakemake", (), {"log": [str(log_file)]})()
+    with pytest.raises(ValueError, match="refused at run time"):
+        with io.rule_log(rule) as log:
+            log("started")
+            raise ValueError("refused at run time")
+    lines = log_file.read_text().splitlines()
+    assert lines[0] == "started"
+    assert lines[1] == "Traceback (most recent call last):"
+    assert lines[-1] == "ValueError: refused at run time"

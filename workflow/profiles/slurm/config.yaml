@@ -12,6 +12,7 @@ executor: slurm
 jobs: 100                  # at most this many jobs queued or running at once
 latency-wait: 60           # shared file systems can be slow to show a finished file
 retries: 1                 # one more try for a job that fails (node failure, preemption)
+keep-going: true           # a failed job does not stop the independent ones (other scenes, other shards)
 rerun-incomplete: true
 printshellcmds: true
 default-resources:
