@@ -135,3 +135,9 @@ def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, 
     snakemake(local, "-c2", "results/tiny/erosion/separation.nc")
     for name in (*NC_FILES, "shards/000.nc", "shards/001.nc"):
         same_variables(cluster / "results/tiny/erosion" / name, local / "results/tiny/erosion" / name)
+    damaged.unlink()  # the cause removed, the same command would redo ease and the verdict only
+    dry = snakemake(cluster, "-n", "--quiet", "rules")
+    plan = dry.stdout + dry.stderr
+    counts = dict(line.split() for line in plan.splitlines() if len(line.split()) == 2 and line.split()[1].isdigit())
+    assert counts == {"sample": "1", "evaluate_shard": "2", "gather": "1", "analyse": "1", "verdict": "1", "all": "1",
+                      "total": "7"}, plan  # fmt: skip

@@ -14,6 +14,10 @@ latency-wait: 60           # shared file systems can be slow to show a finished 
 retries: 1                 # one more try for a job that fails (node failure, preemption)
 keep-going: true           # a failed job does not stop the independent ones (other scenes, other shards)
 rerun-incomplete: true
+# first status poll after a submission (the plugin's default is 40 s; it resets after a finished job, then
+# grows by 10 s a poll up to 180 s): a job sacct does not list yet counts as still running, so a short
+# first poll is safe with accounting (slurmdbd), and with --slurm-status-command squeue if MinJobAge >= 30 s
+slurm-init-seconds-before-status-checks: 10
 printshellcmds: true
 default-resources:
   slurm_partition: ""      # your partition, or leave empty for the cluster's default
