@@ -13,7 +13,6 @@ import copy
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
@@ -21,10 +20,18 @@ import numpy as np
 
 from ..parameters import Parameters
 from ..scenes import FIDELITIES, KINDS, RTOL_RANGE, WAVE_SPEEDS, Scene
+from .distributions import (
+    ANGLE_DISTRIBUTIONS,
+    check_angle_distribution,
+    check_distribution,
+)
+from .options import NAME_RULE, Option, is_safe_name
+from .outputs import OUTPUT_CHOICES, check_outputs
 from .spec import (
     PARAMETER_ORDER,
     SCENE_KEY_ORDER,
     AdaptiveOptions,
+    ConfigError,
     FigureOptions,
     SeparationOptions,
     SobolOptions,
@@ -35,107 +42,14 @@ from .spec import (
 )
 from .validity import validity_problems
 
-DISTRIBUTIONS = ("uniform", "loguniform", "truncnormal", "constant")
 STUDY_FIDELITIES = (*FIDELITIES, "adaptive")
-#: The keys each distribution takes (besides ``distribution``).
-DISTRIBUTION_KEYS = {
-    "uniform": ("lower", "upper"),
-    "loguniform": ("lower", "upper"),
-    "truncnormal": ("lower", "upper", "mean", "sd"),
-    "constant": ("value",),
-}
 SCENE_KEYS = ("kind", "phi0", "phi1")
 #: The scene angles that may be uncertain inputs, in design order, and the distributions they take (degrees).
 ANGLES = ("phi0", "phi1")
-ANGLE_DISTRIBUTIONS = ("uniform", "truncnormal", "constant")
-#: Study and scene names become directories of results/ and Snakemake wildcard values: letters,
-#: digits, '_', '-' and '.', not starting with '.', so no name can escape results/ ('..', '/x')
-#: or act as a pattern ('a|b').
-NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
-NAME_RULE = "letters, digits, '_', '-' and '.' only, not starting with '.'"
 
 
 #: Fewest base rows per replicate: the convergence record's N/4 prefix keeps 2 rows in each.
 MIN_REPLICATE_ROWS = 8
-
-
-class ConfigError(ValueError):
-    """A study config that cannot run; the message names the offending key."""
-
-
-@dataclass(frozen=True)
-class Option:
-    """One config key (dotted for sections: ``sobol.bootstrap``), its default, rule and meaning.
-
-    ``kind``: ``integer``, ``number``, ``boolean``, ``choice``, ``name`` (a non-empty string without
-    '/'), ``wave_speeds`` (a choice or a list of distinct choices) or ``levels`` (a non-empty list of
-    numbers in [minimum, maximum]). Bounds are inclusive unless ``open_min``/``open_max``.
-    """
-
-    key: str
-    default: object
-    kind: str
-    description: str
-    minimum: float | None = None
-    maximum: float | None = None
-    open_min: bool = False
-    open_max: bool = False
-    choices: tuple = ()
-
-    def check(self, value) -> object:
-        """``value`` if it obeys the rule (a list for ``wave_speeds``); ConfigError naming the key otherwise."""
-        k, v = self.key, value
-        if self.kind == "integer":
-            if not isinstance(v, int) or isinstance(v, bool) or v < self.minimum:
-                raise ConfigError(f"{k} = {v!r} must be an integer >= {self.minimum}")
-        elif self.kind == "number":
-            if not (_is_number(v) and math.isfinite(v) and self._inside(v)):
-                raise ConfigError(f"{k} = {v!r} is outside the allowed range {self.range_text()}")
-        elif self.kind == "boolean":
-            if not isinstance(v, bool):
-                raise ConfigError(f"{k} = {v!r} must be true or false")
-        elif self.kind == "choice":
-            if v not in self.choices:
-                raise ConfigError(f"{k} = {v!r} is not one of {self.choices}")
-        elif self.kind == "name":
-            if not is_safe_name(v):
-                raise ConfigError(f"{k} = {v!r} is not a valid name: {NAME_RULE}")
-        elif self.kind == "wave_speeds":
-            vs = [v] if isinstance(v, str) else v
-            if not isinstance(vs, list) or not vs or len(set(vs)) != len(vs):
-                raise ConfigError(f"{k} = {v!r} must be one of {self.choices} or a list of distinct ones")
-            for w in vs:
-                if w not in self.choices:
-                    raise ConfigError(f"{k} = {w!r} is not one of {self.choices}")
-            return list(vs)
-        elif self.kind == "levels":
-            lo, hi = self.minimum, self.maximum
-            if not isinstance(v, list) or not v:
-                raise ConfigError(f"{k} must be a non-empty list of numbers in [{lo:g}, {hi:g}]")
-            for i, q in enumerate(v):
-                if not _is_number(q) or not lo <= q <= hi:
-                    raise ConfigError(f"{k}[{i}] = {q!r} is outside the allowed range {lo:g} <= q <= {hi:g}")
-        return value
-
-    def _inside(self, v) -> bool:
-        lo_ok = self.minimum is None or (v > self.minimum if self.open_min else v >= self.minimum)
-        hi_ok = self.maximum is None or (v < self.maximum if self.open_max else v <= self.maximum)
-        return lo_ok and hi_ok
-
-    def range_text(self) -> str:
-        name = self.key.rsplit(".", 1)[-1]
-        lo = "" if self.minimum is None else f"{self.minimum:g} {'<' if self.open_min else '<='} "
-        hi = "" if self.maximum is None else f" {'<' if self.open_max else '<='} {self.maximum:g}"
-        return f"{lo}{name}{hi}"
-
-
-def is_safe_name(name) -> bool:
-    """True for a study or scene name that stays inside results/ and is literal in a wildcard."""
-    return isinstance(name, str) and re.fullmatch(NAME_PATTERN, name) is not None
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
 
 
 #: Every option of a study, in the order of config/config.yaml. ``scenes`` and ``parameters``, the
@@ -180,7 +94,7 @@ OPTIONS: tuple[Option, ...] = (
     Option(
         "wave_speed",
         "isothermal",
-        "wave_speeds",
+        "choices",
         "flow wave speed of deposition scenes: isothermal, isentropic or a list of both (kept apart along"
         " the wave_speed dim)",
         choices=WAVE_SPEEDS,
@@ -244,6 +158,15 @@ OPTIONS: tuple[Option, ...] = (
         "choice",
         "none, or log10: indices of the logarithm of each output",
         choices=("none", "log10"),
+    ),
+    Option(
+        "sobol.outputs",
+        "standard",
+        "choices",
+        "the outputs that get Sobol' indices: standard (t_wave, t_flow, tau_lin, t_wave_over_t_flow; at fidelity"
+        " full also t_bed, t_flow_minus_t_flow_reduced) and/or single outputs (t_wave is t_e or t_d, bed_change"
+        " eroded_depth or deposit), in the order given",
+        choices=OUTPUT_CHOICES,
     ),
     Option(
         "separation.threshold",
@@ -328,8 +251,9 @@ def resolve_config(config: Mapping | Study) -> Study:
     """
     if isinstance(config, Study):
         return config
-    cfg = resolved_config(config)
-    return _study(cfg)
+    study = _study(resolved_config(config))
+    check_outputs(study)
+    return study
 
 
 def resolved_config(config: Mapping) -> dict:
@@ -407,7 +331,7 @@ def _study(cfg: dict) -> Study:
         invalid_samples=cfg["invalid_samples"],
         dummy_parameter=cfg["dummy_parameter"],
         progress_seconds=float(cfg["progress_seconds"]),
-        sobol=SobolOptions(**sec["sobol"]),
+        sobol=SobolOptions(**{**sec["sobol"], "outputs": tuple(sec["sobol"]["outputs"])}),
         separation=SeparationOptions(**{**sec["separation"], "quantiles": tuple(sec["separation"]["quantiles"])}),
         figures=FigureOptions(**sec["figures"]),
         adaptive=AdaptiveOptions(**sec["adaptive"]),
@@ -543,7 +467,7 @@ def _angle(spec, key, where):
         raise ConfigError(f"{where}.{key} is missing (an angle in degrees)")
     v = spec[key]
     if isinstance(v, Mapping):
-        dist = _check_angle_distribution(v, f"{where}.{key}")
+        dist = check_angle_distribution(v, f"{where}.{key}")
         if dist == "constant":
             return float(v["value"])
         return np.array([float(v["lower"]), float(v["upper"])])
@@ -552,38 +476,6 @@ def _angle(spec, key, where):
             f"{where}.{key} = {v!r} must be an angle in degrees or a distribution ({', '.join(ANGLE_DISTRIBUTIONS)})"
         )
     return float(v)
-
-
-def _check_distribution_keys(spec: Mapping, dist: str, where: str, unit: str = "") -> None:
-    """The keys of a ``dist`` distribution at ``where``: exactly those it takes, each a finite number."""
-    keys = set(spec) - {"distribution"}
-    if keys != set(DISTRIBUTION_KEYS[dist]):
-        extra, missing = sorted(keys - set(DISTRIBUTION_KEYS[dist])), sorted(set(DISTRIBUTION_KEYS[dist]) - keys)
-        what = f"unknown key {where}.{extra[0]!r}" if extra else f"missing key {where}.{missing[0]!r}"
-        hint = f" (if merged from the default study, which a study file extends key by key, set {', '.join(extra)} to null)"
-        raise ConfigError(
-            f"{what}: a {dist} distribution takes {', '.join(sorted(DISTRIBUTION_KEYS[dist]))}"
-            + (hint if extra else "")
-        )
-    for key in sorted(keys):
-        v = spec[key]
-        if not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v):
-            raise ConfigError(f"{where}.{key} = {v!r} must be a finite number{unit}")
-
-
-def _check_angle_distribution(spec: Mapping, where: str) -> str:
-    dist = spec.get("distribution")
-    if dist not in ANGLE_DISTRIBUTIONS:
-        raise ConfigError(f"{where}.distribution = {dist!r} is not one of {ANGLE_DISTRIBUTIONS} (angles in degrees)")
-    _check_distribution_keys(spec, dist, where, " (degrees)")
-    for key in ("value", "lower", "upper"):
-        if key in spec and not 0.0 < spec[key] < 90.0:
-            raise ConfigError(f"{where}.{key} = {spec[key]!r} deg is outside the allowed range 0 < angle < 90 deg")
-    if dist != "constant" and not spec["lower"] < spec["upper"]:
-        raise ConfigError(f"{where}: lower = {spec['lower']!r} must be below upper = {spec['upper']!r}")
-    if dist == "truncnormal" and spec["sd"] <= 0:
-        raise ConfigError(f"{where}.sd = {spec['sd']!r} must be > 0")
-    return dist
 
 
 def _check_one_regime(kind, phi0, phi1, where) -> None:
@@ -607,22 +499,7 @@ def check_parameter(name: str, spec) -> None:
     where = f"parameters.{name}"
     if name not in Parameters.names():
         raise ConfigError(f"unknown parameter {where}; known: {', '.join(Parameters.names())}")
-    if not isinstance(spec, Mapping) or "distribution" not in spec:
-        raise ConfigError(f"{where} must be a mapping with a 'distribution' ({', '.join(DISTRIBUTIONS)})")
-    dist = spec["distribution"]
-    if dist not in DISTRIBUTIONS:
-        raise ConfigError(f"{where}.distribution = {dist!r} is not one of {DISTRIBUTIONS}")
-    _check_distribution_keys(spec, dist, where)
-    if dist == "constant":
-        bounds = {"value": spec["value"]}
-    else:
-        if not spec["lower"] < spec["upper"]:
-            raise ConfigError(f"{where}: lower = {spec['lower']!r} must be below upper = {spec['upper']!r}")
-        bounds = {"lower": spec["lower"], "upper": spec["upper"]}
-    if dist == "loguniform" and spec["lower"] <= 0:
-        raise ConfigError(f"{where}.lower = {spec['lower']!r} must be > 0 for a loguniform distribution")
-    if dist == "truncnormal" and spec["sd"] <= 0:
-        raise ConfigError(f"{where}.sd = {spec['sd']!r} must be > 0")
+    bounds = check_distribution(spec, where)
     for key, v in bounds.items():
         try:
             Parameters.check(name, v)

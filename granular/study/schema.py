@@ -10,7 +10,9 @@ from pathlib import Path
 
 from ..parameters import Parameters
 from ..scenes import KINDS
-from .config import ANGLE_DISTRIBUTIONS, DEFAULT_STUDY_FILE, DISTRIBUTION_KEYS, NAME_PATTERN, NAME_RULE, OPTIONS, Option
+from .config import DEFAULT_STUDY_FILE, OPTIONS
+from .distributions import ANGLE_DISTRIBUTIONS, DISTRIBUTION_KEYS
+from .options import NAME_PATTERN, NAME_RULE, Option
 
 SCHEMA_PATH = Path("workflow") / "schemas" / "config.schema.yaml"
 REFERENCE_PATH = Path("config") / "README.md"
@@ -35,7 +37,7 @@ def _option_schema(o: Option) -> dict:
         out["enum"] = list(o.choices)
     elif o.kind == "name":
         out.update(type="string", pattern=NAME_PATTERN)
-    elif o.kind == "wave_speeds":
+    elif o.kind == "choices":
         choices = list(o.choices)
         out["oneOf"] = [
             {"enum": choices},
@@ -55,13 +57,14 @@ def _null_keys(keys) -> dict:
 
 def _parameter_schema() -> dict:
     variants = [{"type": "null"}]
-    for dists in (("uniform", "loguniform"), ("truncnormal",), ("constant",)):
+    for dists in (("uniform", "loguniform"), ("truncnormal",), ("lognormal",), ("constant",)):
         keys = DISTRIBUTION_KEYS[dists[0]]
         props: dict = {"distribution": {"enum": list(dists)} if len(dists) > 1 else {"const": dists[0]}}
         props.update(_null_keys(keys))
         props.update({k: {"type": "number"} for k in keys})
-        if "sd" in keys:
-            props["sd"] = {"type": "number", "exclusiveMinimum": 0}
+        for positive in ("sd", "median", "sigma"):
+            if positive in keys:
+                props[positive] = {"type": "number", "exclusiveMinimum": 0}
         variants.append(
             {"type": "object", "additionalProperties": False, "required": ["distribution", *keys], "properties": props}
         )
@@ -145,9 +148,9 @@ def _rule_text(o: Option) -> str:
         return o.range_text()
     if o.kind == "boolean":
         return "true or false"
-    if o.kind in ("choice", "wave_speeds"):
+    if o.kind in ("choice", "choices"):
         text = " \\| ".join(f"`{c}`" for c in o.choices)
-        return text + (" or a list of them" if o.kind == "wave_speeds" else "")
+        return text + (" or a list of them" if o.kind == "choices" else "")
     if o.kind == "name":
         return NAME_RULE
     return f"non-empty list of numbers in [{o.minimum:g}, {o.maximum:g}]"

@@ -189,3 +189,103 @@ def test_the_example_study_file_is_accepted():
     assert set(cfg.scenes) == {"deposition", "steepen", "steep", "start"}
     assert cfg.parameters["xi"] == {"distribution": "constant", "value": 0.0}
     assert "alpha" in cfg.uncertain_parameters
+
+
+def _documented_global_attributes(text: str) -> tuple[set[str], set[str]]:
+    """(every file's global attributes, the provenance attributes) as docs/study.md lists them: the
+    backticked names of the sentence "every file has the global attributes ..." and of the section
+    "Global attributes of every file (provenance)"."""
+    name = re.compile(r"`([A-Za-z_]+)`")
+    every = text.split("every file has the global attributes", 1)[1].split("\n\n", 1)[0]
+    provenance = text.split("### Global attributes of every file (provenance)", 1)[1].split("###", 1)[0]
+    return set(name.findall(every.split(".\n", 1)[0])), set(name.findall(provenance))
+
+
+def test_the_documented_global_attributes_are_the_files(default_run):
+    """The attributes docs/study.md says every file has are those every file has (wave_speed: deposition
+    only); any other global attribute of a file is named on the page too."""
+    text = (ROOT / "docs" / "study.md").read_text()
+    every, provenance = _documented_global_attributes(text)
+    assert {"Conventions", "references", "seed", "config", "wave_speed"} <= every | provenance
+    import netCDF4
+
+    files = sorted(default_run.glob("*/*.nc"))
+    assert len(files) >= 12
+    common = None
+    for path in files:
+        with netCDF4.Dataset(path) as ds:
+            present = set(ds.ncattrs())
+            if ds.getncattr("regime") == "erosion":  # no flow wave in erosion: no wave_speed attribute
+                assert "wave_speed" not in present, path
+                present.add("wave_speed")
+        common = present if common is None else common & present
+        undocumented = sorted(a for a in present if f"`{a}`" not in text)
+        assert not undocumented, (path.relative_to(default_run), undocumented)
+    assert common == every | provenance, sorted(common ^ (every | provenance))
+
+
+def _s2_table(text: str) -> list[tuple[int, str, str, str, str]]:
+    """The rows of docs/study.md's "What N second-order indices need" table: (N, S2 ± half-width, floor, flag)."""
+    section = text.split("**What N second-order indices need.**", 1)[1].split("\n\n", 2)[1]
+    rows = []
+    for row in section.splitlines()[2:]:
+        n, value, floor, flag = (c.strip() for c in row.strip("|").split("|"))
+        rows.append((2 ** int(n.split()[0].split("^")[1]), value, floor, flag))
+    return rows
+
+
+def _within_print(value: float, printed: str) -> bool:
+    decimals = len(printed.split(".")[1]) if "." in printed else 0
+    return abs(value - float(printed)) <= 0.5 * 10.0**-decimals + 1e-12
+
+
+def test_the_s2_table_is_the_run(tmp_path):
+    """The cheap rows (N up to 2^11) of the S2 table, rerun: ĉ × S on t_e / t_flow, its half-width, the
+    S2 noise floor and the flag, each as printed."""
+    import xarray as xr
+
+    rows = [r for r in _s2_table((ROOT / "docs" / "study.md").read_text()) if r[0] <= 2**11]
+    assert len(rows) >= 2 and {r[3] for r in rows} == {"yes", "no"}
+    for N, value, floor, flag in rows:
+        cfg = default_config()
+        cfg.update(N=N, second_order=True, fidelity="reduced")
+        cfg["scenes"] = {"erosion": cfg["scenes"]["erosion"]}
+        out = tmp_path / str(N)
+        out.mkdir()
+        with xr.open_dataset(run_scene_steps(cfg, "erosion", out)[-2]) as s:
+            ratio = s.sel(output="t_e_over_t_flow", parameter="c_hat", parameter_2="S")
+            s2, hw = float(ratio.S2), float(ratio.S2_conf)
+            got_floor = float(s.noise_floor_S2.sel(output="t_e_over_t_flow"))
+            flagged = bool(ratio.S2_above_noise)
+        printed, printed_hw = (v.strip() for v in value.split("±"))
+        assert _within_print(s2, printed) and _within_print(hw, printed_hw), (N, s2, hw, value)
+        assert _within_print(got_floor, floor), (N, got_floor, floor)
+        assert flagged == (flag == "yes"), (N, flagged, flag)
+
+
+def test_the_python_example_runs(capsys):
+    """docs/study.md's run_study example, executed as written."""
+    blocks = ["\n".join(b) for b in _code_blocks((ROOT / "docs" / "study.md").read_text())]
+    (example,) = [b for b in blocks if "granular.run_study(" in b and b.startswith("import granular")]
+    namespace: dict = {}
+    exec(compile(example, "docs/study.md", "exec"), namespace)
+    result = namespace["result"]
+    assert set(result.scenes) == {"erosion", "deposition"} and len(result.verdict) == 3
+    assert result.directory is None
+    printed = capsys.readouterr().out
+    assert "claim HOLDS" in printed and "c_hat" in printed
+    assert namespace["st"].sizes == {"parameter": 6}
+
+
+def test_the_readme_example_runs(capsys):
+    """README.md's short example, executed as written (its printed numbers checked where it quotes them)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    blocks = ["\n".join(b) for b in _code_blocks((ROOT / "README.md").read_text())]
+    (example,) = [b for b in blocks if "granular.Parameters()" in b and "run_study" in b]
+    namespace: dict = {}
+    exec(compile(example, "README.md", "exec"), namespace)
+    t_e, t_flow = (float(v) for v in capsys.readouterr().out.splitlines()[0].split())
+    assert round(t_e, 4) == 1.0e-3 and round(t_flow) == 67  # "~1.0e-3 and ~67 time units"
+    assert namespace["result"].study.N == 256 and len(namespace["result"].verdict) == 5

@@ -114,6 +114,44 @@ properties:
         enum:
         - none
         - log10
+      outputs:
+        description: 'the outputs that get Sobol'' indices: standard (t_wave, t_flow, tau_lin, t_wave_over_t_flow;
+          at fidelity full also t_bed, t_flow_minus_t_flow_reduced) and/or single outputs (t_wave is t_e
+          or t_d, bed_change eroded_depth or deposit), in the order given'
+        default: standard
+        oneOf:
+        - enum:
+          - standard
+          - t_wave
+          - t_flow
+          - tau_lin
+          - t_arrest
+          - t_wave_over_t_flow
+          - q0
+          - H0
+          - q_inf
+          - H_inf
+          - bed_change
+          - t_bed
+          - t_flow_minus_t_flow_reduced
+        - type: array
+          minItems: 1
+          uniqueItems: true
+          items:
+            enum:
+            - standard
+            - t_wave
+            - t_flow
+            - tau_lin
+            - t_arrest
+            - t_wave_over_t_flow
+            - q0
+            - H0
+            - q_inf
+            - H_inf
+            - bed_change
+            - t_bed
+            - t_flow_minus_t_flow_reduced
   separation:
     type: object
     additionalProperties: false
@@ -220,7 +258,11 @@ properties:
                   const: uniform
                 mean:
                   type: 'null'
+                median:
+                  type: 'null'
                 sd:
+                  type: 'null'
+                sigma:
                   type: 'null'
                 value:
                   type: 'null'
@@ -243,6 +285,10 @@ properties:
               properties:
                 distribution:
                   const: truncnormal
+                median:
+                  type: 'null'
+                sigma:
+                  type: 'null'
                 value:
                   type: 'null'
                 lower:
@@ -272,7 +318,11 @@ properties:
                   type: 'null'
                 mean:
                   type: 'null'
+                median:
+                  type: 'null'
                 sd:
+                  type: 'null'
+                sigma:
                   type: 'null'
                 upper:
                   type: 'null'
@@ -299,7 +349,11 @@ properties:
                   const: uniform
                 mean:
                   type: 'null'
+                median:
+                  type: 'null'
                 sd:
+                  type: 'null'
+                sigma:
                   type: 'null'
                 value:
                   type: 'null'
@@ -322,6 +376,10 @@ properties:
               properties:
                 distribution:
                   const: truncnormal
+                median:
+                  type: 'null'
+                sigma:
+                  type: 'null'
                 value:
                   type: 'null'
                 lower:
@@ -351,7 +409,11 @@ properties:
                   type: 'null'
                 mean:
                   type: 'null'
+                median:
+                  type: 'null'
                 sd:
+                  type: 'null'
+                sigma:
                   type: 'null'
                 upper:
                   type: 'null'
@@ -391,7 +453,11 @@ properties:
             - loguniform
           mean:
             type: 'null'
+          median:
+            type: 'null'
           sd:
+            type: 'null'
+          sigma:
             type: 'null'
           value:
             type: 'null'
@@ -410,6 +476,10 @@ properties:
         properties:
           distribution:
             const: truncnormal
+          median:
+            type: 'null'
+          sigma:
+            type: 'null'
           value:
             type: 'null'
           lower:
@@ -425,6 +495,33 @@ properties:
         additionalProperties: false
         required:
         - distribution
+        - lower
+        - upper
+        - median
+        - sigma
+        properties:
+          distribution:
+            const: lognormal
+          mean:
+            type: 'null'
+          sd:
+            type: 'null'
+          value:
+            type: 'null'
+          lower:
+            type: number
+          upper:
+            type: number
+          median:
+            type: number
+            exclusiveMinimum: 0
+          sigma:
+            type: number
+            exclusiveMinimum: 0
+      - type: object
+        additionalProperties: false
+        required:
+        - distribution
         - value
         properties:
           distribution:
@@ -433,7 +530,11 @@ properties:
             type: 'null'
           mean:
             type: 'null'
+          median:
+            type: 'null'
           sd:
+            type: 'null'
+          sigma:
             type: 'null'
           upper:
             type: 'null'
