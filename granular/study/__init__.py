@@ -7,7 +7,7 @@ through :mod:`granular.io`; the workflow's thin scripts glue the two). The data 
                    distributions.py: the inputs' distributions, their checks and inverse CDFs)
     design.py      Study --problem, sample--> samples;  shard_slice
     evaluation.py  samples --evaluate (per shard, adaptive fidelity)--> shards --gather--> ensemble
-    sobol.py       ensemble --sobol_indices--> sobol  (indices_dataset, salib_indices)
+    sobol.py       ensemble --sobol_indices--> sobol  (indices_dataset; estimators.py: the estimators)
     separation_check.py  ensemble --separation--> separation (+ audit, verdict)
 
 beside ``outputs.py`` (what a scene produces) and ``attrs.py`` (names, codes and shared attributes).
@@ -40,18 +40,11 @@ from .design import (
     unit_design,
 )
 from .distributions import DISTRIBUTIONS
+from .estimators import bootstrap_seed, replicate_indices, salib_indices
 from .evaluation import audit_escalates, bed_lags, evaluate, expected_switches, gather, gathered_attrs
 from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
 from .separation_check import claim_holds, separation, separation_variables, verdict
-from .sobol import (
-    bootstrap_seed,
-    indices_dataset,
-    kept_blocks,
-    replicate_indices,
-    salib_indices,
-    sobol_indices,
-    sobol_variables,
-)
+from .sobol import indices_dataset, kept_blocks, sobol_indices, sobol_variables
 from .spec import PARAMETER_ORDER, Study, StudyScene
 
 __all__ = [

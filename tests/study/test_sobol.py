@@ -144,7 +144,7 @@ def test_fast_engine_equals_salib(second_order):
 
 def test_bootstrap_streamed_over_row_chunks_equals_salib():
     """The bootstrap holds a chunk of rows x resamples at a time, never N x resamples: same numbers."""
-    from granular.study.sobol import _fast_indices
+    from granular.study.estimators import _fast_indices
 
     N = 2**9
     X = study.unit_design(NAMES, N, second_order=True, seed=2)
@@ -159,7 +159,7 @@ def test_estimator_core_is_salibs_estimators():
     """The numerators every path calls, over Var Y, are SALib's first_order, total_order and second_order."""
     from SALib.analyze import sobol as salib
 
-    from granular.study.sobol import (
+    from granular.study.estimators import (
         closed_second_order_numerator,
         first_order_numerator,
         interaction_effect,

@@ -55,7 +55,7 @@ def test_the_steady_states_do_not_see_the_bed_parameters(erosion_runs):
 
 
 def test_round_off_alone_is_constant():
-    from granular.study import sobol
+    from granular.study import estimators as sobol
 
     rng = np.random.default_rng(1)
     depth = 11.727487910410442 * (1 + rng.integers(-3, 4, 1000) * np.finfo(float).eps)
