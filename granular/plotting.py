@@ -1,17 +1,87 @@
 """Study figures: each function takes datasets (sobol.nc, separation.nc, samples.nc) and returns a Figure.
 
 Nothing here reads or writes files; :mod:`granular.steps` saves the Figures (``figures.format``). Every
-figure states in its title the scene, the fidelity and, where blocks were dropped because samples
-fell outside the model, how many.
+figure names its inputs and outputs in the paper's notation (:func:`label`), states in its title the
+scene, the fidelity and, where blocks were dropped because samples fell outside the model, how many, and
+carries a footer with the design (study, N, scramblings, seed) and the package version.
+
+The panels are laid out by hand, in inches (:func:`_panels`): constrained layout was a third of each
+figure's CPU, and the figures were most of a scene job's time at the default N.
 """
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
+from . import __version__
 from .study.attrs import dropped_text
+
+#: Code names -> the paper's symbols (matplotlib mathtext). Outputs named ``a_over_b``, ``a_minus_b``
+#: and ``log10_a`` are built from these by :func:`label`.
+SYMBOLS = {
+    "c_hat": r"$\hat c$",
+    "xi": r"$\xi$",
+    "S": r"$S$",
+    "Z": r"$Z$",
+    "e": r"$e$",
+    "alpha": r"$\alpha$",
+    "nu": r"$\nu$",
+    "mu_w": r"$\mu_w$",
+    "W": r"$W$",
+    "psi": r"$\psi$",
+    "phi0": r"$\phi_0$",
+    "phi1": r"$\phi_1$",
+    "dummy": "dummy",
+    "t_e": r"$t_e$",
+    "t_d": r"$t_d$",
+    "t_flow": r"$t_\mathrm{flow}$",
+    "t_flow_reduced": r"$t_\mathrm{flow}^\mathrm{reduced}$",
+    "tau_lin": r"$\tau_\mathrm{lin}$",
+    "t_arrest": r"$t_\mathrm{arrest}$",
+    "t_bed": r"$t_\mathrm{bed}$",
+}
+#: Units and scales as the files write them -> as the axes print them.
+UNITS = {"degree": "°", "rho_s g d": r"$\rho_s\,g\,d$", "(d/g)^(1/2)": r"$(d/g)^{1/2}$", "d": r"$d$"}
+_INDEX_COLORS = {"S1": "C0", "ST": "C1"}
+_THRESHOLD = "C3"
+_GID = "threshold"  # tests find the threshold's mark in every ratio panel by this
+
+
+def _math(name: str) -> str:
+    """The symbol of ``name`` without its ``$`` delimiters (a plain name as roman text)."""
+    sym = label(name)
+    return sym[1:-1] if sym.startswith("$") else r"\mathrm{" + sym.replace("_", r"\_") + "}"
+
+
+def label(name: str) -> str:
+    """The paper's symbol for a code name: ``t_e_over_t_flow`` -> ``$t_e/t_\\mathrm{flow}$``."""
+    if name in SYMBOLS:
+        return SYMBOLS[name]
+    if name.startswith("log10_"):
+        return rf"$\log_{{10}}\,({_math(name[6:])})$"
+    for sep, op in (("_over_", "/"), ("_minus_", " - ")):
+        if sep in name:
+            a, b = name.split(sep, 1)
+            return f"${_math(a)}{op}{_math(b)}$"
+    return name
+
+
+def axis_label(name: str, attrs=None) -> str:
+    """``label(name)`` with the unit from a variable's attributes (its ``scale``, else ``units``)."""
+    attrs = attrs or {}
+    unit = attrs.get("scale") or attrs.get("units", "1")
+    return label(name) if unit == "1" else f"{label(name)} [{UNITS.get(unit, unit)}]"
+
+
+def _scene_text(scene: str) -> str:
+    """``step 28 -> 22..27.5 deg (deposition)`` -> ``step 28° → 22–27.5° (deposition)``."""
+    s = re.sub(r"(\d)\.\.(\d)", "\\1–\\2", scene)
+    s = re.sub(r"(\d)(?= ->)", "\\1°", s)
+    return s.replace(" deg", "°").replace("->", "→").replace("_", " ")
 
 
 def _variants(ds: xr.Dataset):
@@ -31,224 +101,348 @@ def _dropped_note(ds: xr.Dataset) -> str:
 def _title(ds: xr.Dataset, what: str) -> str:
     transform = ds.attrs.get("transform", "none")
     of = f" of {transform} of each output" if transform != "none" else ""
-    return f"{what}{of}: {ds.attrs.get('scene', '')}, {ds.attrs.get('fidelity', '')} fidelity{_dropped_note(ds)}"
+    scene = _scene_text(str(ds.attrs.get("scene", "")))
+    return f"{what}{of}: {scene}, {ds.attrs.get('fidelity', '')} fidelity{_dropped_note(ds)}"
 
 
-_INDEX_COLORS = {"S1": "C0", "ST": "C1"}
+def _footer(fig: Figure, ds: xr.Dataset) -> None:
+    """The design under the figure, as the paper's figures print their parameters."""
+    a = ds.attrs
+    if a.get("interval") == "bootstrap":
+        how = f"bootstrap intervals ({a.get('bootstrap_resamples')} resamples)"
+    else:
+        how = f"{a.get('replicates')} scramblings"
+    level = 100 * float(a.get("confidence_level", 0.95))
+    text = (
+        f"study {a.get('study', '')}, N = {a.get('N')} base rows in {how}, {level:g} % intervals,"
+        f" seed {a.get('seed')}, granular {__version__}"
+    )
+    fig.text(0.5, 0.1 / fig.get_figheight(), text, ha="center", va="bottom", fontsize=6, color="0.35")
 
 
-# Every tick is an object matplotlib lays out on each draw, and the figures are most of a scene job's
-# time at the default N: log axes keep the minor ticks only where they carry the labels.
-def _lean_log_ticks(axis, span: float) -> None:
-    """Minor ticks of a log axis spanning ``span`` (a factor): none beyond two decades, at 2 and 5 below."""
-    from matplotlib.ticker import LogLocator, NullLocator
+def _panels(rows, cols, panel=(2.6, 2.0), margins=(0.75, 0.2, 0.6, 0.75), gaps=(0.3, 0.6), **kw):
+    """A Figure of ``rows`` x ``cols`` panels of ``panel`` inches, ``margins`` (left, right, top, bottom) and
+    ``gaps`` (between columns, rows) in inches: the layout is fixed, so no layout engine runs on draw."""
+    (pw, ph), (left, right, top, bottom), (gw, gh) = panel, margins, gaps
+    # whole tenths of an inch: whole pixels at the usual dpi (130, 100, 300)
+    w = round(left + right + cols * pw + (cols - 1) * gw, 1)
+    h = round(top + bottom + rows * ph + (rows - 1) * gh, 1)
+    fig = Figure(figsize=(w, h))
+    grid = dict(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h, wspace=gw / pw, hspace=gh / ph)
+    axes = fig.subplots(rows, cols, squeeze=False, gridspec_kw=grid, **kw)
+    return fig, axes
 
+
+def _grid_of(variants, names, cols):
+    """[(variant label, dataset, name, row, col)] laying ``names`` out ``cols`` to a row, per variant."""
+    per = -(-len(names) // cols)
+    return [
+        (lab, ds, n, v * per + i // cols, i % cols) for v, (lab, ds) in enumerate(variants) for i, n in enumerate(names)
+    ]
+
+
+def _hide_unused(axes, used) -> None:
+    for ax in axes.flat:
+        if ax not in used:
+            ax.set_visible(False)
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _power(base: int, exponent: int) -> str:
+    """``10⁻⁴`` in Unicode: tick labels as plain text, since each distinct mathtext label costs a parse
+    (~10 ms) in every job's fresh process."""
+    return f"{base}{str(exponent).translate(_SUPERSCRIPT)}"
+
+
+def _sci(value: float, _pos=None) -> str:
+    """A log axis's tick label: ``10⁻⁴`` on a decade, ``2×10⁻⁴`` between."""
+    if value <= 0:
+        return ""
+    exp = int(np.floor(np.log10(value) + 1e-9))
+    mant = value / 10.0**exp
+    return _power(10, exp) if abs(mant - 1) < 1e-6 else f"{mant:.0f}×{_power(10, exp)}"
+
+
+def _log_ticks(axis, span: float) -> None:
+    """Ticks of a log axis spanning ``span`` (a factor): decades, plus 2 and 5 (labelled) within two
+    decades; every tick is objects matplotlib lays out on each draw."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
+
+    axis.set_major_locator(LogLocator(numticks=8))
+    axis.set_major_formatter(FuncFormatter(_sci))
     axis.set_minor_locator(NullLocator() if span >= 100 else LogLocator(subs=(2.0, 5.0)))
+    axis.set_minor_formatter(FuncFormatter(_sci) if span < 10 else NullFormatter())
 
 
-def _ticks_at(axis, values) -> None:
-    """Ticks at ``values`` only, labelled as powers of two (the nested prefixes N/4, N/2, N)."""
-    from matplotlib.ticker import NullLocator
-
-    axis.set_ticks(values, [f"2^{int(round(np.log2(v)))}" for v in values])
-    axis.set_minor_locator(NullLocator())
+def _panel_title(ax, text: str, size: float = 9) -> None:
+    """A title at a fixed height: matplotlib would otherwise lay out the tick labels an extra time to
+    place it above them."""
+    ax.set_title(text, fontsize=size, y=1.0, pad=3)
 
 
-def _index_legend(fig: Figure, ncol: int = 4) -> None:
-    """One legend for the figure, built from proxies (a bar's own hatching would mislabel S1 and ST)."""
+def _suptitle(fig: Figure, text: str) -> None:
+    fig.suptitle(text, fontsize=9, y=1 - 0.08 / fig.get_figheight(), va="top")
+
+
+def _index_legend(fig: Figure, floor: float) -> None:
+    """One legend for the figure, from proxies: filled markers above the noise floor, open ones below."""
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
+
+    def mark(name, open_, marker=None, text=""):
+        c = _INDEX_COLORS[name]
+        m = marker or ("o" if name == "S1" else "s")
+        return Line2D([], [], ls="none", marker=m, color=c, mfc="white" if open_ else c, ms=5, label=text)
 
     handles = [
-        Patch(facecolor=_INDEX_COLORS["S1"], label="S1 (first order)"),
-        Patch(facecolor=_INDEX_COLORS["ST"], label="ST (total)"),
-        Patch(facecolor="white", edgecolor="0.3", hatch="///", label="not distinguishable from zero"),
-        Line2D([], [], ls="none", marker="v", color="0.3", mfc="white", label="(marked below the axis)"),
+        mark("S1", False, text="S1 (first order)"),
+        mark("ST", False, text="ST (total)"),
+        mark("S1", True, text="open: not distinguishable from zero"),
+        mark("ST", True, "v", f"below $10^{{{int(round(np.log10(floor)))}}}$ (drawn on the axis)"),
     ]
-    fig.legend(handles=handles, loc="outside lower center", ncol=ncol, fontsize=8, frameon=False)
+    _bottom_legend(fig, handles, [h.get_label() for h in handles])
+
+
+def _index_floor(sobol: xr.Dataset) -> float:
+    """The bottom of the index axis: a decade under the smallest index above the noise floor, kept
+    between 1e-6 and 1e-3 (smaller ones are noise the dummy and round-off floors cannot tell from zero)."""
+    vals = [sobol[k].values[sobol[f"{k}_above_noise"].values.astype(bool)] for k in ("S1", "ST")]
+    pos = np.concatenate([v[v > 0] for v in vals])
+    smallest = float(pos.min()) if pos.size else 1e-3
+    return float(10.0 ** np.clip(np.floor(np.log10(smallest)) - 1, -6, -3))
+
+
+def _draw_indices(ax, ds: xr.Dataset, out: str, floor: float) -> None:
+    """S1 and ST of one output: markers with their interval, open where not distinguishable from zero."""
+    x = np.arange(ds.sizes["parameter"])
+    for name, shift in (("S1", -0.17), ("ST", 0.17)):
+        c = _INDEX_COLORS[name]
+        val = ds[name].sel(output=out).values
+        err = ds[f"{name}_conf"].sel(output=out).values
+        above = ds[f"{name}_above_noise"].sel(output=out).values.astype(bool)
+        lo, hi = np.maximum(val - err, floor), np.maximum(val + err, floor)
+        ax.vlines(x + shift, lo, hi, color=c, lw=1.0, alpha=np.where(above, 1.0, 0.55))
+        marker = "o" if name == "S1" else "s"
+        on = above | (val > floor)
+        for where, mfc in ((on & above, c), (on & ~above, "white")):
+            ax.plot(x[where] + shift, val[where], marker, color=c, mfc=mfc, ms=4.5, ls="none")
+        off = ~on
+        ax.plot(x[off] + shift, np.full(off.sum(), floor), "v", color=c, mfc="white", ms=4.5, ls="none", clip_on=False)
 
 
 def sobol_indices(sobol: xr.Dataset) -> Figure:
-    """S1 and ST with their confidence bars, one panel per output (rows: wave speeds).
+    """S1 and ST with their intervals on a log axis, one panel per output (rows: wave speeds).
 
-    An index not distinguishable from zero (``*_above_noise`` false: its lower bound does not clear the
-    dummy's noise floor or the round-off floor) is drawn as an open, hatched bar and marked with an open
-    triangle below the axis, so it shows however small the bar.
+    The log axis shows the small indices the text quotes (10^-4 and up). An index not distinguishable
+    from zero (``*_above_noise`` false: its lower bound does not clear the dummy's noise floor or the
+    round-off floor) is an open marker with its interval; one below the axis is an open triangle on it.
     """
     variants = _variants(sobol)
     outputs = sobol["output"].values.tolist()
     params = sobol["parameter"].values.tolist()
-    fig = Figure(figsize=(3.2 * len(outputs), 2.9 * len(variants) + 1.0), layout="constrained")
-    axes = fig.subplots(len(variants), len(outputs), squeeze=False, sharey=True)
-    x = np.arange(len(params))
-    w = 0.38
+    cols = min(len(outputs), 2)
+    cells = _grid_of(variants, outputs, cols)
+    pw = max(2.9, 0.42 * len(params))
+    fig, axes = _panels(cells[-1][3] + 1, cols, panel=(pw, 1.9), margins=(0.7, 0.15, 0.55, 0.8), gaps=(0.25, 0.55))
+    floor = _index_floor(sobol)
     level = f"{100 * float(sobol.attrs.get('confidence_level', 0.95)):g} %"
-    for row, (label, ds) in enumerate(variants):
-        for col, out in enumerate(outputs):
-            ax = axes[row, col]
-            for name, shift in (("S1", -w / 2), ("ST", w / 2)):
-                color = _INDEX_COLORS[name]
-                val = ds[name].sel(output=out).values
-                err = ds[f"{name}_conf"].sel(output=out).values
-                above = ds[f"{name}_above_noise"].sel(output=out).values.astype(bool)
-                ax.bar(x[above] + shift, val[above], w, yerr=err[above], color=color, capsize=2)
-                ax.bar(
-                    x[~above] + shift,
-                    val[~above],
-                    w,
-                    yerr=err[~above],
-                    facecolor="white",
-                    edgecolor=color,
-                    hatch="///",
-                    capsize=2,
-                    ecolor="0.3",
-                )
-                ax.plot(x[~above] + shift, np.full((~above).sum(), -0.035), "v", color=color, mfc="white", ms=4)
-            ax.axhline(0.0, color="k", lw=0.6)
-            ax.set_xticks(x, params, rotation=45, ha="right")
-            ax.set_title(f"{out}" + (f"\n{label}" if label else ""), fontsize=9)
-            ax.set_ylim(min(-0.07, ax.get_ylim()[0]), 1.1)
-            if col == 0:
-                ax.set_ylabel(f"Sobol' index ({level} interval)")
-    _index_legend(fig)
-    fig.suptitle(_title(sobol, "Sobol' indices"), fontsize=9)
+    used = []
+    for lab, ds, out, row, col in cells:
+        ax = axes[row, col]
+        used.append(ax)
+        _draw_indices(ax, ds, out, floor)
+        ax.set_yscale("log")
+        ax.set_ylim(floor, 1.6)
+        _log_ticks(ax.yaxis, 1e6)
+        ax.yaxis.grid(True, color="0.9", lw=0.6)
+        ax.set_axisbelow(True)
+        ax.set_xlim(-0.6, len(params) - 0.4)
+        ax.set_xticks(np.arange(len(params)), [label(p) for p in params], fontsize=8)
+        ax.tick_params(labelsize=7.5)
+        _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
+        if col == 0:
+            ax.set_ylabel(f"Sobol' index ({level} interval)", fontsize=8)
+        else:
+            ax.tick_params(labelleft=False)
+    _hide_unused(axes, used)
+    _index_legend(fig, floor)
+    _suptitle(fig, _title(sobol, "Sobol' indices"))
+    _footer(fig, sobol)
     return fig
 
 
+def _s2_colors(val, above, norm, cmap):
+    """RGBA cells: the colour map above the noise floor, light grey below it, white off the upper triangle."""
+    rgba = cmap(norm(np.nan_to_num(val)))
+    rgba[np.isfinite(val) & ~above] = (0.88, 0.88, 0.88, 1.0)
+    rgba[~np.isfinite(val)] = (1.0, 1.0, 1.0, 0.0)
+    return rgba
+
+
 def second_order(sobol: xr.Dataset) -> Figure:
-    """S2 as a heatmap per output (upper triangle; rows: wave speeds); pairs below the noise floor are greyed."""
+    """S2 as a heat map per output (upper triangle, values written in; rows: wave speeds); pairs not
+    distinguishable from zero are grey cells with grey values."""
+    from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
     from matplotlib.colors import TwoSlopeNorm
 
     variants = _variants(sobol)
     outputs = sobol["output"].values.tolist()
     params = sobol["parameter"].values.tolist()
     D = len(params)
-    fig = Figure(figsize=(2.9 * len(outputs) + 0.8, 2.8 * len(variants) + 0.8), layout="constrained")
-    axes = fig.subplots(len(variants), len(outputs), squeeze=False)
+    cols = min(len(outputs), 2)
+    cells = _grid_of(variants, outputs, cols)
+    side = max(2.4, 0.45 * D)
+    fig, axes = _panels(cells[-1][3] + 1, cols, (side, side), (0.75, 0.9, 0.6, 0.45), (0.5, 0.75))
     s2 = sobol["S2"].values
     vmax = max(float(np.nanmax(np.abs(s2))) if np.isfinite(s2).any() else 0.0, 1e-3)
-    norm = TwoSlopeNorm(vcenter=0.0, vmin=-vmax, vmax=vmax)
-    for row, (label, ds) in enumerate(variants):
-        for col, out in enumerate(outputs):
-            ax = axes[row, col]
-            val = ds["S2"].sel(output=out).values
-            above = ds["S2_above_noise"].sel(output=out).values.astype(bool)
-            im = ax.imshow(np.where(np.isfinite(val), val, np.nan), cmap="RdBu_r", norm=norm)
-            for i in range(D):
-                for j in range(i + 1, D):
-                    if np.isfinite(val[i, j]):
-                        ax.text(
-                            j,
-                            i,
-                            f"{val[i, j]:.2f}",
-                            ha="center",
-                            va="center",
-                            fontsize=6,
-                            color="k" if above[i, j] else "0.6",
-                            fontweight="bold" if above[i, j] else "normal",
-                        )
-            ax.set_xticks(range(D), params, rotation=45, ha="right", fontsize=7)
-            ax.set_yticks(range(D), params, fontsize=7)
-            ax.set_title(f"{out}" + (f"\n{label}" if label else ""), fontsize=9)
-    fig.colorbar(im, ax=axes, shrink=0.8, label="S2")
-    fig.suptitle(_title(sobol, "Second-order Sobol' indices") + "\nbold: above the noise floor; grey: not", fontsize=9)
+    norm, cmap = TwoSlopeNorm(vcenter=0.0, vmin=-vmax, vmax=vmax), colormaps["RdBu_r"]
+    size = float(np.clip(2.6 * side / D * 72 / 30, 5.0, 8.0))  # the values fit their cells
+    names = [label(p) for p in params]
+    used = []
+    for lab, ds, out, row, col in cells:
+        ax = axes[row, col]
+        used.append(ax)
+        val = ds["S2"].sel(output=out).values
+        above = ds["S2_above_noise"].sel(output=out).values.astype(bool)
+        ax.imshow(_s2_colors(val, above, norm, cmap), interpolation="nearest")
+        for i, j in zip(*np.nonzero(np.isfinite(val)), strict=True):
+            strong = above[i, j] and abs(norm(val[i, j]) - 0.5) > 0.35
+            shade = ("w" if strong else "k") if above[i, j] else "0.5"
+            ax.text(j, i, f"{val[i, j]:.2f}", ha="center", va="center", fontsize=size, color=shade)
+        ax.set_xticks(range(D), names, fontsize=8)
+        ax.set_yticks(range(D), names, fontsize=8)
+        ax.tick_params(length=0)
+        _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
+    _hide_unused(axes, used)
+    bar = fig.add_axes((1 - 0.75 / fig.get_figwidth(), 0.25, 0.12 / fig.get_figwidth(), 0.5))
+    fig.colorbar(ScalarMappable(norm, cmap), cax=bar, label="S2")
+    _suptitle(fig, _title(sobol, "Second-order Sobol' indices") + "; grey: not distinguishable from zero")
+    _footer(fig, sobol)
     return fig
 
 
 def convergence(sobol: xr.Dataset) -> Figure:
-    """ST (solid) and S1 (dashed) against the base sample size of the nested prefixes N/4, N/2, N."""
+    """ST (solid, with its interval) and S1 (dashed) against the base sample size of the nested prefixes."""
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import NullLocator
+
     variants = _variants(sobol)
     outputs = sobol["output"].values.tolist()
     params = sobol["parameter"].values.tolist()
-    fig = Figure(figsize=(3.2 * len(outputs), 2.6 * len(variants) + 0.6), layout="constrained")
-    axes = fig.subplots(len(variants), len(outputs), squeeze=False, sharey=True)
+    cols = min(len(outputs), 2)
+    cells = _grid_of(variants, outputs, cols)
+    fig, axes = _panels(cells[-1][3] + 1, cols, (3.0, 1.8), (0.7, 0.15, 0.55, 0.95), (0.25, 0.65), sharey=True)
     n = sobol["n_base"].values
-    for row, (label, ds) in enumerate(variants):
-        for col, out in enumerate(outputs):
-            ax = axes[row, col]
-            for i, p in enumerate(params):
-                st = ds["ST_convergence"].sel(output=out, parameter=p).values
-                ci = ds["ST_conf_convergence"].sel(output=out, parameter=p).values
-                s1 = ds["S1_convergence"].sel(output=out, parameter=p).values
-                ax.errorbar(n, st, yerr=ci, color=f"C{i}", marker="o", ms=3, capsize=2, label=p)
-                ax.plot(n, s1, color=f"C{i}", ls="--", lw=0.8)
-            ax.set_xscale("log", base=2)
-            _ticks_at(ax.xaxis, n)
-            ax.set_xlabel("base sample size N")
-            ax.set_title(f"{out}" + (f"\n{label}" if label else ""), fontsize=9)
-            if col == 0:
-                ax.set_ylabel("ST (solid), S1 (dashed)")
-    axes[0, -1].legend(fontsize=7, loc="best")
-    fig.suptitle(_title(sobol, "Convergence on nested prefixes"), fontsize=9)
+    colors = [f"C{i % 10}" for i in range(len(params))]
+    used = []
+    for lab, ds, out, row, col in cells:
+        ax = axes[row, col]
+        used.append(ax)
+        sel = dict(output=out)
+        st, ci = ds["ST_convergence"].sel(sel).values, ds["ST_conf_convergence"].sel(sel).values
+        s1 = ds["S1_convergence"].sel(sel).values
+        for i, c in enumerate(colors):  # one colour per input; the intervals in one collection below
+            ax.plot(n, st[:, i], "-o", color=c, ms=3, lw=1.2)
+            ax.plot(n, s1[:, i], "--", color=c, lw=0.8)
+        ax.vlines(np.repeat(n, len(params)), (st - ci).ravel(), (st + ci).ravel(), colors=colors * n.size, lw=0.8)
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(n, [_power(2, int(round(np.log2(v)))) for v in n])
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.set_xlim(n[0] / 1.25, n[-1] * 1.25)
+        ax.tick_params(labelsize=7.5)
+        _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
+        if col == 0:
+            ax.set_ylabel("ST (solid), S1 (dashed)", fontsize=8)
+        if row == cells[-1][3] or (row + 1) * cols + col >= len(outputs) * len(variants):
+            ax.set_xlabel("base sample size $N$", fontsize=8)
+    _hide_unused(axes, used)
+    handles = [Line2D([], [], color=c, marker="o", ms=3, label=label(p)) for p, c in zip(params, colors, strict=True)]
+    _bottom_legend(fig, handles, [h.get_label() for h in handles])
+    _suptitle(fig, _title(sobol, "Convergence on nested prefixes $N/4$, $N/2$, $N$"))
+    _footer(fig, sobol)
     return fig
 
 
-def _ratio_name(ds: xr.Dataset) -> str:
-    """The ratio's own name, t_e / t_flow or t_d / t_flow (from its long_name)."""
-    return ds["ratio"].attrs["long_name"].split(" (")[0]
+def _ratio_label(ds: xr.Dataset) -> str:
+    """The ratio in the paper's notation, from its long_name (``t_e / t_flow (...)``)."""
+    num, den = ds["ratio"].attrs["long_name"].split(" (")[0].split(" / ")
+    return label(f"{num}_over_{den}")
 
 
-def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -> bool:
-    """Zoom ``axis`` to the ratios and mark the threshold: a line when it lies near the data, else a note
-    saying how many decades away it is (an axis stretched to a far threshold squeezes the data into a
-    sliver). The axis is logarithmic when the data span more than a decade. Returns whether it is."""
+def _ratio_limits(thr: float, data_lo: float, data_hi: float):
+    """(lo, hi, log, shown): the ratio axis on the data, stretched to the threshold when it lies within
+    the data's own span of them (an axis stretched further squeezes the data into a sliver)."""
     log = data_hi > 10 * data_lo
     f = np.log10 if log else (lambda v: v)
     span = max(f(data_hi) - f(data_lo), 1e-300)
     lo, hi = f(data_lo) - 0.06 * span, f(data_hi) + 0.06 * span
-    t = f(thr)
-    if lo - 0.5 * span <= t <= hi + 0.5 * span:
-        lo, hi = min(lo, t - 0.03 * span), max(hi, t + 0.03 * span)
+    shown = lo - span <= f(thr) <= hi + span
+    if shown:
+        lo, hi = min(lo, f(thr) - 0.04 * span), max(hi, f(thr) + 0.04 * span)
+    return ((10**lo, 10**hi) if log else (lo, hi)), log, shown
+
+
+def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -> None:
+    """Zoom ``axis`` to the ratios and mark the threshold: a dashed line when it lies near the data, else
+    an arrow on the edge of the panel towards it, the legend saying how many decades away it is."""
+    (lo, hi), log, shown = _ratio_limits(thr, data_lo, data_hi)
+    if shown:
         line = ax.axvline if axis == "x" else ax.axhline
-        line(thr, color="C3", lw=1.5, ls="--", label=f"threshold {thr:g}")
+        line(thr, color=_THRESHOLD, lw=1.3, ls="--", label=f"threshold {thr:g}", gid=_GID)
     else:
-        decades = np.log10(thr / data_hi) if thr > data_hi else np.log10(data_lo / thr)
-        side = "above the largest" if thr > data_hi else "below the smallest"
-        ax.annotate(
-            f"threshold {thr:g}: {decades:.1f} decades {side} value",
-            xy=(0.98, 0.96) if axis == "x" else (0.03, 0.96),
-            xycoords="axes fraction",
-            ha="right" if axis == "x" else "left",
-            va="top",
-            fontsize=7,
-            color="C3",
+        above = thr > data_hi
+        decades = np.log10(thr / data_hi) if above else np.log10(data_lo / thr)
+        where = "above" if above else "below"
+        text = (
+            f"threshold {thr:g}: {decades:.1f} decades {where} the largest value"
+            if above
+            else (f"threshold {thr:g}: {decades:.1f} decades {where} the smallest value")
         )
+        pos = (1.0 if above else 0.0, 0.985) if axis == "x" else (0.985, 1.0 if above else 0.0)
+        marker = (">" if above else "<") if axis == "x" else ("^" if above else "v")
+        ax.plot(*pos, marker, color=_THRESHOLD, ms=7, transform=ax.transAxes, clip_on=False, ls="none",
+                label=text, gid=_GID)  # fmt: skip
     if log:
         (ax.set_xscale if axis == "x" else ax.set_yscale)("log")
-        _lean_log_ticks(ax.xaxis if axis == "x" else ax.yaxis, data_hi / data_lo)
+        _log_ticks(ax.xaxis if axis == "x" else ax.yaxis, data_hi / data_lo)
     else:
-        ax.ticklabel_format(axis=axis, style="sci", scilimits=(-2, 3))
-    (ax.set_xlim if axis == "x" else ax.set_ylim)((10**lo, 10**hi) if log else (lo, hi))
-    return log
+        ax.ticklabel_format(axis=axis, style="sci", scilimits=(-2, 3), useMathText=True)
+    (ax.set_xlim if axis == "x" else ax.set_ylim)(lo, hi)
 
 
 def ratio_distribution(separation: xr.Dataset) -> Figure:
     """Histogram of t_wave / t_flow over the valid samples (log axis zoomed to the data), with the threshold."""
     variants = _variants(separation)
-    fig = Figure(figsize=(5.5, 3.2 * len(variants) + 0.4), layout="constrained")
-    axes = fig.subplots(len(variants), 1, squeeze=False)[:, 0]
+    fig, axes = _panels(len(variants), 1, (4.8, 2.3), (0.75, 0.35, 0.55, 0.75), (0.3, 0.75))
     thr = float(separation["threshold"].values.ravel()[0])
-    for ax, (label, ds) in zip(axes, variants, strict=True):
+    for ax, (lab, ds) in zip(axes[:, 0], variants, strict=True):
         r = ds["ratio"].values[ds["valid"].values.astype(bool)]
         lo, hi = float(r.min()), float(r.max())
         log = hi > 10 * lo
-        bins = (np.logspace(np.log10(lo), np.log10(hi), 61) if log else np.linspace(lo, hi, 61)) if hi > lo else 10
-        ax.hist(r, bins=bins, color="C0", alpha=0.8)
-        ax.axvline(hi, color="k", ls=":", lw=1, label=f"max {hi:.3g}")
+        edges = (np.geomspace(lo, hi, 61) if log else np.linspace(lo, hi, 61)) if hi > lo else np.array([lo, lo + 1])
+        counts, _ = np.histogram(r, bins=edges)
+        ax.stairs(counts, edges, fill=True, color="C0", alpha=0.8, label="valid samples")
+        ax.axvline(hi, color="k", ls=":", lw=1, label=f"largest {hi:.3g}")
         _mark_threshold(ax, thr, lo, hi, "x")
+        ax.set_ylim(0, 1.45 * counts.max())  # room for the legend
         frac = float(ds["fraction_above_threshold"])
-        ax.set_xlabel(_ratio_name(ds))
-        ax.set_ylabel("samples")
+        ax.set_xlabel(_ratio_label(ds), fontsize=9)
+        ax.set_ylabel("samples", fontsize=8)
+        ax.tick_params(labelsize=7.5)
         n_inv = int(ds["n_invalid"])
         extra = f", {n_inv} invalid samples excluded" if n_inv else ""
-        ax.set_title(f"{label + ': ' if label else ''}{100 * frac:.2f} % above threshold{extra}", fontsize=9)
-        ax.legend(fontsize=8, loc="upper left")
-    fig.suptitle(_title(separation, "Separation of time scales"), fontsize=9)
+        _panel_title(ax, f"{lab + ': ' if lab else ''}{100 * frac:.2f} % above the threshold{extra}", 8.5)
+        ax.legend(fontsize=7, loc="upper left", frameon=False)
+    _suptitle(fig, _title(separation, "Separation of time scales"))
+    _footer(fig, separation)
     return fig
 
 
-def _scatter_samples(ds: xr.Dataset, rng, at_most: int = 4000):
-    """(valid mask, ratio, indices to draw): the valid samples, thinned to ``at_most`` for the scatter."""
+def _scatter_samples(ds: xr.Dataset, rng, at_most: int = 2000):
+    """(valid mask, ratio, indices to draw): the valid samples, thinned to ``at_most`` for the scatter
+    (2000 points show the cloud's shape; the bins' maxima carry the extremes)."""
     ok = ds["valid"].values.astype(bool)
     idx = np.flatnonzero(ok)
     if idx.size > at_most:
@@ -256,71 +450,145 @@ def _scatter_samples(ds: xr.Dataset, rng, at_most: int = 4000):
     return ok, ds["ratio"].values, idx
 
 
+def _bottom_legend(fig: Figure, handles, labels, ncol=None) -> None:
+    """One legend under the panels, above the footer."""
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.2 / fig.get_figheight()),
+               ncol=ncol or len(labels), fontsize=7.5, frameon=False, handlelength=1.8)  # fmt: skip
+
+
+def _ratio_legend(fig: Figure, axes) -> None:
+    """The legend of the ratio panels: each label once, a scatter shown by a marker one can see."""
+    from matplotlib.collections import PathCollection
+    from matplotlib.lines import Line2D
+
+    handles, labels = [], []
+    for ax in axes:  # the shaded range may be in one panel only
+        for h, t in zip(*ax.get_legend_handles_labels(), strict=True):
+            if t not in labels:
+                dot = Line2D([], [], ls="none", marker="o", ms=3, color="0.6")
+                handles.append(dot if isinstance(h, PathCollection) else h)
+                labels.append(t)
+    _bottom_legend(fig, handles, labels)
+
+
 def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
     """The ratio against each parameter: samples (grey), largest ratio per equal-count bin (line), threshold."""
     variants = _variants(separation)
     params = separation["parameter"].values.tolist()
-    fig = Figure(figsize=(2.8 * len(params), 2.7 * len(variants) + 0.7), layout="constrained")
-    axes = fig.subplots(len(variants), len(params), squeeze=False, sharey="row")
+    cols = min(len(params), 3)
+    cells = _grid_of(variants, params, cols)
+    fig, axes = _panels(cells[-1][3] + 1, cols, (2.5, 1.75), (0.75, 0.15, 0.55, 0.8), (0.2, 0.6), sharey="row")
     thr = float(separation["threshold"].values.ravel()[0])
     rng = np.random.default_rng(0)  # only thins the scatter for drawing
-    for row, (label, ds) in enumerate(variants):
+    used = []
+    for _, ds in variants:
         ok, r, idx = _scatter_samples(ds, rng)
-        for col, p in enumerate(params):
+        lo_r, hi_r = float(np.nanmin(r[ok])), float(np.nanmax(r[ok]))
+        for lab_, _, p, row, col in (c for c in cells if c[1] is ds):
             ax = axes[row, col]
+            used.append(ax)
             x = samples[p].values
-            ax.scatter(x[idx], r[idx], s=2, color="0.6", rasterized=True)
+            ax.scatter(x[idx], r[idx], s=1.5, color="0.6", rasterized=True, label="samples", lw=0)
             lo = ds["bin_lower"].sel(parameter=p).values
             hi = ds["bin_upper"].sel(parameter=p).values
             mx = ds["max_ratio_in_bin"].sel(parameter=p).values
-            ax.step(np.r_[lo, hi[-1]], np.r_[mx, mx[-1]], where="post", color="C3", label="max in bin")
+            ax.step(np.r_[lo, hi[-1]], np.r_[mx, mx[-1]], where="post", color="C0", lw=1.2, label="largest in bin")
             if "loguniform" in samples[p].attrs.get("distribution", ""):
                 ax.set_xscale("log")
-                _lean_log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
+                _log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
+            _mark_threshold(ax, thr, lo_r, hi_r, "y")
+            ax.set_xlabel(axis_label(p, samples[p].attrs), fontsize=8.5, labelpad=1)
+            ax.tick_params(labelsize=7.5)
             if col == 0:
-                _mark_threshold(ax, thr, float(np.nanmin(r[ok])), float(np.nanmax(r[ok])), "y")
-            units = samples[p].attrs.get("units", "1")
-            ax.set_xlabel(p if units == "1" else f"{p} [{units}]")
-            if col == 0:
-                ax.set_ylabel(_ratio_name(ds) + (f" ({label})" if label else ""))
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=7, frameon=False)
-    fig.suptitle(_title(separation, "Worst ratio against each parameter"), fontsize=9)
+                ax.set_ylabel(_ratio_label(ds) + (f"\n{lab_}" if lab_ else ""), fontsize=9)
+    _hide_unused(axes, used)
+    _ratio_legend(fig, used)
+    _suptitle(fig, _title(separation, "Largest ratio against each parameter"))
+    _footer(fig, separation)
     return fig
 
 
+def _varying_angles(separation: xr.Dataset) -> list[str]:
+    return [a for a in ("phi0", "phi1") if a in separation and np.ptp(separation[a].values) > 0]
+
+
+def _angle_panel(ax, ds: xr.Dataset, a: str, ok, r, idx) -> None:
+    """The ratio against one slope: samples, the largest in 30 equal-width bins, the exceeded range shaded."""
+    x = ds[a].values
+    ax.scatter(x[idx], r[idx], s=1.5, color="0.6", rasterized=True, label="samples", lw=0)
+    edges = np.linspace(x[ok].min(), x[ok].max(), 31)
+    which = np.clip(np.searchsorted(edges, x[ok], side="right") - 1, 0, 29)
+    mx = np.full(30, -np.inf)
+    np.maximum.at(mx, which, r[ok])
+    mx[~np.isfinite(mx)] = np.nan
+    ax.step(edges, np.r_[mx, mx[-1]], where="post", color="C0", lw=1.2, label="largest in bin")
+    if a in ds["parameter"].values.tolist():
+        lo, hi = float(ds["exceed_min"].sel(parameter=a)), float(ds["exceed_max"].sel(parameter=a))
+        if np.isfinite(lo):
+            ax.axvspan(lo, hi, color=_THRESHOLD, alpha=0.12, lw=0, label=f"exceeds: [{lo:.3g}, {hi:.3g}]°")
+    ax.set_xlabel(axis_label(a, ds[a].attrs), fontsize=9)
+
+
 def ratio_against_angle(separation: xr.Dataset) -> Figure:
-    """The ratio against each slope of the scene (phi1, and phi0 where it varies): samples (grey), the
-    largest ratio in equal-width angle bins (red), the threshold and the region where it is exceeded
-    (shaded, from ``exceed_min``/``exceed_max``)."""
+    """The ratio against each slope of the scene that varies (phi1, and phi0 where it varies): samples
+    (grey), the largest ratio in equal-width angle bins, the threshold and the range of the angle where
+    it is exceeded (shaded, from ``exceed_min``/``exceed_max``). A scene whose slopes are fixed gets
+    :func:`ratio_at_fixed_slope` instead (one vertical strip would say nothing)."""
+    angles = _varying_angles(separation)
+    if not angles:
+        return ratio_at_fixed_slope(separation)
     variants = _variants(separation)
-    angles = [a for a in ("phi0", "phi1") if a in separation and np.ptp(separation[a].values) > 0] or ["phi1"]
-    fig = Figure(figsize=(max(6.5, 4.2 * len(angles)), 2.9 * len(variants) + 0.7), layout="constrained")
-    axes = fig.subplots(len(variants), len(angles), squeeze=False, sharey="row")
+    fig, axes = _panels(len(variants), len(angles), (4.2, 2.4), (0.8, 0.2, 0.55, 0.8), (0.3, 0.7), sharey="row")
     thr = float(separation["threshold"].values.ravel()[0])
     rng = np.random.default_rng(0)  # only thins the scatter for drawing
-    for row, (label, ds) in enumerate(variants):
+    for row, (lab, ds) in enumerate(variants):
         ok, r, idx = _scatter_samples(ds, rng)
         for col, a in enumerate(angles):
             ax = axes[row, col]
-            x = ds[a].values
-            ax.scatter(x[idx], r[idx], s=2, color="0.6", rasterized=True, label="samples")
-            if np.ptp(x[ok]) > 0:
-                edges = np.linspace(x[ok].min(), x[ok].max(), 31)
-                which = np.clip(np.searchsorted(edges, x[ok], side="right") - 1, 0, 29)
-                mx = np.array([r[ok][which == b].max() if np.any(which == b) else np.nan for b in range(30)])
-                ax.step(edges, np.r_[mx, mx[-1]], where="post", color="C3", lw=1, label="max in bin")
-            params = ds["parameter"].values.tolist()
-            if a in params:
-                lo, hi = float(ds["exceed_min"].sel(parameter=a)), float(ds["exceed_max"].sel(parameter=a))
-                if np.isfinite(lo):
-                    ax.axvspan(lo, hi, color="C3", alpha=0.12, label=f"exceeds: [{lo:.3g}, {hi:.3g}] deg")
+            _angle_panel(ax, ds, a, ok, r, idx)
+            _mark_threshold(ax, thr, float(np.nanmin(r[ok])), float(np.nanmax(r[ok])), "y")
+            ax.tick_params(labelsize=7.5)
             if col == 0:
-                _mark_threshold(ax, thr, float(np.nanmin(r[ok])), float(np.nanmax(r[ok])), "y")
-                ax.set_ylabel(_ratio_name(ds) + (f" ({label})" if label else ""))
-            ax.set_xlabel(f"{a} [deg]")
-            ax.legend(fontsize=7, loc="best")
+                ax.set_ylabel(_ratio_label(ds) + (f"\n{lab}" if lab else ""), fontsize=9)
         frac = float(ds["fraction_above_threshold"])
-        axes[row, 0].set_title(f"{label + ': ' if label else ''}{100 * frac:.2f} % above threshold", fontsize=9)
-    fig.suptitle(_title(separation, "Ratio against the slope"), fontsize=9)
+        _panel_title(axes[row, 0], f"{lab + ': ' if lab else ''}{100 * frac:.2f} % above the threshold", 8.5)
+    _ratio_legend(fig, axes.flat)
+    _suptitle(fig, _title(separation, "Ratio against the slope"))
+    _footer(fig, separation)
+    return fig
+
+
+def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
+    """For a scene whose slopes are fixed: the ratio's spread at that slope (samples, median, 99 % and the
+    largest value), the threshold (on the axis, or an arrow towards it) and the margin, threshold / largest."""
+    variants = _variants(separation)
+    fig, axes = _panels(1, 1, (5.2, 0.55 + 0.5 * len(variants)), (1.3, 0.25, 0.55, 0.85))
+    ax = axes[0, 0]
+    thr = float(separation["threshold"].values.ravel()[0])
+    rng = np.random.default_rng(0)  # only thins and jitters the strip for drawing
+    lo_all, hi_all = np.inf, -np.inf
+    for k, (_, ds) in enumerate(variants):
+        ok, r, idx = _scatter_samples(ds, rng)
+        y = k + rng.uniform(-0.28, 0.28, idx.size)
+        ax.scatter(r[idx], y, s=1.5, color="0.6", rasterized=True, lw=0, label="samples" if k == 0 else None)
+        q50, q99, top = np.quantile(r[ok], [0.5, 0.99, 1.0])
+        for v, style, name in ((q50, "-", "median"), (q99, "--", "99 %"), (top, ":", "largest")):
+            ax.plot([v, v], [k - 0.38, k + 0.38], style, color="C0", lw=1.3, label=name if k == 0 else None)
+        margin = thr / top
+        say = f"{margin:.3g}× below" if margin > 1 else f"{1 / margin:.3g}× above"
+        ax.text(0.01, k + 0.42, f"largest {top:.3g}: {say} the threshold", fontsize=7.5, va="bottom", color="C0",
+                transform=ax.get_yaxis_transform())  # fmt: skip
+        lo_all, hi_all = min(lo_all, float(r[ok].min())), max(hi_all, top)
+    _mark_threshold(ax, thr, lo_all, hi_all, "x")
+    ax.set_ylim(-0.6, len(variants) - 0.4 + 0.35)
+    names = [lab or _scene_text(f"{separation.attrs.get('scene', '')}").split(" (")[0] for lab, _ in variants]
+    ax.set_yticks(range(len(variants)), names, fontsize=8)
+    ax.set_xlabel(_ratio_label(separation), fontsize=9)
+    ax.tick_params(labelsize=7.5)
+    _ratio_legend(fig, [ax])
+    fixed = ", ".join(
+        f"{label(a)} = {float(np.nanmean(separation[a].values)):g}°" for a in ("phi0", "phi1") if a in separation
+    )
+    _suptitle(fig, _title(separation, f"Ratio at the scene's fixed slope ({fixed})"))
+    _footer(fig, separation)
     return fig

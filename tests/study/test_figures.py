@@ -1,5 +1,8 @@
-"""The study's figures: legends that say what the marks mean, small indices still visible, axes on the
-data with the threshold marked, S2 drawn when it exists, and every configured file format."""
+"""The study's figures: the paper's notation in every label, the threshold in every panel that shows the
+ratio, small and below-noise indices visible at their value, no degenerate figure for a scene whose slope is
+fixed, S2 as a readable heat map, every configured file format, and each figure a drawn PNG."""
+
+import re
 
 import matplotlib
 
@@ -7,9 +10,13 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from matplotlib.colors import to_rgba  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 
 from granular import io, plotting, study  # noqa: E402
+
+# The paper's symbols, written here as the paper prints them (not read from granular.plotting).
+PAPER = {"c_hat": r"$\hat c$", "xi": r"$\xi$", "S": r"$S$", "Z": r"$Z$", "e": r"$e$", "phi1": r"$\phi_1$"}
+CODE_NAMES = re.compile(r"c_hat|_over_|t_flow|tau_lin|phi[01]|(?<!\\)\bxi\b|\[deg|degree")
 
 
 @pytest.fixture(scope="module")
@@ -20,43 +27,166 @@ def chain(tiny_config):
     return samples, study.sobol_indices(cfg, "deposition", ens), study.separation(cfg, "deposition", samples, ens)
 
 
-def test_index_legend_tells_s1_from_st_and_below_noise_marks(chain):
+@pytest.fixture(scope="module")
+def ease(tiny_config):
+    """A scene whose final slope is uncertain and whose ratio crosses the threshold (deposition to 22°)."""
+    cfg = study.resolve_config(tiny_config(N=32, shards=1, fidelity="reduced"))
+    samples = study.sample(cfg, "ease")
+    ens = study.gather([study.evaluate(cfg, "ease", samples)], samples.sizes["sample"])
+    return samples, study.sobol_indices(cfg, "ease", ens), study.separation(cfg, "ease", samples, ens)
+
+
+def every_figure(chain, ease):
+    (samples, sobol, sep), (e_samples, e_sobol, e_sep) = chain, ease
+    return {
+        "indices": plotting.sobol_indices(sobol),
+        "convergence": plotting.convergence(sobol),
+        "second_order": plotting.second_order(sobol),
+        "ratio_distribution": plotting.ratio_distribution(sep),
+        "worst_ratio": plotting.worst_ratio(sep, samples),
+        "ratio_angle_fixed": plotting.ratio_against_angle(sep),
+        "ratio_angle": plotting.ratio_against_angle(e_sep),
+        "indices_ease": plotting.sobol_indices(e_sobol),
+        "worst_ratio_ease": plotting.worst_ratio(e_sep, e_samples),
+    }
+
+
+def texts(fig):
+    """Every string a reader sees on the figure: titles, axis and tick labels, texts, legends."""
+    out = [fig.get_suptitle(), *(t.get_text() for t in fig.texts)]
+    for leg in fig.legends:
+        out += [t.get_text() for t in leg.get_texts()]
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        out += [ax.get_title(), ax.get_xlabel(), ax.get_ylabel(), *(t.get_text() for t in ax.texts)]
+        out += [t.get_text() for t in ax.get_xticklabels() + ax.get_yticklabels()]
+        if ax.get_legend():
+            out += [t.get_text() for t in ax.get_legend().get_texts()]
+    return [t for t in out if t]
+
+
+def ratio_axes(fig):
+    return [ax for ax in fig.axes if ax.get_visible() and ax.get_label() != "<colorbar>"]
+
+
+def test_no_code_name_in_any_figure_and_the_papers_symbols_in_each(chain, ease):
+    figs = every_figure(chain, ease)
+    for name, fig in figs.items():
+        bad = [t for t in texts(fig) if CODE_NAMES.search(t)]
+        assert bad == [], f"{name}: code names in {bad}"
+    ticks = [t.get_text() for t in figs["indices_ease"].axes[0].get_xticklabels()]
+    assert ticks == [PAPER[p] for p in ("c_hat", "xi", "S", "Z", "e", "phi1")] + ["dummy"]
+    assert figs["ratio_distribution"].axes[0].get_xlabel() == r"$t_d/t_\mathrm{flow}$"
+    assert figs["worst_ratio"].axes[0].get_ylabel().startswith(r"$t_d/t_\mathrm{flow}$")
+    assert figs["ratio_angle"].axes[0].get_xlabel() == r"$\phi_1$ [°]"  # one angle unit, the degree sign
+    assert any(r"$S$ [" in ax.get_xlabel() for ax in figs["worst_ratio"].axes)
+    assert {t.get_text() for t in figs["convergence"].legends[0].get_texts()} >= {PAPER["c_hat"], "dummy"}
+
+
+def test_label_builds_ratios_differences_and_transforms_from_the_symbols():
+    assert plotting.label("t_e_over_t_flow") == r"$t_e/t_\mathrm{flow}$"
+    assert plotting.label("t_flow_minus_t_flow_reduced") == r"$t_\mathrm{flow} - t_\mathrm{flow}^\mathrm{reduced}$"
+    assert plotting.label("log10_t_d_over_t_flow") == r"$\log_{10}\,(t_d/t_\mathrm{flow})$"
+    assert plotting.label("dummy") == "dummy" and plotting.label("c_hat") == PAPER["c_hat"]
+
+
+def threshold_marks(ax):
+    return [a for a in ax.get_children() if a.get_gid() == "threshold"]
+
+
+def test_every_panel_showing_the_ratio_marks_the_threshold(chain, ease):
+    figs = every_figure(chain, ease)
+    thr = float(ease[2]["threshold"].values.ravel()[0])
+    for name in ("ratio_distribution", "worst_ratio", "ratio_angle_fixed", "ratio_angle", "worst_ratio_ease"):
+        for ax in ratio_axes(figs[name]):
+            assert threshold_marks(ax), f"{name}: a panel without the threshold"
+    # where the ratios reach the threshold it is a line at its value in each panel, inside the axis
+    for name in ("ratio_angle", "worst_ratio_ease"):
+        for ax in ratio_axes(figs[name]):
+            (line,) = threshold_marks(ax)
+            assert isinstance(line, Line2D) and np.allclose(line.get_ydata(), thr)
+            lo, hi = ax.get_ylim()
+            assert lo < thr < hi
+
+
+def test_indices_below_the_noise_floor_are_drawn_at_their_value_and_visible(chain):
     _, sobol, _ = chain
     fig = plotting.sobol_indices(sobol)
-    legend = fig.legends[0]
-    labels = [t.get_text() for t in legend.get_texts()]
-    assert labels[:3] == ["S1 (first order)", "ST (total)", "not distinguishable from zero"]
-    faces = [to_rgba(h.get_facecolor()) for h in legend.legend_handles[:3]]
-    assert faces[0] != faces[1]  # S1 and ST differ
-    assert legend.legend_handles[2].get_hatch() and not legend.legend_handles[0].get_hatch()
-    # every index below the noise floor has its own marker below the axis, however small its bar
-    n_below = sum(int((~sobol[f"{k}_above_noise"].values.astype(bool)).sum()) for k in ("S1", "ST"))
-    markers = sum(len(line.get_xdata()) for ax in fig.axes for line in ax.get_lines() if line.get_marker() == "v")
-    assert n_below > 0 and markers == n_below
+    outputs = sobol["output"].values.tolist()
+    n_open = n_below = 0
+    for ax, out in zip(fig.axes, outputs, strict=False):
+        lo, hi = ax.get_ylim()
+        open_marks = [ln for ln in ax.get_lines() if ln.get_markerfacecolor() in ("white", "w", (1, 1, 1, 1))]
+        ys = np.concatenate([ln.get_ydata() for ln in open_marks]) if open_marks else np.array([])
+        n_open += ys.size
+        assert np.all((ys >= lo) & (ys <= hi))  # on the axis, never below it
+        for k in ("S1", "ST"):
+            below = ~sobol[f"{k}_above_noise"].sel(output=out).values.astype(bool)
+            vals = sobol[k].sel(output=out).values[below]
+            n_below += below.sum()
+            # an index large enough for the axis is drawn at its own value, at a height one can see
+            for v in vals[vals > lo]:
+                assert np.isclose(ys, v).any()
+                px = ax.transData.transform([(0, v)])[0, 1] - ax.transData.transform([(0, lo)])[0, 1]
+                assert v < 3 * lo or px > 5
+    assert n_below > 0 and n_open == n_below
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[:2] == ["S1 (first order)", "ST (total)"] and "not distinguishable from zero" in labels[2]
+    handle = fig.legends[0].legend_handles[2]
+    assert handle.get_markerfacecolor() == "white"  # the legend's open marker is the figure's
 
 
-def test_ratio_axis_is_zoomed_to_the_data_and_names_the_ratio(chain):
+def test_a_fixed_slope_scene_gets_the_ratio_against_the_threshold_not_a_strip(chain, ease):
     _, _, sep = chain
-    fig = plotting.ratio_distribution(sep)
-    ax = fig.axes[0]
+    assert np.ptp(sep["phi1"].values) == 0 and np.ptp(sep["phi0"].values) == 0
+    fig = plotting.ratio_against_angle(sep)
+    (ax,) = ratio_axes(fig)
+    (cloud,) = ax.collections
+    x_px = ax.transData.transform(cloud.get_offsets())[:, 0]
+    left, right = ax.transAxes.transform([(0, 0), (1, 0)])[:, 0]
+    assert np.ptp(x_px) > 0.1 * (right - left)  # the samples spread across the axis
+    thr = float(sep["threshold"].values.ravel()[0])
     r = sep["ratio"].values[sep["valid"].values.astype(bool)]
     lo, hi = ax.get_xlim()
     assert lo <= r.min() and hi >= r.max()
-    # the threshold (0.01) lies decades above the deposition ratios: the axis stays on the data
+    assert threshold_marks(ax)
+    margin = f"{thr / r.max():.3g}× below the threshold"
+    assert any(margin in t.get_text() for t in ax.texts)
+    # a scene whose slope varies still gets the ratio against it
+    assert ratio_axes(plotting.ratio_against_angle(ease[2]))[0].get_xlabel().startswith(PAPER["phi1"])
+
+
+def test_ratio_axis_is_zoomed_to_the_data(chain):
+    _, _, sep = chain
+    ax = plotting.ratio_distribution(sep).axes[0]
+    r = sep["ratio"].values[sep["valid"].values.astype(bool)]
+    lo, hi = ax.get_xlim()
+    assert lo <= r.min() and hi >= r.max()
+    # the threshold (0.01) lies a decade above the deposition ratios: the axis stays on the data
     assert np.log10(hi / lo) < np.log10(r.max() / r.min()) + 1.0 and hi < 0.01
-    assert ax.get_xlabel() == "t_d / t_flow"
-    assert any("threshold 0.01" in t.get_text() for t in ax.texts)
-    worst = plotting.worst_ratio(sep, chain[0])
-    assert worst.axes[0].get_ylabel().startswith("t_d / t_flow")
+    (mark,) = threshold_marks(ax)
+    assert "threshold 0.01" in mark.get_label() and "decades above" in mark.get_label()
 
 
-def test_second_order_heatmap_exists_with_s2(chain):
+def test_second_order_heatmap_writes_each_pair_and_greys_those_below_noise(chain):
     _, sobol, _ = chain
     fig = plotting.second_order(sobol)
-    D = sobol.sizes["parameter"]
-    n_out = sobol.sizes["output"]
-    texts = [t for ax in fig.axes[:n_out] for t in ax.texts]
-    assert len(texts) == n_out * D * (D - 1) // 2
+    D, n_out = sobol.sizes["parameter"], sobol.sizes["output"]
+    panels = [ax for ax in fig.axes if ax.images]
+    assert len(panels) == n_out
+    assert sum(len(ax.texts) for ax in panels) == n_out * D * (D - 1) // 2
+    first = sobol.isel(wave_speed=0, output=0)
+    rgba = np.asarray(panels[0].images[0].get_array())
+    below = ~first["S2_above_noise"].values.astype(bool) & np.isfinite(first["S2"].values)
+    assert below.any() and np.allclose(rgba[below][:, :3], 0.88)
+    assert [t.get_text() for t in panels[0].get_xticklabels()][:2] == [PAPER["c_hat"], PAPER["xi"]]
+
+
+def test_every_figure_is_a_drawn_png_of_its_size(chain, ease, tmp_path, drawn_png):
+    for name, fig in every_figure(chain, ease).items():
+        size = tuple(round(v) for v in fig.get_size_inches() * 130)
+        drawn_png(io.write_figure(fig, tmp_path / f"{name}.png", dpi=130), size=size)
 
 
 @pytest.mark.parametrize(("fmt", "magic"), [("png", b"\x89PNG"), ("pdf", b"%PDF"), ("svg", b"<?xml")])

@@ -57,7 +57,7 @@ def test_a_transform_is_visible_in_names_and_titles():
     assert "log10" in sob["output"].attrs["long_name"]
     assert "log10 of each output" in plotting.sobol_indices(sob).get_suptitle()
     ind = plotting.sobol_indices(sob)
-    assert any("log10_t_flow" in ax.get_title() for ax in ind.axes)
+    assert any(r"\log_{10}\,(t_\mathrm{flow})" in ax.get_title() for ax in ind.axes)
 
 
 def test_a_claim_failing_in_every_sample_says_everywhere():

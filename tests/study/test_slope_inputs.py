@@ -130,7 +130,7 @@ def test_the_ratio_against_the_slope_figure_shades_the_failing_region(tmp_path):
     sep = chain(cfg, "ease")[3]
     fig = plotting.ratio_against_angle(sep)
     ax = fig.axes[0]
-    assert ax.get_xlabel() == "phi1 [deg]"
+    assert ax.get_xlabel() == r"$\phi_1$ [°]"
     (span,) = [p for p in ax.patches if "exceeds" in str(p.get_label())]
     one = sep.isel(wave_speed=0)
     lo, hi = float(one["exceed_min"].sel(parameter="phi1")), float(one["exceed_max"].sel(parameter="phi1"))
