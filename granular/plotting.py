@@ -199,7 +199,7 @@ def _index_legend(fig: Figure, floor: float) -> None:
         mark("S1", False, text="S1 (first order)"),
         mark("ST", False, text="ST (total)"),
         mark("S1", True, text="open: not distinguishable from zero"),
-        mark("ST", True, "v", f"below $10^{{{int(round(np.log10(floor)))}}}$ (drawn on the axis)"),
+        mark("ST", True, "v", f"below {_power(10, int(round(np.log10(floor))))} (drawn on the axis)"),
     ]
     _bottom_legend(fig, handles, [h.get_label() for h in handles])
 
@@ -293,34 +293,50 @@ def second_order(sobol: xr.Dataset) -> Figure:
     D = len(params)
     cols = min(len(outputs), 2)
     cells = _grid_of(variants, outputs, cols)
-    side = max(2.4, 0.45 * D)
-    fig, axes = _panels(cells[-1][3] + 1, cols, (side, side), (0.75, 0.9, 0.6, 0.45), (0.5, 0.75))
+    side = max(2.2, 0.45 * (D - 1))  # rows: the first D - 1 inputs, columns: the last D - 1 (the triangle only)
+    fig, axes = _panels(cells[-1][3] + 1, cols, (side, side), (0.75, 1.0, 0.6, 0.45), (0.5, 0.75))
     s2 = sobol["S2"].values
     vmax = max(float(np.nanmax(np.abs(s2))) if np.isfinite(s2).any() else 0.0, 1e-3)
     norm, cmap = TwoSlopeNorm(vcenter=0.0, vmin=-vmax, vmax=vmax), colormaps["RdBu_r"]
-    size = float(np.clip(2.6 * side / D * 72 / 30, 5.0, 8.0))  # the values fit their cells
+    size = float(np.clip(72 * side / (D - 1) / 3.6, 5.0, 8.0))  # "-0.03" fits its cell
     names = [label(p) for p in params]
     used = []
     for lab, ds, out, row, col in cells:
         ax = axes[row, col]
         used.append(ax)
-        val = ds["S2"].sel(output=out).values
-        above = ds["S2_above_noise"].sel(output=out).values.astype(bool)
+        val = ds["S2"].sel(output=out).values[:-1, 1:]
+        above = ds["S2_above_noise"].sel(output=out).values.astype(bool)[:-1, 1:]
         ax.imshow(_s2_colors(val, above, norm, cmap), interpolation="nearest")
         for i, j in zip(*np.nonzero(np.isfinite(val)), strict=True):
             strong = above[i, j] and abs(norm(val[i, j]) - 0.5) > 0.35
-            shade = ("w" if strong else "k") if above[i, j] else "0.5"
-            ax.text(j, i, f"{val[i, j]:.2f}", ha="center", va="center", fontsize=size, color=shade)
-        ax.set_xticks(range(D), names, fontsize=8)
-        ax.set_yticks(range(D), names, fontsize=8)
+            shade = ("w" if strong else "k") if above[i, j] else "0.45"
+            text = f"{val[i, j]:.2f}".replace("-0.00", "0.00")
+            ax.text(j, i, text, ha="center", va="center", fontsize=size, color=shade)
+        ax.set_xticks(range(D - 1), names[1:], fontsize=8)
+        ax.set_yticks(range(D - 1), names[:-1], fontsize=8)
         ax.tick_params(length=0)
         _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
     _hide_unused(axes, used)
-    bar = fig.add_axes((1 - 0.75 / fig.get_figwidth(), 0.25, 0.12 / fig.get_figwidth(), 0.5))
-    fig.colorbar(ScalarMappable(norm, cmap), cax=bar, label="S2")
+    bar = fig.add_axes((1 - 0.8 / fig.get_figwidth(), 0.25, 0.12 / fig.get_figwidth(), 0.5))
+    fig.colorbar(ScalarMappable(norm, cmap), cax=bar).set_label("S2", fontsize=8)
+    bar.tick_params(labelsize=7.5)
     _suptitle(fig, _title(sobol, "Second-order Sobol' indices") + "; grey: not distinguishable from zero")
     _footer(fig, sobol)
     return fig
+
+
+def _convergence_lines(ax, n, st, ci, s1, colors) -> None:
+    """ST (solid, dots, intervals) and S1 (dashed) of every input as three collections and one scatter:
+    a Line2D per input and index was most of the panel's drawing."""
+    from matplotlib.collections import LineCollection
+
+    ax.add_collection(LineCollection([np.c_[n, st[:, i]] for i in range(st.shape[1])], colors=colors, lw=1.2))
+    ax.add_collection(
+        LineCollection([np.c_[n, s1[:, i]] for i in range(st.shape[1])], colors=colors, lw=0.8, linestyles="--")
+    )
+    ax.vlines(np.repeat(n, st.shape[1]), (st - ci).ravel(), (st + ci).ravel(), colors=colors * n.size, lw=0.8)
+    ax.scatter(np.repeat(n, st.shape[1]), st.ravel(), s=9, c=colors * n.size, zorder=3, lw=0)
+    ax.autoscale_view()
 
 
 def convergence(sobol: xr.Dataset) -> Figure:
@@ -343,10 +359,7 @@ def convergence(sobol: xr.Dataset) -> Figure:
         sel = dict(output=out)
         st, ci = ds["ST_convergence"].sel(sel).values, ds["ST_conf_convergence"].sel(sel).values
         s1 = ds["S1_convergence"].sel(sel).values
-        for i, c in enumerate(colors):  # one colour per input; the intervals in one collection below
-            ax.plot(n, st[:, i], "-o", color=c, ms=3, lw=1.2)
-            ax.plot(n, s1[:, i], "--", color=c, lw=0.8)
-        ax.vlines(np.repeat(n, len(params)), (st - ci).ravel(), (st + ci).ravel(), colors=colors * n.size, lw=0.8)
+        _convergence_lines(ax, n, st, ci, s1, colors)
         ax.set_xscale("log", base=2)
         ax.set_xticks(n, [_power(2, int(round(np.log2(v)))) for v in n])
         ax.xaxis.set_minor_locator(NullLocator())
@@ -356,11 +369,11 @@ def convergence(sobol: xr.Dataset) -> Figure:
         if col == 0:
             ax.set_ylabel("ST (solid), S1 (dashed)", fontsize=8)
         if row == cells[-1][3] or (row + 1) * cols + col >= len(outputs) * len(variants):
-            ax.set_xlabel("base sample size $N$", fontsize=8)
+            ax.set_xlabel("base sample size N", fontsize=8)
     _hide_unused(axes, used)
     handles = [Line2D([], [], color=c, marker="o", ms=3, label=label(p)) for p, c in zip(params, colors, strict=True)]
     _bottom_legend(fig, handles, [h.get_label() for h in handles])
-    _suptitle(fig, _title(sobol, "Convergence on nested prefixes $N/4$, $N/2$, $N$"))
+    _suptitle(fig, _title(sobol, "Convergence on nested prefixes N/4, N/2, N"))
     _footer(fig, sobol)
     return fig
 
@@ -408,6 +421,9 @@ def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -
         (ax.set_xscale if axis == "x" else ax.set_yscale)("log")
         _log_ticks(ax.xaxis if axis == "x" else ax.yaxis, data_hi / data_lo)
     else:
+        from matplotlib.ticker import MaxNLocator
+
+        (ax.xaxis if axis == "x" else ax.yaxis).set_major_locator(MaxNLocator(5))
         ax.ticklabel_format(axis=axis, style="sci", scilimits=(-2, 3), useMathText=True)
     (ax.set_xlim if axis == "x" else ax.set_ylim)(lo, hi)
 
@@ -453,7 +469,7 @@ def _scatter_samples(ds: xr.Dataset, rng, at_most: int = 2000):
 def _bottom_legend(fig: Figure, handles, labels, ncol=None) -> None:
     """One legend under the panels, above the footer."""
     fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.2 / fig.get_figheight()),
-               ncol=ncol or len(labels), fontsize=7.5, frameon=False, handlelength=1.8)  # fmt: skip
+               ncol=ncol or len(labels), fontsize=8, frameon=False, handlelength=1.8)  # fmt: skip
 
 
 def _ratio_legend(fig: Figure, axes) -> None:
@@ -497,7 +513,7 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
                 ax.set_xscale("log")
                 _log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
             _mark_threshold(ax, thr, lo_r, hi_r, "y")
-            ax.set_xlabel(axis_label(p, samples[p].attrs), fontsize=8.5, labelpad=1)
+            ax.set_xlabel(axis_label(p, samples[p].attrs), fontsize=8, labelpad=1)
             ax.tick_params(labelsize=7.5)
             if col == 0:
                 ax.set_ylabel(_ratio_label(ds) + (f"\n{lab_}" if lab_ else ""), fontsize=9)

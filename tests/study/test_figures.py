@@ -179,8 +179,10 @@ def test_second_order_heatmap_writes_each_pair_and_greys_those_below_noise(chain
     first = sobol.isel(wave_speed=0, output=0)
     rgba = np.asarray(panels[0].images[0].get_array())
     below = ~first["S2_above_noise"].values.astype(bool) & np.isfinite(first["S2"].values)
-    assert below.any() and np.allclose(rgba[below][:, :3], 0.88)
-    assert [t.get_text() for t in panels[0].get_xticklabels()][:2] == [PAPER["c_hat"], PAPER["xi"]]
+    # the triangle only: rows the first D - 1 inputs, columns the last D - 1
+    assert rgba.shape[:2] == (D - 1, D - 1) and below[-1].sum() == below[:, 0].sum() == 0
+    assert below.any() and np.allclose(rgba[below[:-1, 1:]][:, :3], 0.88)
+    assert [t.get_text() for t in panels[0].get_yticklabels()][:2] == [PAPER["c_hat"], PAPER["xi"]]
 
 
 def test_every_figure_is_a_drawn_png_of_its_size(chain, ease, tmp_path, drawn_png):
