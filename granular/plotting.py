@@ -423,7 +423,7 @@ def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -
     else:
         from matplotlib.ticker import MaxNLocator
 
-        (ax.xaxis if axis == "x" else ax.yaxis).set_major_locator(MaxNLocator(5))
+        (ax.xaxis if axis == "x" else ax.yaxis).set_major_locator(MaxNLocator(5, steps=[1, 2, 5, 10]))
         ax.ticklabel_format(axis=axis, style="sci", scilimits=(-2, 3), useMathText=True)
     (ax.set_xlim if axis == "x" else ax.set_ylim)(lo, hi)
 
@@ -597,8 +597,11 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
         lo_all, hi_all = min(lo_all, float(r[ok].min())), max(hi_all, top)
     _mark_threshold(ax, thr, lo_all, hi_all, "x")
     ax.set_ylim(-0.6, len(variants) - 0.4 + 0.35)
-    names = [lab or _scene_text(f"{separation.attrs.get('scene', '')}").split(" (")[0] for lab, _ in variants]
+    names = [lab.replace(" wave speed", "") or _scene_text(f"{separation.attrs.get('scene', '')}").split(" (")[0]
+             for lab, _ in variants]  # fmt: skip
     ax.set_yticks(range(len(variants)), names, fontsize=8)
+    if variants[0][0]:
+        ax.set_ylabel("wave speed", fontsize=8)
     ax.set_xlabel(_ratio_label(separation), fontsize=9)
     ax.tick_params(labelsize=7.5)
     _ratio_legend(fig, [ax])
