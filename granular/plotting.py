@@ -1,7 +1,7 @@
 """Study figures: each function takes datasets (sobol.nc, separation.nc, samples.nc) and returns a Figure.
 
 Nothing here reads or writes files; :mod:`granular.steps` saves the Figures (``figures.format``). Every
-figure names its inputs and outputs in the paper's notation (:func:`label`), states in its title the
+figure names its inputs and outputs in the paper's notation (:func:`granular.notation.label`), states in its title the
 scene, the fidelity and, where blocks were dropped because samples fell outside the model, how many, and
 carries a footer with the design (study, N, scramblings, seed) and the package version.
 
@@ -11,77 +11,17 @@ figure's CPU, and the figures were most of a scene job's time at the default N.
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
 from . import __version__
+from .notation import SYMBOLS, UNITS, axis_label, label, power, scene_text, sci  # noqa: F401 (the notation here too)
 from .study.attrs import dropped_text
 
-#: Code names -> the paper's symbols (matplotlib mathtext). Outputs named ``a_over_b``, ``a_minus_b``
-#: and ``log10_a`` are built from these by :func:`label`.
-SYMBOLS = {
-    "c_hat": r"$\hat c$",
-    "xi": r"$\xi$",
-    "S": r"$S$",
-    "Z": r"$Z$",
-    "e": r"$e$",
-    "alpha": r"$\alpha$",
-    "nu": r"$\nu$",
-    "mu_w": r"$\mu_w$",
-    "W": r"$W$",
-    "psi": r"$\psi$",
-    "phi0": r"$\phi_0$",
-    "phi1": r"$\phi_1$",
-    "dummy": "dummy",
-    "t_e": r"$t_e$",
-    "t_d": r"$t_d$",
-    "t_flow": r"$t_\mathrm{flow}$",
-    "t_flow_reduced": r"$t_\mathrm{flow}^\mathrm{reduced}$",
-    "tau_lin": r"$\tau_\mathrm{lin}$",
-    "t_arrest": r"$t_\mathrm{arrest}$",
-    "t_bed": r"$t_\mathrm{bed}$",
-}
-#: Units and scales as the files write them -> as the axes print them.
-UNITS = {"degree": "°", "rho_s g d": r"$\rho_s\,g\,d$", "(d/g)^(1/2)": r"$(d/g)^{1/2}$", "d": r"$d$"}
 _INDEX_COLORS = {"S1": "C0", "ST": "C1"}
 _THRESHOLD = "C3"
 _GID = "threshold"  # tests find the threshold's mark in every ratio panel by this
-
-
-def _math(name: str) -> str:
-    """The symbol of ``name`` without its ``$`` delimiters (a plain name as roman text)."""
-    sym = label(name)
-    return sym[1:-1] if sym.startswith("$") else r"\mathrm{" + sym.replace("_", r"\_") + "}"
-
-
-def label(name: str) -> str:
-    """The paper's symbol for a code name: ``t_e_over_t_flow`` -> ``$t_e/t_\\mathrm{flow}$``."""
-    if name in SYMBOLS:
-        return SYMBOLS[name]
-    if name.startswith("log10_"):
-        return rf"$\log_{{10}}\,({_math(name[6:])})$"
-    for sep, op in (("_over_", "/"), ("_minus_", " - ")):
-        if sep in name:
-            a, b = name.split(sep, 1)
-            return f"${_math(a)}{op}{_math(b)}$"
-    return name
-
-
-def axis_label(name: str, attrs=None) -> str:
-    """``label(name)`` with the unit from a variable's attributes (its ``scale``, else ``units``)."""
-    attrs = attrs or {}
-    unit = attrs.get("scale") or attrs.get("units", "1")
-    return label(name) if unit == "1" else f"{label(name)} [{UNITS.get(unit, unit)}]"
-
-
-def _scene_text(scene: str) -> str:
-    """``step 28 -> 22..27.5 deg (deposition)`` -> ``step 28° → 22–27.5° (deposition)``."""
-    s = re.sub(r"(\d)\.\.(\d)", "\\1–\\2", scene)
-    s = re.sub(r"(\d)(?= ->)", "\\1°", s)
-    return s.replace(" deg", "°").replace("->", "→").replace("_", " ")
 
 
 def _variants(ds: xr.Dataset):
@@ -101,22 +41,26 @@ def _dropped_note(ds: xr.Dataset) -> str:
 def _title(ds: xr.Dataset, what: str) -> str:
     transform = ds.attrs.get("transform", "none")
     of = f" of {transform} of each output" if transform != "none" else ""
-    scene = _scene_text(str(ds.attrs.get("scene", "")))
+    scene = scene_text(str(ds.attrs.get("scene", "")))
     return f"{what}{of}: {scene}, {ds.attrs.get('fidelity', '')} fidelity{_dropped_note(ds)}"
 
 
 def _footer(fig: Figure, ds: xr.Dataset) -> None:
-    """The design under the figure, as the paper's figures print their parameters."""
+    """The design under the figure, as the paper's figures print their parameters (what the file says)."""
     a = ds.attrs
+    design = f"N = {a['N']} base rows" if "N" in a else ""
     if a.get("interval") == "bootstrap":
-        how = f"bootstrap intervals ({a.get('bootstrap_resamples')} resamples)"
-    else:
-        how = f"{a.get('replicates')} scramblings"
-    level = 100 * float(a.get("confidence_level", 0.95))
-    text = (
-        f"study {a.get('study', '')}, N = {a.get('N')} base rows in {how}, {level:g} % intervals,"
-        f" seed {a.get('seed')}, granular {__version__}"
-    )
+        design += f", bootstrap intervals ({a.get('bootstrap_resamples')} resamples)"
+    elif a.get("replicates"):
+        design += f" in {a['replicates']} scramblings"
+    parts = [
+        f"study {a['study']}" if a.get("study") else "",
+        design,
+        f"{100 * float(a['confidence_level']):g} % intervals" if "confidence_level" in a else "",
+        f"seed {a['seed']}" if "seed" in a else "",
+        f"granular {__version__}",
+    ]
+    text = ", ".join(p for p in parts if p)
     fig.text(0.5, 0.1 / fig.get_figheight(), text, ha="center", va="bottom", fontsize=6, color="0.35")
 
 
@@ -147,33 +91,15 @@ def _hide_unused(axes, used) -> None:
             ax.set_visible(False)
 
 
-_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
-
-
-def _power(base: int, exponent: int) -> str:
-    """``10⁻⁴`` in Unicode: tick labels as plain text, since each distinct mathtext label costs a parse
-    (~10 ms) in every job's fresh process."""
-    return f"{base}{str(exponent).translate(_SUPERSCRIPT)}"
-
-
-def _sci(value: float, _pos=None) -> str:
-    """A log axis's tick label: ``10⁻⁴`` on a decade, ``2×10⁻⁴`` between."""
-    if value <= 0:
-        return ""
-    exp = int(np.floor(np.log10(value) + 1e-9))
-    mant = value / 10.0**exp
-    return _power(10, exp) if abs(mant - 1) < 1e-6 else f"{mant:.0f}×{_power(10, exp)}"
-
-
 def _log_ticks(axis, span: float) -> None:
     """Ticks of a log axis spanning ``span`` (a factor): decades, plus 2 and 5 (labelled) within two
     decades; every tick is objects matplotlib lays out on each draw."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
 
     axis.set_major_locator(LogLocator(numticks=8))
-    axis.set_major_formatter(FuncFormatter(_sci))
+    axis.set_major_formatter(FuncFormatter(sci))
     axis.set_minor_locator(NullLocator() if span >= 100 else LogLocator(subs=(2.0, 5.0)))
-    axis.set_minor_formatter(FuncFormatter(_sci) if span < 10 else NullFormatter())
+    axis.set_minor_formatter(FuncFormatter(sci) if span < 10 else NullFormatter())
 
 
 def _panel_title(ax, text: str, size: float = 9) -> None:
@@ -199,7 +125,7 @@ def _index_legend(fig: Figure, floor: float) -> None:
         mark("S1", False, text="S1 (first order)"),
         mark("ST", False, text="ST (total)"),
         mark("S1", True, text="open: not distinguishable from zero"),
-        mark("ST", True, "v", f"below {_power(10, int(round(np.log10(floor))))} (drawn on the axis)"),
+        mark("ST", True, "v", f"below {power(10, int(round(np.log10(floor))))} (drawn on the axis)"),
     ]
     _bottom_legend(fig, handles, [h.get_label() for h in handles])
 
@@ -361,7 +287,7 @@ def convergence(sobol: xr.Dataset) -> Figure:
         s1 = ds["S1_convergence"].sel(sel).values
         _convergence_lines(ax, n, st, ci, s1, colors)
         ax.set_xscale("log", base=2)
-        ax.set_xticks(n, [_power(2, int(round(np.log2(v)))) for v in n])
+        ax.set_xticks(n, [power(2, int(round(np.log2(v)))) for v in n])
         ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlim(n[0] / 1.25, n[-1] * 1.25)
         ax.tick_params(labelsize=7.5)
@@ -597,7 +523,7 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
         lo_all, hi_all = min(lo_all, float(r[ok].min())), max(hi_all, top)
     _mark_threshold(ax, thr, lo_all, hi_all, "x")
     ax.set_ylim(-0.6, len(variants) - 0.4 + 0.35)
-    names = [lab.replace(" wave speed", "") or _scene_text(f"{separation.attrs.get('scene', '')}").split(" (")[0]
+    names = [lab.replace(" wave speed", "") or scene_text(f"{separation.attrs.get('scene', '')}").split(" (")[0]
              for lab, _ in variants]  # fmt: skip
     ax.set_yticks(range(len(variants)), names, fontsize=8)
     if variants[0][0]:

@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from granular import io, plotting, study  # noqa: E402
+from granular import io, notation, plotting, study  # noqa: E402
 
 # The paper's symbols, written here as the paper prints them (not read from granular.plotting).
 PAPER = {"c_hat": r"$\hat c$", "xi": r"$\xi$", "S": r"$S$", "Z": r"$Z$", "e": r"$e$", "phi1": r"$\phi_1$"}
@@ -85,10 +85,10 @@ def test_no_code_name_in_any_figure_and_the_papers_symbols_in_each(chain, ease):
 
 
 def test_label_builds_ratios_differences_and_transforms_from_the_symbols():
-    assert plotting.label("t_e_over_t_flow") == r"$t_e/t_\mathrm{flow}$"
-    assert plotting.label("t_flow_minus_t_flow_reduced") == r"$t_\mathrm{flow} - t_\mathrm{flow}^\mathrm{reduced}$"
-    assert plotting.label("log10_t_d_over_t_flow") == r"$\log_{10}\,(t_d/t_\mathrm{flow})$"
-    assert plotting.label("dummy") == "dummy" and plotting.label("c_hat") == PAPER["c_hat"]
+    assert notation.label("t_e_over_t_flow") == r"$t_e/t_\mathrm{flow}$"
+    assert notation.label("t_flow_minus_t_flow_reduced") == r"$t_\mathrm{flow} - t_\mathrm{flow}^\mathrm{reduced}$"
+    assert notation.label("log10_t_d_over_t_flow") == r"$\log_{10}\,(t_d/t_\mathrm{flow})$"
+    assert notation.label("dummy") == "dummy" and notation.label("c_hat") == PAPER["c_hat"]
 
 
 def threshold_marks(ax):
