@@ -8,6 +8,9 @@ The model core knows nothing of files; everything that reaches the disk goes thr
   then ``os.replace`` onto the final name, so a failed or killed job never leaves a file that
   looks finished.
 * :func:`read_netcdf` opens a file fully into memory and closes it (safe to overwrite afterwards).
+* Labels (a string dimension coordinate such as ``parameter``) are written as CF auxiliary coordinates,
+  ``parameter(parameter_index)`` in fixed-length chars (:func:`labels_to_cf`); the readers make them
+  indexed dimensions again (:func:`index_labels`), so ``ds.sel(parameter="S")`` works.
 * :func:`write_text`, :func:`write_json` and :func:`write_figure` write text, JSON and matplotlib
   figures the same atomic way.
 * :func:`rule_log` is the one way a workflow script logs: a context manager that opens the rule's
@@ -15,7 +18,8 @@ The model core knows nothing of files; everything that reaches the disk goes thr
 * :func:`provenance` builds the provenance attributes (creation time, package versions, and
   whatever the caller adds: resolved config, seed, sampler, ...).
 
-Files open with ``xarray.open_dataset`` and with plain ``netCDF4.Dataset``. Booleans are stored
+Files open with ``xarray.open_dataset`` (then :func:`index_labels` to select by label) and with plain
+``netCDF4.Dataset``. Booleans are stored
 as int8 (xarray restores them), nested attributes (dicts, lists of strings) as YAML text.
 """
 
@@ -103,7 +107,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         raise ValueError(
             f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}"
         )
-    out = ds.copy()
+    out = labels_to_cf(ds)
     out.attrs = {**_netcdf_attrs(ds.attrs), **_netcdf_attrs(dict(provenance or {}))}
     out.attrs = {**cf_global_attrs(out.attrs, path), **out.attrs}
     for name in list(out.variables):
@@ -111,6 +115,8 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
     encoding = {}
     for name, var in out.variables.items():
         enc = {}
+        if _is_label(name, var):
+            enc["dtype"] = "S1"  # fixed-length chars, in xarray's string{length} dimension
         if compress and var.dtype.kind in "fiub" and var.ndim > 0:
             enc.update(zlib=True, complevel=COMPRESSION_LEVEL, shuffle=SHUFFLE[var.dtype.kind])
         if var.dtype.kind == "f" and name in out.data_vars:
@@ -120,6 +126,46 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         if enc:
             encoding[name] = enc
     return _atomic(path, lambda tmp: out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding))
+
+
+#: On disk, a dimension labelled by strings (``parameter``, ``output``, ``reason``, ...) is ``parameter_index``
+#: and the labels ``parameter(parameter_index)`` an auxiliary coordinate of fixed-length chars
+#: (dimension ``string{length}``): CF (§1.3) keeps ``x(x)`` for numeric, monotonic coordinates, §6.1 puts labels
+#: in an auxiliary coordinate, and CF tools reject or crash on a string ``x(x)`` or a vlen string.
+INDEX_SUFFIX = "_index"
+
+
+def _is_string(var) -> bool:
+    return var.dtype.kind in "OUS"
+
+
+def _is_label(name, var) -> bool:
+    """Whether ``var`` is the labels of a dimension as the file stores them (``name(name_index)``)."""
+    return var.dims == (f"{name}{INDEX_SUFFIX}",) and _is_string(var)
+
+
+def labels_to_cf(ds: xr.Dataset) -> xr.Dataset:
+    """A copy of ``ds`` with every string dimension coordinate ``x(x)`` as labels ``x(x_index)`` (the file's layout)."""
+    labels = [name for name, var in ds.coords.items() if var.dims == (name,) and _is_string(var)]
+    taken = [f"{name}{INDEX_SUFFIX}" for name in labels if f"{name}{INDEX_SUFFIX}" in {*ds.dims, *ds.variables}]
+    if taken:
+        raise ValueError(f"labels_to_cf: {', '.join(taken)} already in the dataset; the labels need these names")
+    if not labels:
+        return ds.copy()
+    return ds.drop_indexes(labels).rename_dims({name: f"{name}{INDEX_SUFFIX}" for name in labels})
+
+
+def index_labels(ds: xr.Dataset) -> xr.Dataset:
+    """A file's labels as indexed dimension coordinates again: ``parameter(parameter_index)`` becomes
+    ``parameter(parameter)``, so ``ds.sel(parameter="S")`` works. :func:`read_netcdf` and :func:`open_netcdf`
+    do this; call it on a file opened with ``xarray.open_dataset`` (or ``ds.set_xindex("parameter")``
+    for one label)."""
+    swaps = {var.dims[0]: name for name, var in ds.coords.items() if _is_label(name, var)}
+    if not swaps:
+        return ds
+    # chars decode as object arrays; numpy strings, as the labels were before writing
+    ds = ds.assign_coords({name: ds[name].astype(str) for name in swaps.values()})
+    return ds.swap_dims(swaps)
 
 
 def _atomic(path, write: Callable[[str], object], suffix: str = ".tmp") -> Path:
@@ -260,7 +306,7 @@ def read_netcdf(path, variables=None) -> xr.Dataset:
     with _open(path) as ds:
         if variables is not None:
             ds = ds[list(variables)]
-        return ds.load()
+        return index_labels(ds.load())
 
 
 def open_netcdf(path) -> xr.Dataset:
@@ -268,7 +314,11 @@ def open_netcdf(path) -> xr.Dataset:
 
     For a job that combines large files (the gather of shards) without holding each one twice.
     """
-    return _open(path, cache=False)
+    ds = _open(path, cache=False)
+    out = index_labels(ds)
+    if out is not ds:
+        out.set_close(ds.close)  # the new dataset closes the file at the end of the with block
+    return out
 
 
 def config_from_attrs(ds: xr.Dataset) -> dict:

@@ -175,12 +175,48 @@ def cf_problems(path) -> list[str]:
     return out
 
 
+_COMPLIANCE_SUITE = []
+
+
+def compliance_problems(path, checker: str = "cf:1.10") -> list[str]:
+    """What the IOOS compliance-checker (``compliance-checker --test cf:1.10``) reports on a file, in process.
+
+    Counted: every check that scores below its full points at any priority, high (CF "must"), medium
+    ("should") and low (suggestions), which is what ``-c strict`` fails on; and every exception a check
+    raised (the checker's internal errors, for which the command exits with status 2, as it did on string
+    ``x(x)`` coordinates). An empty list is the command's exit status 0 under ``-c strict``.
+    """
+    import warnings
+
+    from compliance_checker.runner import CheckSuite
+
+    if not _COMPLIANCE_SUITE:  # loading the checkers' plugins takes ~1 s: once a session
+        suite = CheckSuite()
+        suite.load_all_available_checkers()
+        _COMPLIANCE_SUITE.append(suite)
+    suite = _COMPLIANCE_SUITE[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the checker's own deprecations are not the file's problems
+        ds = suite.load_dataset(str(path))
+        try:
+            groups, errors = suite.run_all(ds, [checker])[checker]
+        finally:
+            ds.close()
+    priority = {3: "high", 2: "medium", 1: "low"}
+    out = [f"{checker} internal error in {name}: {err[0]}" for name, err in errors.items()]
+    for result in groups:
+        if result.value[1] and result.value[0] < result.value[1]:
+            out.append(f"{checker} {priority[result.weight]}: {result.name}: {'; '.join(result.msgs)}")
+    return out
+
+
 @pytest.fixture(scope="session")
 def cf_check():
-    """``cf_check(path)``: assert that a netCDF file is CF-1.10 clean (see :func:`cf_problems`)."""
+    """``cf_check(path)``: assert that a netCDF file is CF-1.10 clean (see :func:`cf_problems`) and that the
+    IOOS compliance-checker finds no failure and no internal error in it (:func:`compliance_problems`)."""
 
     def check(path):
-        problems = cf_problems(path)
+        problems = cf_problems(path) + compliance_problems(path)
         assert not problems, f"{path}: " + "; ".join(problems)
 
     return check

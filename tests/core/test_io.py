@@ -43,6 +43,34 @@ def test_round_trip_xarray_and_netcdf4(tmp_path):
         assert nc.getncattr("Conventions").startswith("CF")
 
 
+def test_labels_are_auxiliary_char_coordinates_on_disk_and_indexes_when_read(tmp_path):
+    """CF 6.1: a string dimension coordinate is written as labels output(output_index) in chars, named by the
+    data variables' coordinates attribute; read_netcdf and index_labels make it a selectable index again."""
+    ds = _dataset().assign_coords(parameter=("parameter", ["c_hat", "S", "phi1"], {"long_name": "input"}))
+    ds["ST"] = (("output", "parameter"), [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]], {"long_name": "total", "units": "1"})
+    path = io.write_netcdf(ds, tmp_path / "x.nc")
+    with netCDF4.Dataset(path) as nc:
+        assert "output" not in nc.dimensions and nc.dimensions["output_index"].size == 2
+        assert nc["parameter"].dimensions == ("parameter_index", "string5") and nc["parameter"].dtype == "S1"
+        assert set(nc["ST"].coordinates.split()) == {"output", "parameter"}
+        assert not [v for v in nc.variables.values() if v.dtype is str]  # no variable-length strings
+    for back in (io.read_netcdf(path), io.index_labels(xr.open_dataset(path))):
+        assert back["ST"].dims == ("output", "parameter") and set(back.indexes) == {"sample", "output", "parameter"}
+        assert float(back["ST"].sel(output="t_flow", parameter="S")) == 0.5
+        assert list(back["parameter"].values) == ["c_hat", "S", "phi1"]
+        assert back["parameter"].attrs == {"long_name": "input"} and back["parameter"].dtype.kind == "U"
+    again = io.write_netcdf(io.read_netcdf(path), tmp_path / "again.nc")  # a read file writes back the same
+    xr.testing.assert_identical(io.read_netcdf(again).drop_attrs(), io.read_netcdf(path).drop_attrs())
+    with io.open_netcdf(path) as lazy:
+        assert float(lazy["ST"].sel(output="t_e", parameter="phi1")) == 0.3
+
+
+def test_a_label_dimension_name_already_taken_is_refused(tmp_path):
+    ds = _dataset().assign_coords(output_index=("output", [0, 1]))
+    with pytest.raises(ValueError, match="output_index already in the dataset"):
+        io.write_netcdf(ds, tmp_path / "x.nc")
+
+
 def test_missing_units_is_refused(tmp_path):
     ds = _dataset()
     ds["bare"] = ("sample", np.zeros(50))

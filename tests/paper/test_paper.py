@@ -13,7 +13,7 @@ import xarray as xr  # noqa: E402
 
 import granular  # noqa: E402
 from granular import closures as cl  # noqa: E402
-from granular import paper  # noqa: E402
+from granular import io, paper  # noqa: E402
 from granular.paper import steps as paper_steps  # noqa: E402
 
 P = granular.Parameters()
@@ -186,7 +186,7 @@ def test_steps_write_self_describing_netcdf_and_drawn_figures(tmp_path, cf_check
         ("fig_frontier", "frontier"),
     ):
         png = paper_steps.figure(name, tmp_path / f"{kind}.nc", tmp_path / f"{name}.png", dpi=50)
-        with xr.open_dataset(tmp_path / f"{kind}.nc") as ds:
+        with io.open_netcdf(tmp_path / f"{kind}.nc") as ds:
             fig = paper_steps.FIGURES[name](ds)
         drawn_png(png, size=tuple(int(round(50 * x)) for x in fig.get_size_inches()))  # the figure's size at 50 dpi
         plt.close(fig)

@@ -1,8 +1,15 @@
 """Every file the study writes is CF-1.10 clean: units a UDUNITS parser accepts and that are nondimensional
-('d' would be a day), the scale in its own attribute, no _FillValue on coordinates, the global attributes."""
+('d' would be a day), the scale in its own attribute, no _FillValue on coordinates, the global attributes;
+and the IOOS compliance-checker (cf:1.10) finds no failure and no internal error in it (``cf_check`` runs both;
+the paper's and the accuracy files go through it in tests/paper and tests/accuracy)."""
+
+import subprocess
+import sys
+from pathlib import Path
 
 import cf_units
 import pytest
+from conftest import compliance_problems
 
 from granular import io
 
@@ -34,6 +41,33 @@ def files(tmp_path_factory, tiny_config, scene_steps):
 def test_every_study_file_is_cf_clean(files, cf_check):
     for path in files:
         cf_check(path)
+
+
+def test_the_compliance_checker_command_passes_the_label_files(files):
+    """The command itself, strict (low-priority failures count too), on the two kinds of file that hold labels
+    (output, parameter, parameter_2, wave_speed, reason, extreme): exit status 0. ``cf_check`` runs the same
+    checks in process on every file, as the command's exit status would count them."""
+    chosen = [p for p in files if p.parent.name == "ease" and p.name in ("sobol.nc", "separation.nc")]
+    checker = Path(sys.executable).with_name("compliance-checker")
+    run = subprocess.run([checker, "--test", "cf:1.10", "-c", "strict", *chosen], capture_output=True, text=True)
+    assert len(chosen) == 2 and run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+
+
+def test_the_compliance_check_fails_on_string_coordinate_variables(tmp_path):
+    """The old layout, labels as a string coordinate variable parameter(parameter) (here written by plain
+    xarray, as io did before), makes the checker fail (its monotonicity check raises); the CF layout passes."""
+    import numpy as np
+    import xarray as xr
+
+    ds = xr.Dataset(
+        {"ST": ("parameter", np.ones(2), {"units": "1", "long_name": "total index"})},
+        coords={"parameter": ("parameter", ["S", "e"], {"long_name": "input"})},
+        attrs=io.cf_global_attrs({}, tmp_path / "old.nc"),
+    )
+    ds.to_netcdf(tmp_path / "old.nc")
+    assert any("internal error in check_coordinate_variables_strict_monotonicity" in p
+               for p in compliance_problems(tmp_path / "old.nc"))  # fmt: skip
+    assert compliance_problems(io.write_netcdf(ds, tmp_path / "new.nc")) == []
 
 
 def test_the_checker_catches_what_cf_tools_reject(tmp_path, cf_check):

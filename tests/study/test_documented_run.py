@@ -146,13 +146,13 @@ def _index_table(text: str) -> list[tuple[str, list[str], str, str, str | None]]
 
 def test_the_index_table_is_the_default_run(default_run):
     """Every ST and half-width of the table is the default run's, rounded as printed."""
-    import xarray as xr
+    from granular import io
 
     rows = _index_table((ROOT / "docs" / "study.md").read_text())
     assert len(rows) > 20
     wrong = []
     for scene, outputs, parameter, value, half_width in rows:
-        with xr.open_dataset(default_run / scene / "sobol.nc") as ds:
+        with io.open_netcdf(default_run / scene / "sobol.nc") as ds:
             ds = ds.isel(wave_speed=0) if "wave_speed" in ds.dims else ds
             for output in outputs:
                 pair = ds.sel(output=output, parameter=parameter)
