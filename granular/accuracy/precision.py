@@ -153,10 +153,10 @@ def work_precision(
         rows.add("scipy_DOP853", "mode_wise", None, rtol, cpu, r["q"], r["t_flow"], t_reached=T_END)
     _scipy_runs(rows, c, times, scipy_methods, scipy_rtols, smoothing_widths, cap, min_total)
     ds = _rows_to_dataset(rows.rows, "run")
-    ds["time"] = ("time", times, {"long_name": "time since the step", **units.cf(TIME_UNITS)})
-    ds["q_ref"] = ("time", ref["q"], {"long_name": "reference flux q(t) (independent method)", **units.cf(FLUX_UNITS)})
+    ds["t"] = ("t", times, {"long_name": "time since the step", **units.cf(TIME_UNITS)})
+    ds["q_ref"] = ("t", ref["q"], {"long_name": "reference flux q(t) (independent method)", **units.cf(FLUX_UNITS)})
     ds["q_project_1e13"] = (
-        "time",
+        "t",
         best.q,
         {"long_name": "flux q(t) of the project's integrator at rtol 1e-13", **units.cf(FLUX_UNITS)},
     )

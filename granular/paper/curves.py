@@ -2,7 +2,8 @@
 
 Every curve comes from the full switching bed-flow model with the reduced slow-manifold model
 (Eq. 33) beside it, in the paper's dimensionless units: time in (d/g)^1/2, lengths in d, flux in
-d (g d)^1/2. :mod:`granular.paper.figures` draws them.
+d (g d)^1/2. :mod:`granular.paper.figures` draws them. The time axes are ``t`` and ``t_early``, not
+``time``: CF tools take a dimension named ``time`` for calendar time (units "<unit> since <epoch>").
 
 Derived measures (definitions also written into the variables' ``definition`` attributes):
 
@@ -48,7 +49,7 @@ VARIABLES = {
     "b": Variable("bed position (b = 0 at t = 0)", _L),
     "H": Variable("flow depth h - b", _L),
     "mu_b": Variable("basal stress ratio, Eq. (14)"),
-    "h": Variable("free-surface position (fixed, Eq. 22), h = H0 with b(0) = 0", _L),
+    "h_surface": Variable("free-surface position (fixed, Eq. 22), h = H0 with b(0) = 0", _L),
     "mode": Variable("bed mode of the full model"),
     "q_early": Variable("particle flux, early times", _Q),
     "b_early": Variable("bed position, early times", _L),
@@ -70,8 +71,8 @@ VARIABLES = {
     "fidelity": Variable("model fidelity", None),
     "phi0": Variable("slope before the step", "degree"),
     "phi1": Variable("slope after the step", "degree"),
-    "time": Variable("time since the step", _T),
-    "time_early": Variable("time since the step (log-spaced)", _T),
+    "t": Variable("time since the step", _T),
+    "t_early": Variable("time since the step (log-spaced)", _T),
     "phi1_deposition": Variable(
         "phi1 where t_d / t_flow = threshold (deposition, {ws} wave speed); the claim fails for alpha < tan phi1"
         " below it",
@@ -85,7 +86,7 @@ VARIABLES = {
 FROM_REST_VARIABLES = {
     **VARIABLES,
     "phi1": Variable("slope after the start", "degree"),
-    "time": Variable("time since the start", _T),
+    "t": Variable("time since the start", _T),
 }
 #: Fig. 3's curves: name -> (tan phi1 axis, wave speed, fidelity, the variable of ``timescales`` it shows).
 TIMESCALE_CURVES = {
@@ -263,12 +264,12 @@ _MODE_FLAGS = {"flag_values": np.array([-1, 0, 1], dtype=np.int8), "flag_meaning
 
 
 def _step_dataset(runs: dict, cases: dict, phi0, time, t_early) -> xr.Dataset:
-    d3, e3, c, cf = ("case", "fidelity", "time"), ("case", "fidelity", "time_early"), ("case",), ("case", "fidelity")
-    layout = {"q": d3, "b": d3, "H": d3, "mu_b": d3, "h": c, "mode": ("case", "time")}
-    layout |= {"q_early": e3, "b_early": e3, "mu_b_early": e3, "mode_early": ("case", "time_early")}
+    d3, e3, c, cf = ("case", "fidelity", "t"), ("case", "fidelity", "t_early"), ("case",), ("case", "fidelity")
+    layout = {"q": d3, "b": d3, "H": d3, "mu_b": d3, "h_surface": c, "mode": ("case", "t")}
+    layout |= {"q_early": e3, "b_early": e3, "mu_b_early": e3, "mode_early": ("case", "t_early")}
     layout |= dict.fromkeys(("q0", "q_inf", "H0", "H_inf", "t_bed", "t_wave", "tau_lin"), c)
     layout |= {"t_flow": cf, "t_within_1pct": cf}
-    values = {**runs, "h": runs["H0"].copy()}
+    values = {**runs, "h_surface": runs["H0"].copy()}
     flags = {"mode": _MODE_FLAGS, "mode_early": _MODE_FLAGS}
     data = {name: var(name, d, values[name], VARIABLES, **flags.get(name, {})) for name, d in layout.items()}
     coords = {
@@ -276,8 +277,8 @@ def _step_dataset(runs: dict, cases: dict, phi0, time, t_early) -> xr.Dataset:
         "fidelity": var("fidelity", "fidelity", list(FIDELITIES), VARIABLES),
         "phi0": var("phi0", (), float(phi0), VARIABLES),
         "phi1": var("phi1", ("case",), np.array(list(cases.values())), VARIABLES),
-        "time": var("time", "time", time, VARIABLES),
-        "time_early": var("time_early", "time_early", t_early, VARIABLES),
+        "t": var("t", "t", time, VARIABLES),
+        "t_early": var("t_early", "t_early", t_early, VARIABLES),
     }
     return xr.Dataset(data, coords=coords)
 
@@ -400,7 +401,7 @@ def from_rest_curves(
                 runs["t_bed"][i] = tr.attrs["t_bed"]
                 runs["q_inf"][i], runs["H_inf"][i] = q_inf, tr.attrs["H_inf"]
     runs["tan_phi1_over_k"] = np.tan(np.radians(phi1)) / float(cl.dense_limit_slope(params.e))
-    d3, d2, d1 = ("phi1", "fidelity", "time"), ("phi1", "fidelity"), ("phi1",)
+    d3, d2, d1 = ("phi1", "fidelity", "t"), ("phi1", "fidelity"), ("phi1",)
     layout = {"q": d3, "H": d3} | dict.fromkeys(("q_inf", "H_inf", "t_bed", "t_e", "tau_lin"), d1)
     layout |= dict.fromkeys(("t_flow", "t_within_1pct", "t_rise_90"), d2) | {"tan_phi1_over_k": d1}
     ds = xr.Dataset(
@@ -408,7 +409,7 @@ def from_rest_curves(
         coords={
             "phi1": var("phi1", "phi1", phi1, FROM_REST_VARIABLES),
             "fidelity": var("fidelity", "fidelity", list(FIDELITIES), FROM_REST_VARIABLES),
-            "time": var("time", "time", time, FROM_REST_VARIABLES),
+            "t": var("t", "t", time, FROM_REST_VARIABLES),
         },
     )
     ds.attrs.update(parameter_attrs(params, "isothermal (unused: erosion only)"))

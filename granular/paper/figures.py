@@ -56,7 +56,7 @@ def plot_bed(ds: xr.Dataset) -> Figure:
     ax = fig.add_subplot(gs[:, 0])
     ax_mu = fig.add_subplot(gs[0, 1])
     ax_b = fig.add_subplot(gs[1, 1], sharex=ax_mu)
-    t = ds.time.values
+    t = ds.t.values
     for case in ds.case.values:
         c = _COLOR[str(case)]
         sel = ds.sel(case=case)
@@ -64,13 +64,13 @@ def plot_bed(ds: xr.Dataset) -> Figure:
         for fid in FIDELITIES:
             lab = f"b(t), {case} {float(ds.phi0):g}° → {phi1:g}°" if fid == "full" else None
             ax.plot(t, sel.b.sel(fidelity=fid), _STYLE[fid], color=c, label=lab)
-            te = ds.time_early.values
+            te = ds.t_early.values
             ax_mu.semilogx(te, sel.mu_b_early.sel(fidelity=fid), _STYLE[fid], color=c)
             ax_b.semilogx(te, np.abs(sel.b_early.sel(fidelity=fid)), _STYLE[fid], color=c)
         for a in (ax_mu, ax_b):
             a.axvline(float(sel.t_bed), color=c, ls=":", lw=1)
             a.axvline(float(sel.t_wave), color=c, ls="-.", lw=1)
-    h = float(ds.h.isel(case=0))
+    h = float(ds.h_surface.isel(case=0))
     ax.axhline(h, color="k", lw=1.5, label=f"free surface h = {h:.2f} (fixed)")
     ax.set_xlim(t[0], t[-1])
     ax.set_ylim(-3.0, h + 1.5)
@@ -79,9 +79,9 @@ def plot_bed(ds: xr.Dataset) -> Figure:
     ax.set_title("(a) bed and free surface (Fig. 1)", fontsize=10)
     handles, _ = ax.get_legend_handles_labels()
     ax.legend(handles=handles + _style_handles(), loc="center right", fontsize=8)
-    late = ds.time >= 1.0
+    late = ds.t >= 1.0
     gap = float(np.nanmax(np.abs(ds.b.sel(fidelity="full") - ds.b.sel(fidelity="reduced")).where(late)))
-    jump = float(np.nanmax(np.abs(ds.b.sel(fidelity="reduced").isel(time=0))))
+    jump = float(np.nanmax(np.abs(ds.b.sel(fidelity="reduced").isel(t=0))))
     ax.text(
         0.22,
         0.205,
@@ -108,7 +108,7 @@ def plot_flux(ds: xr.Dataset) -> Figure:
     """Fig. 2: flux q(t) for erosion and deposition, with q_inf, t_flow and the 1 % time marked."""
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
     fig.subplots_adjust(left=0.09, right=0.97, top=0.93, bottom=0.17)
-    t = ds.time.values
+    t = ds.t.values
     for case in ds.case.values:
         c = _COLOR[str(case)]
         sel = ds.sel(case=case)
@@ -182,7 +182,7 @@ def plot_from_rest(ds: xr.Dataset) -> Figure:
     """Fig. 4: flux from rest at each phi1, with q_inf and the 90 % rise time marked."""
     fig, ax = plt.subplots(figsize=(8, 5.2), dpi=100)
     fig.subplots_adjust(left=0.09, right=0.97, top=0.86, bottom=0.17)
-    t = ds.time.values
+    t = ds.t.values
     for i, ang in enumerate(ds.phi1.values):
         c = f"C{i}"
         sel = ds.sel(phi1=ang)

@@ -68,7 +68,7 @@ def test_steps_end_at_the_analytic_final_state(steps_long, case, fidelity):
     assert float(sel.q[-1]) == pytest.approx(q_inf, rel=1e-4)
     assert float(sel.H[-1]) == pytest.approx(H_inf, rel=1e-4)
     # the free surface is fixed (Eq. 22): h = b + H throughout, with b(0) = 0 in the full model
-    np.testing.assert_allclose(sel.b + sel.H, float(sel.h), rtol=1e-12)
+    np.testing.assert_allclose(sel.b + sel.H, float(sel.h_surface), rtol=1e-12)
 
 
 def test_bed_is_monotone_down_for_erosion_and_up_for_deposition(steps_long):
@@ -87,7 +87,7 @@ def test_full_and_reduced_agree_to_within_a_few_bed_times(steps_long):
     for case in ("erosion", "deposition"):
         sel = steps_long.sel(case=case)
         q_full, q_red = sel.q.sel(fidelity="full").values, sel.q.sel(fidelity="reduced").values
-        slope = np.max(np.abs(np.gradient(q_red, sel.time.values)))
+        slope = np.max(np.abs(np.gradient(q_red, sel.t.values)))
         assert np.max(np.abs(q_full - q_red)) <= 3.0 * float(sel.t_wave) * slope
         t_flow = sel.t_flow.values
         assert abs(t_flow[0] - t_flow[1]) <= 3.0 * float(sel.t_wave)
@@ -98,7 +98,7 @@ def test_mu_b_reaches_alpha_at_t_bed_and_stays(steps_long):
     for case, sign in (("erosion", 1.0), ("deposition", -1.0)):
         sel = steps_long.sel(case=case, fidelity="full")
         mu = sel.mu_b_early.values
-        t = steps_long.time_early.values
+        t = steps_long.t_early.values
         before, after = t < 0.5 * float(sel.t_bed), t > 2.0 * float(sel.t_bed)
         assert np.all(sign * (mu[before] - alpha) > 0.0)
         np.testing.assert_allclose(mu[after], alpha, rtol=1e-6)
@@ -110,7 +110,7 @@ def test_one_percent_time_matches_its_definition(steps_long):
         sel = steps_long.sel(case=case, fidelity="full")
         t1, q_inf = float(sel.t_within_1pct), float(sel.q_inf)
         dev = np.abs(sel.q.values - q_inf) / q_inf
-        t = steps_long.time.values
+        t = steps_long.t.values
         assert np.all(dev[t > t1 + 1.0] <= 0.01)
         assert np.all(dev[t < t1 - 1.0] > 0.01)
         assert t1 > float(sel.t_flow)

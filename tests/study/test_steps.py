@@ -26,6 +26,13 @@ def test_one_job_and_shards_write_identical_variables(both, same_variables):
     assert compared > 50
 
 
+def test_a_shard_is_cf_clean(both, cf_check):
+    """The one file type the other CF tests do not write: an evaluation shard (the compliance-checker too)."""
+    _, sharded, _ = both
+    assert sharded[1].parent.name == "shards"
+    cf_check(sharded[1])
+
+
 def test_one_job_draws_the_figures_it_is_given(both, drawn_png):
     """The figure named (and no other) as a decodable PNG of the figure's size at io.write_figure's dpi, not blank."""
     import inspect
