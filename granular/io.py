@@ -115,8 +115,8 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
     encoding = {}
     for name, var in out.variables.items():
         enc = {}
-        if _is_label(name, var):
-            enc["dtype"] = "S1"  # fixed-length chars, in xarray's string{length} dimension
+        if _is_string(var):
+            enc["dtype"] = "S1"  # fixed-length chars (dimension string{length}): CF tools refuse vlen strings
         if compress and var.dtype.kind in "fiub" and var.ndim > 0:
             enc.update(zlib=True, complevel=COMPRESSION_LEVEL, shuffle=SHUFFLE[var.dtype.kind])
         if var.dtype.kind == "f" and name in out.data_vars:
@@ -159,13 +159,13 @@ def index_labels(ds: xr.Dataset) -> xr.Dataset:
     """A file's labels as indexed dimension coordinates again: ``parameter(parameter_index)`` becomes
     ``parameter(parameter)``, so ``ds.sel(parameter="S")`` works. :func:`read_netcdf` and :func:`open_netcdf`
     do this; call it on a file opened with ``xarray.open_dataset`` (or ``ds.set_xindex("parameter")``
-    for one label)."""
+    for one label). Strings come back as numpy strings, as they were written (chars decode as objects)."""
+    chars = [n for n, v in ds.variables.items() if v.dtype.kind == "O" and "char_dim_name" in v.encoding]
+    strings = {name: ds[name].astype(str) for name in chars}
+    ds = ds.assign_coords({n: v for n, v in strings.items() if n in ds.coords})
+    ds = ds.assign({n: v for n, v in strings.items() if n not in ds.coords})
     swaps = {var.dims[0]: name for name, var in ds.coords.items() if _is_label(name, var)}
-    if not swaps:
-        return ds
-    # chars decode as object arrays; numpy strings, as the labels were before writing
-    ds = ds.assign_coords({name: ds[name].astype(str) for name in swaps.values()})
-    return ds.swap_dims(swaps)
+    return ds.swap_dims(swaps) if swaps else ds
 
 
 def _atomic(path, write: Callable[[str], object], suffix: str = ".tmp") -> Path:

@@ -7,6 +7,7 @@ Tests mirror the package: ``tests/core`` (closures, parameters, scenes, model, f
 
 from __future__ import annotations
 
+import contextlib
 import copy
 from pathlib import Path
 
@@ -177,6 +178,39 @@ def cf_problems(path) -> list[str]:
 
 _COMPLIANCE_SUITE = []
 
+#: Searches of compliance_checker.cf.util over all variables that its checks repeat for every variable
+#: (quadratic: 4-6 s of a separation.nc's 7 s, 44 variables). The file does not change while it is
+#: checked, so each runs once per file; the results are the checker's own (copies, in case a caller edits one).
+_REPEATED_SEARCHES = (
+    "get_auxiliary_coordinate_variables",
+    "get_axis_variables",
+    "get_time_variables",
+    "get_cell_boundary_variables",
+    "get_bounds_variables",
+)
+
+
+@contextlib.contextmanager
+def _cached_variable_searches():
+    from unittest import mock
+
+    from compliance_checker.cf import util
+
+    def cached(search):
+        results = {}
+
+        def once(nc):
+            if id(nc) not in results:
+                results[id(nc)] = (nc, search(nc))  # nc kept: its id is not reused while checked
+            return list(results[id(nc)][1])
+
+        return once
+
+    with contextlib.ExitStack() as stack:
+        for name in _REPEATED_SEARCHES:
+            stack.enter_context(mock.patch.object(util, name, cached(getattr(util, name))))
+        yield
+
 
 def compliance_problems(path, checker: str = "cf:1.10") -> list[str]:
     """What the IOOS compliance-checker (``compliance-checker --test cf:1.10``) reports on a file, in process.
@@ -190,13 +224,12 @@ def compliance_problems(path, checker: str = "cf:1.10") -> list[str]:
 
     from compliance_checker.runner import CheckSuite
 
-    if not _COMPLIANCE_SUITE:  # loading the checkers' plugins takes ~1 s: once a session
-        suite = CheckSuite()
-        suite.load_all_available_checkers()
-        _COMPLIANCE_SUITE.append(suite)
-    suite = _COMPLIANCE_SUITE[0]
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _cached_variable_searches():
         warnings.simplefilter("ignore")  # the checker's own deprecations are not the file's problems
+        if not _COMPLIANCE_SUITE:  # loading the checkers' plugins takes ~1 s: once a session
+            _COMPLIANCE_SUITE.append(CheckSuite())
+            _COMPLIANCE_SUITE[0].load_all_available_checkers()
+        suite = _COMPLIANCE_SUITE[0]
         ds = suite.load_dataset(str(path))
         try:
             groups, errors = suite.run_all(ds, [checker])[checker]

@@ -48,6 +48,7 @@ def test_labels_are_auxiliary_char_coordinates_on_disk_and_indexes_when_read(tmp
     data variables' coordinates attribute; read_netcdf and index_labels make it a selectable index again."""
     ds = _dataset().assign_coords(parameter=("parameter", ["c_hat", "S", "phi1"], {"long_name": "input"}))
     ds["ST"] = (("output", "parameter"), [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]], {"long_name": "total", "units": "1"})
+    ds["largest"] = ("output", ["S", "phi1"], {"long_name": "input with the largest ST", "units": "1"})
     path = io.write_netcdf(ds, tmp_path / "x.nc")
     with netCDF4.Dataset(path) as nc:
         assert "output" not in nc.dimensions and nc.dimensions["output_index"].size == 2
@@ -59,6 +60,7 @@ def test_labels_are_auxiliary_char_coordinates_on_disk_and_indexes_when_read(tmp
         assert float(back["ST"].sel(output="t_flow", parameter="S")) == 0.5
         assert list(back["parameter"].values) == ["c_hat", "S", "phi1"]
         assert back["parameter"].attrs == {"long_name": "input"} and back["parameter"].dtype.kind == "U"
+        assert back["largest"].dtype.kind == "U" and str(back["largest"].sel(output="t_flow").values) == "phi1"
     again = io.write_netcdf(io.read_netcdf(path), tmp_path / "again.nc")  # a read file writes back the same
     xr.testing.assert_identical(io.read_netcdf(again).drop_attrs(), io.read_netcdf(path).drop_attrs())
     with io.open_netcdf(path) as lazy:

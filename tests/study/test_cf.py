@@ -3,10 +3,6 @@
 and the IOOS compliance-checker (cf:1.10) finds no failure and no internal error in it (``cf_check`` runs both;
 the paper's and the accuracy files go through it in tests/paper and tests/accuracy)."""
 
-import subprocess
-import sys
-from pathlib import Path
-
 import cf_units
 import pytest
 from conftest import compliance_problems
@@ -43,14 +39,17 @@ def test_every_study_file_is_cf_clean(files, cf_check):
         cf_check(path)
 
 
-def test_the_compliance_checker_command_passes_the_label_files(files):
-    """The command itself, strict (low-priority failures count too), on the two kinds of file that hold labels
-    (output, parameter, parameter_2, wave_speed, reason, extreme): exit status 0. ``cf_check`` runs the same
-    checks in process on every file, as the command's exit status would count them."""
-    chosen = [p for p in files if p.parent.name == "ease" and p.name in ("sobol.nc", "separation.nc")]
-    checker = Path(sys.executable).with_name("compliance-checker")
-    run = subprocess.run([checker, "--test", "cf:1.10", "-c", "strict", *chosen], capture_output=True, text=True)
-    assert len(chosen) == 2 and run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+def test_the_compliance_checker_exit_status_is_0_on_a_label_file(files, tmp_path):
+    """What ``compliance-checker --test cf:1.10 -c strict`` runs and exits with (``cchecker.main``: 2 if a check
+    raised, else 0 if every check at every priority passed, else 1), in process, on a file with four label
+    dimensions (output, parameter, parameter_2, wave_speed). ``cf_check`` counts the same on every file."""
+    from compliance_checker.runner import ComplianceChecker
+
+    (sobol,) = [p for p in files if p.parent.name == "ease" and p.name == "sobol.nc"]
+    report = tmp_path / "report.txt"
+    passed, errors = ComplianceChecker.run_checker(str(sobol), ["cf:1.10"], 0, "strict", output_filename=str(report))
+    exit_status = 2 if errors else 0 if passed else 1
+    assert exit_status == 0, f"{report.read_text()}\nchecks that raised: {sorted(errors)}"
 
 
 def test_the_compliance_check_fails_on_string_coordinate_variables(tmp_path):
