@@ -8,6 +8,9 @@ The model core knows nothing of files; everything that reaches the disk goes thr
   then ``os.replace`` onto the final name, so a failed or killed job never leaves a file that
   looks finished.
 * :func:`read_netcdf` opens a file fully into memory and closes it (safe to overwrite afterwards).
+* Labels (a string dimension coordinate such as ``parameter``) are written as CF auxiliary coordinates,
+  ``parameter(parameter_index)`` in fixed-length chars (:func:`labels_to_cf`); the readers make them
+  indexed dimensions again (:func:`index_labels`), so ``ds.sel(parameter="S")`` works.
 * :func:`write_text`, :func:`write_json` and :func:`write_figure` write text, JSON and matplotlib
   figures the same atomic way.
 * :func:`rule_log` is the one way a workflow script logs: a context manager that opens the rule's
@@ -15,7 +18,8 @@ The model core knows nothing of files; everything that reaches the disk goes thr
 * :func:`provenance` builds the provenance attributes (creation time, package versions, and
   whatever the caller adds: resolved config, seed, sampler, ...).
 
-Files open with ``xarray.open_dataset`` and with plain ``netCDF4.Dataset``. Booleans are stored
+Files open with ``xarray.open_dataset`` (then :func:`index_labels` to select by label) and with plain
+``netCDF4.Dataset``. Booleans are stored
 as int8 (xarray restores them), nested attributes (dicts, lists of strings) as YAML text.
 """
 
@@ -104,13 +108,15 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         raise ValueError(
             f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}"
         )
-    out = ds.copy()
+    out = labels_to_cf(ds)
     out.attrs = _global_attrs(ds.attrs, provenance, path)
     for name in list(out.variables):
         out[name].attrs = _netcdf_attrs(out[name].attrs)
     encoding = {}
     for name, var in out.variables.items():
         enc = {}
+        if _is_string(var):
+            enc["dtype"] = "S1"  # fixed-length chars (dimension string{length}): CF tools refuse vlen strings
         if compress and var.dtype.kind in "fiub" and var.ndim > 0:
             enc.update(zlib=True, complevel=COMPRESSION_LEVEL, shuffle=SHUFFLE[var.dtype.kind])
         if var.dtype.kind == "f" and name in out.data_vars:
@@ -126,6 +132,46 @@ def _global_attrs(attrs: Mapping, provenance: Mapping | None, path: Path) -> dic
     """A file's global attributes as :func:`write_netcdf` writes them: its own, provenance, then CF's."""
     out = {**_netcdf_attrs(attrs), **_netcdf_attrs(dict(provenance or {}))}
     return {**cf_global_attrs(out, path), **out}
+
+
+#: On disk, a dimension labelled by strings (``parameter``, ``output``, ``reason``, ...) is ``parameter_index``
+#: and the labels ``parameter(parameter_index)`` an auxiliary coordinate of fixed-length chars
+#: (dimension ``string{length}``): CF (§1.3) keeps ``x(x)`` for numeric, monotonic coordinates, §6.1 puts labels
+#: in an auxiliary coordinate, and CF tools reject or crash on a string ``x(x)`` or a vlen string.
+INDEX_SUFFIX = "_index"
+
+
+def _is_string(var) -> bool:
+    return var.dtype.kind in "OUS"
+
+
+def _is_label(name, var) -> bool:
+    """Whether ``var`` is the labels of a dimension as the file stores them (``name(name_index)``)."""
+    return var.dims == (f"{name}{INDEX_SUFFIX}",) and _is_string(var)
+
+
+def labels_to_cf(ds: xr.Dataset) -> xr.Dataset:
+    """A copy of ``ds`` with every string dimension coordinate ``x(x)`` as labels ``x(x_index)`` (the file's layout)."""
+    labels = [name for name, var in ds.coords.items() if var.dims == (name,) and _is_string(var)]
+    taken = [f"{name}{INDEX_SUFFIX}" for name in labels if f"{name}{INDEX_SUFFIX}" in {*ds.dims, *ds.variables}]
+    if taken:
+        raise ValueError(f"labels_to_cf: {', '.join(taken)} already in the dataset; the labels need these names")
+    if not labels:
+        return ds.copy()
+    return ds.drop_indexes(labels).rename_dims({name: f"{name}{INDEX_SUFFIX}" for name in labels})
+
+
+def index_labels(ds: xr.Dataset) -> xr.Dataset:
+    """A file's labels as indexed dimension coordinates again: ``parameter(parameter_index)`` becomes
+    ``parameter(parameter)``, so ``ds.sel(parameter="S")`` works. :func:`read_netcdf` and :func:`open_netcdf`
+    do this; call it on a file opened with ``xarray.open_dataset`` (or ``ds.set_xindex("parameter")``
+    for one label). Strings come back as numpy strings, as they were written (chars decode as objects)."""
+    chars = [n for n, v in ds.variables.items() if v.dtype.kind == "O" and "char_dim_name" in v.encoding]
+    strings = {name: ds[name].astype(str) for name in chars}
+    ds = ds.assign_coords({n: v for n, v in strings.items() if n in ds.coords})
+    ds = ds.assign({n: v for n, v in strings.items() if n not in ds.coords})
+    swaps = {var.dims[0]: name for name, var in ds.coords.items() if _is_label(name, var)}
+    return ds.swap_dims(swaps) if swaps else ds
 
 
 def _atomic(path, write: Callable[[str], object], suffix: str = ".tmp") -> Path:
@@ -276,7 +322,7 @@ def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None) -
             ds = ds[list(variables)]
         if rows:
             ds = ds.isel(rows)
-        return ds.load()
+        return index_labels(ds.load())
 
 
 def open_netcdf(path) -> xr.Dataset:
@@ -284,7 +330,11 @@ def open_netcdf(path) -> xr.Dataset:
 
     For a job that combines large files (the gather of shards) without holding each one twice.
     """
-    return _open(path, cache=False)
+    ds = _open(path, cache=False)
+    out = index_labels(ds)
+    if out is not ds:
+        out.set_close(ds.close)  # the new dataset closes the file at the end of the with block
+    return out
 
 
 def config_from_attrs(ds: xr.Dataset) -> dict:
