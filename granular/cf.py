@@ -45,14 +45,15 @@ class Variable:
     definition: str | None = None
 
     def attrs(self, fill: Mapping | None = None, **extra) -> dict:
-        """The attributes: long_name, units (and scale), definition, then ``extra`` (which may override them)."""
+        """The attributes: long_name (naming the scale: :func:`granular.units.named_scale`), units (and
+        scale), definition, then ``extra`` (which may override them)."""
         out = {"long_name": self.long_name.format(**fill) if fill else self.long_name}
         if self.units is not None:
             out.update(units.cf(self.units))
         if self.definition is not None:
             out["definition"] = self.definition
         out.update(extra)
-        return out
+        return units.named_scale(out)
 
 
 def defined(name: str, long_name: str, unit: str | None = "1") -> Variable:

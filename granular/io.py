@@ -36,6 +36,8 @@ import numpy as np
 import xarray as xr
 import yaml
 
+from . import units
+
 #: Packages whose versions go into every file's ``package_versions`` attribute.
 VERSIONED_PACKAGES = ("granular", "numpy", "scipy", "numba", "SALib", "xarray", "netCDF4", "matplotlib", "snakemake")
 
@@ -103,7 +105,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         raise ValueError(
             f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}"
         )
-    out = ds.copy()
+    out = units.name_scales(ds.copy())
     out.attrs = {**_netcdf_attrs(ds.attrs), **_netcdf_attrs(dict(provenance or {}))}
     out.attrs = {**cf_global_attrs(out.attrs, path), **out.attrs}
     for name in list(out.variables):

@@ -165,7 +165,7 @@ def _basal_stress_ratio(a, q, H):
 
 
 def _dataset(run: full.Result, H0: float, mub: np.ndarray) -> xr.Dataset:
-    return xr.Dataset(
+    ds = xr.Dataset(
         {
             "q": ("time", run.q, {"long_name": "particle flux", **units.cf(FLUX_UNITS)}),
             "H": ("time", run.H, {"long_name": "flow depth h - b", **units.cf(LENGTH_UNITS)}),
@@ -191,6 +191,7 @@ def _dataset(run: full.Result, H0: float, mub: np.ndarray) -> xr.Dataset:
         },
         coords={"time": ("time", run.time, {"long_name": "time since the step", **units.cf(TIME_UNITS)})},
     )
+    return units.name_scales(ds)
 
 
 def _manifold_args(P):

@@ -9,6 +9,8 @@ a separate ``scale`` attribute (text for a reader, not for a units parser). Use
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 TIME_SCALE = "(d/g)^(1/2)"
 LENGTH_SCALE = "d"
 FLUX_SCALE = "d (g d)^(1/2)"
@@ -35,6 +37,32 @@ PARAMETER = {name: scaled(scale) for name, scale in PARAMETER_SCALE.items()}
 
 #: Units UDUNITS parses as they are (CPU seconds, angles in degrees, pure numbers).
 UDUNITS = ("1", "s", "degree")
+
+
+def is_unit_expression(scale: str) -> bool:
+    """True for a scale written as units (``(d/g)^(1/2)``, ``rho_s g d``); False for a description
+    (``that of each output (see ensemble.nc)``)."""
+    return set(scale.replace("rho_s", "")) <= set("dg()^/0123456789+-. ")
+
+
+def named_scale(attrs: Mapping) -> dict:
+    """``attrs`` with a ``long_name`` that names the ``scale`` (if it has both), where a plot's axis label
+    and ``ncdump -h`` show it: ``flux relaxation time, in units of (d/g)^(1/2)`` (xarray labels an axis
+    with it and ``[1]``, the CF units); a description of a scale as ``(scale: ...)``. Idempotent.
+    (Not ``t_flow / (d/g)^(1/2)``: many long_names end in a formula, ``H_inf - H0 / d`` would misread.)"""
+    scale, name = attrs.get("scale"), attrs.get("long_name")
+    if not isinstance(scale, str) or not isinstance(name, str):
+        return dict(attrs)
+    suffix = f", in units of {scale}" if is_unit_expression(scale) else f" (scale: {scale})"
+    said = name.endswith(suffix) or f" in {scale}" in name  # "grain shear modulus in rho_s g d" says it already
+    return {**attrs, "long_name": name if said else name + suffix}
+
+
+def name_scales(ds):
+    """``named_scale`` on every variable and coordinate of an xarray Dataset, in place; returns it."""
+    for var in ds.variables.values():
+        var.attrs = named_scale(var.attrs)
+    return ds
 
 
 def cf(unit_or_scale: str) -> dict[str, str]:

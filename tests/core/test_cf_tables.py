@@ -10,7 +10,7 @@ from granular import Scene, cf, paper
 
 def test_a_model_scale_is_written_as_units_1_with_the_scale_beside_it():
     assert cf.attrs("t_flow") == {
-        "long_name": "flux relaxation time (first e-folding of |q - q_inf|)",
+        "long_name": "flux relaxation time (first e-folding of |q - q_inf|), in units of (d/g)^(1/2)",
         "units": "1",
         "scale": "(d/g)^(1/2)",
         "definition": cf.DEFINITIONS["t_flow"],
@@ -24,7 +24,7 @@ def test_a_model_scale_is_written_as_units_1_with_the_scale_beside_it():
 def test_fields_are_filled_and_extra_attributes_override():
     got = cf.attrs("ratio_at_repose", paper.curves.VARIABLES, fill={"ws": "isentropic"})
     assert got == {"long_name": "t_d / t_flow as tan phi1 -> alpha (thin final flow), isentropic", "units": "1"}
-    assert cf.attrs("q0", long_name="other")["long_name"] == "other"
+    assert cf.attrs("q0", long_name="other")["long_name"] == "other, in units of d (g d)^(1/2)"  # it names the scale
     dims, values, a = cf.var("q0", ("sample",), np.zeros(2))
     assert dims == ("sample",) and a["scale"] == "d (g d)^(1/2)"
 
