@@ -41,6 +41,8 @@ import numpy as np
 import xarray as xr
 import yaml
 
+from . import units
+
 #: Packages whose versions go into every file's ``package_versions`` attribute.
 VERSIONED_PACKAGES = ("granular", "numpy", "scipy", "numba", "SALib", "xarray", "netCDF4", "matplotlib", "snakemake")
 
@@ -108,7 +110,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         raise ValueError(
             f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}"
         )
-    out = labels_to_cf(ds)
+    out = units.name_scales(labels_to_cf(ds).copy())  # a copy: the caller's attributes stay as they are
     out.attrs = _global_attrs(ds.attrs, provenance, path)
     for name in list(out.variables):
         out[name].attrs = _netcdf_attrs(out[name].attrs)
