@@ -62,8 +62,27 @@ ARREST_FLOOR = 1e-6
 
 # step limit of each sample of the ensemble kernel (a single trajectory sets its own)
 ENSEMBLE_MAX_STEPS = 200_000
-# columns of full_kernel's output
+
+# A run's context, one float64 vector like P (granular.full fills it; one row per sample for the
+# ensemble): where the integration starts (start_state writes it), what the event functions compare
+# against (the final flux, the flux target of t_flow, the waves the scene allows as 1/0, the arrest
+# floors) and the step control (stop_early 1: end on the sliding surface once t_flow and t_bed are
+# known). Arrays, not records: numba passes an array by pointer, a namedtuple field by field (the
+# namedtuple version, 80e5261, ran 11-22 % slower). max_steps is exact up to 2**53.
+CTX_FIELDS = ("t0", "q0", "H0", "mode0", "q_inf", "dq_target", "allow_e", "allow_d", "H_floor", "q_floor",
+              "rtol", "t_end", "max_steps", "stop_early")  # fmt: skip
+(CTX_T0, CTX_Q0, CTX_H0, CTX_MODE0, CTX_Q_INF, CTX_DQ_TARGET, CTX_ALLOW_E, CTX_ALLOW_D, CTX_H_FLOOR, CTX_Q_FLOOR,
+ CTX_RTOL, CTX_T_END, CTX_MAX_STEPS, CTX_STOP_EARLY) = range(len(CTX_FIELDS))  # fmt: skip
+N_CTX = len(CTX_FIELDS)
+# What a run measured, one float64 vector (integrate fills it; a row of full_kernel's output). While
+# the run goes it is where the run stands: RES_T_FINAL its time, RES_N_STEPS the steps so far,
+# RES_T_FLOW NaN until found. t_bed is the first time the state reaches the surface mu_b = alpha.
 KERNEL_OUTPUTS = ("status", "t_flow", "t_bed", "t_final", "q_final", "H_final", "n_steps", "n_switch", "t_arrest")
+(RES_STATUS, RES_T_FLOW, RES_T_BED, RES_T_FINAL, RES_Q_FINAL, RES_H_FINAL, RES_N_STEPS, RES_N_SWITCH,
+ RES_T_ARREST) = range(len(KERNEL_OUTPUTS))  # fmt: skip
+N_RES = len(KERNEL_OUTPUTS)
+# rows of a trajectory's output array (the mode as -1.0, 0.0, 1.0), its columns the output times
+TRAJ_Q, TRAJ_H, TRAJ_MODE = range(3)
 
 # Step-size control of the Dormand-Prince pair, as scipy.integrate._ivp.rk (same values):
 SAFETY = 0.9  # aim a little below the step the error estimate allows, so the next one is rarely rejected
@@ -175,8 +194,8 @@ def _flux_dev(mode, y, P, org, q_inf):
 
 
 @njit(cache=True)
-def event_values(mode, y, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, out):
-    """Event functions at a state y (relative to org); each fires when it falls to <= 0.
+def event_values(mode, y, P, org, ctx, out):
+    """Event functions at a state y (relative to org) of a run with context ctx; each fires when it falls to <= 0.
 
     out[0]: sliding, the bed cannot erode as fast as the manifold requires (exit to E);
             E and D, the state reaches the surface mu_b = alpha.
@@ -185,20 +204,20 @@ def event_values(mode, y, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q
     out[3]: arrest, depth or flux down to its floor (floors are 0 unless the flow arrests).
     """
     H = org[1] + y[1]
-    dq = _flux_dev(mode, y, P, org, q_inf)
+    dq = _flux_dev(mode, y, P, org, ctx[CTX_Q_INF])
     q = manifold_flux(H, P) if mode == MODE_S else org[0] + y[0]
     out[1] = 1.0
     if mode == MODE_S:
         v = _sliding_speed_dev(y[1], org[1], P)
-        out[0] = (erosion_speed(H, P) - v) if allow_e else 1.0
-        if allow_d:
+        out[0] = (erosion_speed(H, P) - v) if ctx[CTX_ALLOW_E] > 0.5 else 1.0
+        if ctx[CTX_ALLOW_D] > 0.5:
             out[1] = v + deposition_speed(H, P[P_ALPHA], P)
     elif mode == MODE_E:
         out[0] = q - manifold_flux(H, P)
     else:
         out[0] = manifold_flux(H, P) - q
-    out[2] = abs(dq) - dq_target
-    out[3] = min(H - H_floor, q - q_floor) if mode != MODE_E else 1.0
+    out[2] = abs(dq) - ctx[CTX_DQ_TARGET]
+    out[3] = min(H - ctx[CTX_H_FLOOR], q - ctx[CTX_Q_FLOOR]) if mode != MODE_E else 1.0
 
 
 @njit(cache=True)
@@ -224,10 +243,10 @@ def _flux(mode, y, P, org):
 
 
 @njit(cache=True)
-def _write(mode, y, P, org, j, q_out, H_out, mode_out):
-    q_out[j] = _flux(mode, y, P, org)
-    H_out[j] = org[1] + y[1]
-    mode_out[j] = mode
+def _write(mode, y, P, org, traj, j):
+    traj[TRAJ_Q, j] = _flux(mode, y, P, org)
+    traj[TRAJ_H, j] = org[1] + y[1]
+    traj[TRAJ_MODE, j] = mode
 
 
 @njit(cache=True)
@@ -246,9 +265,18 @@ def _choose_origin(q, H, q_inf, H_inf, org, y):
             org[j] = o
 
 
+# rows of integrate's scratch arrays (one array each, so a call passes them as one argument)
+_Y, _Y_NEW, _Y_STAGE, _Y_TMP, _SCALE, _ERR, _ATOL, _ORG = range(8)
+_EV_OLD, _EV_NEW, _EV_TMP = range(3)
+_ARRESTED = -1  # outcome of _switch: the arrest floor was reached
+
+
 @njit(cache=True)
-def _initial_step(mode, y, K, P, org, atol, rtol, first, t_span, counts):
-    """Starting step size (Hairer, Norsett & Wanner, Sec. II.4), K[0] holding f(y)."""
+def _initial_step(mode, t_span, Y, K, P, ctx, counts):
+    """Starting step size (Hairer, Norsett & Wanner, Sec. II.4) at y = Y[_Y], K[0] holding f(y)."""
+    y, atol, org = Y[_Y], Y[_ATOL], Y[_ORG]
+    rtol = ctx[CTX_RTOL]
+    first = 1 if mode == MODE_S else 0
     scale = np.empty(2)
     f = np.empty(2)
     y1 = np.empty(2)
@@ -275,26 +303,33 @@ def _initial_step(mode, y, K, P, org, atol, rtol, first, t_span, counts):
     return h
 
 
-# rows of integrate's work arrays (one array each, so a call passes them as one argument)
-_Y, _Y_NEW, _Y_STAGE, _Y_TMP, _SCALE, _ERR, _ATOL, _ORG = range(8)
-_EV_OLD, _EV_NEW, _EV_TMP = range(3)
-_ARRESTED = -1  # outcome of _switch: the arrest floor was reached
+@njit(cache=True)
+def _stand(res, status, t, t_flow, n_steps):
+    """Record where a leg left the run (status, time, t_flow, steps so far) in res."""
+    res[RES_STATUS] = status
+    res[RES_T_FINAL] = t
+    res[RES_T_FLOW] = t_flow
+    res[RES_N_STEPS] = n_steps
 
 
 @njit(cache=True)
-def _advance(mode, Y, K, EV, P, counts, t, t_end, h, rtol, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor,
-             flow_found, t_flow, may_stop, t_out, q_out, H_out, mode_out, j_out, n_steps, max_steps):  # fmt: skip
-    """Integrate in one mode, step by step, until a terminal event, t_end, a failure or (may_stop) t_flow.
+def _advance(mode, h, j_out, Y, K, EV, P, ctx, res, counts, t_out, traj):
+    """Integrate in one mode, step by step from res's time, until a terminal event, t_end, a failure or t_flow
+    (once t_bed is known on the sliding surface, if ctx asks to stop early).
 
     Y and EV hold the state and event values at the step start (rows _Y, _EV_OLD; y relative to
-    Y[_ORG]), K[0] = f(y), h the step to try. Every step is one accepted Dormand-Prince step; its
-    events are located on the dense output and the outputs inside it written. Returns (status,
-    which, theta, t, h, t_flow, flow_found, j_out, n_steps): which >= 0 if terminal event ``which``
-    fired at t + theta h inside the last step (t, t + h), whose y and K are left in place.
+    Y[_ORG]), K[0] = f(y), h the step to try, j_out the next output time. Every step is one accepted
+    Dormand-Prince step; its events are located on the dense output and the outputs inside it
+    written. Leaves status, time, t_flow and steps in res. Returns (which, j_out): which >= 0 if
+    terminal event ``which`` fired; then res's time is the event's and Y[_Y_TMP] its state.
     """
     y, y_new, y_stage, y_tmp = Y[_Y], Y[_Y_NEW], Y[_Y_STAGE], Y[_Y_TMP]
     scale, err, atol, org = Y[_SCALE], Y[_ERR], Y[_ATOL], Y[_ORG]
-    ev_old, ev_new, ev_tmp = EV[_EV_OLD], EV[_EV_NEW], EV[_EV_TMP]
+    ev_old, ev_new = EV[_EV_OLD], EV[_EV_NEW]
+    rtol, t_end, max_steps = ctx[CTX_RTOL], ctx[CTX_T_END], ctx[CTX_MAX_STEPS]
+    may_stop = _stops_early(mode, ctx, res)
+    t, t_flow, n_steps = res[RES_T_FINAL], res[RES_T_FLOW], int(res[RES_N_STEPS])
+    flow_found = not math.isnan(t_flow)
     first = 1 if mode == MODE_S else 0
     armed0 = ev_old[0] > 0.0
     armed1 = ev_old[1] > 0.0
@@ -303,7 +338,8 @@ def _advance(mode, Y, K, EV, P, counts, t, t_end, h, rtol, q_inf, dq_target, all
         accepted = False
         while not accepted:
             if n_steps >= max_steps:
-                return STEP_LIMIT_REACHED, -1, 0.0, t, h, t_flow, flow_found, j_out, n_steps
+                _stand(res, STEP_LIMIT_REACHED, t, t_flow, n_steps)
+                return -1, j_out
             h = min(h, t_end - t)
             for s in range(1, 6):
                 for j in range(2):
@@ -334,32 +370,33 @@ def _advance(mode, Y, K, EV, P, counts, t, t_end, h, rtol, q_inf, dq_target, all
             else:
                 h *= MIN_FACTOR if not (finite and inside) else max(MIN_FACTOR, SAFETY * en**ERROR_EXPONENT)
                 if h < MIN_STEP * max(1.0, abs(t)):
-                    return LEFT_ITS_DOMAIN, -1, 0.0, t, h, t_flow, flow_found, j_out, n_steps
+                    _stand(res, LEFT_ITS_DOMAIN, t, t_flow, n_steps)
+                    return -1, j_out
         # events on the accepted step: the earliest terminal one ends it
-        event_values(mode, y_new, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_new)
+        event_values(mode, y_new, P, org, ctx, ev_new)
         theta_hit = 2.0
         which = -1
         for k in (0, 1, 3):
             armed = armed0 if k == 0 else (armed1 if k == 1 else True)
             if armed and ev_new[k] <= 0.0:
-                th = _locate(y, h, K, mode, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, k,
-                             ev_old[k], ev_new[k], y_tmp, ev_tmp)  # fmt: skip
+                th = _locate(k, mode, h, Y, K, EV, P, ctx)
                 if th < theta_hit:
                     theta_hit = th
                     which = k
         if not flow_found and ev_new[2] <= 0.0 and ev_old[2] > 0.0:
-            th = _locate(y, h, K, mode, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, 2,
-                         ev_old[2], ev_new[2], y_tmp, ev_tmp)  # fmt: skip
+            th = _locate(2, mode, h, Y, K, EV, P, ctx)
             if th <= theta_hit:
                 t_flow = t + th * h
                 flow_found = True
         t_stop = t + h if which < 0 else t + theta_hit * h
         while j_out < t_out.size and t_out[j_out] <= t_stop:
             _dense(y, h, K, (t_out[j_out] - t) / h, y_tmp)
-            _write(mode, y_tmp, P, org, j_out, q_out, H_out, mode_out)
+            _write(mode, y_tmp, P, org, traj, j_out)
             j_out += 1
         if which >= 0:
-            return OK, which, theta_hit, t, h, t_flow, flow_found, j_out, n_steps
+            _dense(y, h, K, theta_hit, y_tmp)
+            _stand(res, OK, t_stop, t_flow, n_steps)
+            return which, j_out
         t = t + h
         for j in range(2):
             y[j] = y_new[j]
@@ -371,11 +408,21 @@ def _advance(mode, Y, K, EV, P, counts, t, t_end, h, rtol, q_inf, dq_target, all
         h = h_next
         if may_stop and flow_found:
             break
-    return OK, -1, 0.0, t, h, t_flow, flow_found, j_out, n_steps
+    _stand(res, OK, t, t_flow, n_steps)
+    return -1, j_out
 
 
 @njit(cache=True)
-def _next_mode(mode, which, y, P, org, allow_e, allow_d):
+def _stops_early(mode, ctx, res):
+    """Whether the run may end now that t_flow is known: on the sliding surface once t_bed is (ctx stop_early).
+
+    Not where an arrest floor is set: an arresting flow runs on to its arrest.
+    """
+    return ctx[CTX_STOP_EARLY] > 0.5 and mode == MODE_S and not math.isnan(res[RES_T_BED]) and ctx[CTX_H_FLOOR] <= 0.0
+
+
+@njit(cache=True)
+def _next_mode(mode, which, y, P, org, ctx):
     """The mode after terminal event ``which`` fired at state y (relative to org).
 
     Off the surface, reaching it means sliding if the bed can hold the state there, else crossing.
@@ -384,125 +431,129 @@ def _next_mode(mode, which, y, P, org, allow_e, allow_d):
         return MODE_E if which == 0 else MODE_D
     H_ev = org[1] + y[1]
     v = _sliding_speed_dev(y[1], org[1], P)
-    if mode == MODE_E and allow_d and v < -deposition_speed(H_ev, P[P_ALPHA], P):
+    if mode == MODE_E and ctx[CTX_ALLOW_D] > 0.5 and v < -deposition_speed(H_ev, P[P_ALPHA], P):
         return MODE_D
-    if mode == MODE_D and allow_e and v > erosion_speed(H_ev, P):
+    if mode == MODE_D and ctx[CTX_ALLOW_E] > 0.5 and v > erosion_speed(H_ev, P):
         return MODE_E
     return MODE_S
 
 
 @njit(cache=True)
-def _switch(mode, which, y, y_ev, P, org, q_inf, allow_e, allow_d):
-    """At terminal event ``which`` (state y_ev): move y there and into the next mode.
+def _switch(mode, which, Y, P, ctx):
+    """At terminal event ``which`` (its state in Y[_Y_TMP]): move y = Y[_Y] there and into the next mode.
 
     Returns (new_mode, outcome): outcome _ARRESTED (y moved, mode kept), NEEDED_AN_EFFECT_THE_SCENE_LACKS
-    (the next mode needs a wave the scene lacks) or OK, with y represented as the new mode wants it (on the surface
-    q = Q(H)) about freshly chosen origins.
+    (the next mode needs a wave the scene lacks) or OK, with y represented as the new mode wants it
+    (on the surface q = Q(H)) about freshly chosen origins.
     """
+    y, y_ev, org = Y[_Y], Y[_Y_TMP], Y[_ORG]
     y[0] = _flux(mode, y_ev, P, org) - org[0]
     y[1] = y_ev[1]
     if which == 3:
         return mode, _ARRESTED
-    new_mode = _next_mode(mode, which, y, P, org, allow_e, allow_d)
-    if (new_mode == MODE_E and not allow_e) or (new_mode == MODE_D and not allow_d):
+    new_mode = _next_mode(mode, which, y, P, org, ctx)
+    if (new_mode == MODE_E and not ctx[CTX_ALLOW_E] > 0.5) or (new_mode == MODE_D and not ctx[CTX_ALLOW_D] > 0.5):
         return new_mode, NEEDED_AN_EFFECT_THE_SCENE_LACKS
     if new_mode == MODE_S:
         y[0] = _flux(new_mode, y, P, org) - org[0]
-    _choose_origin(org[0] + y[0], org[1] + y[1], q_inf, P[P_HREF], org, y)
+    _choose_origin(org[0] + y[0], org[1] + y[1], ctx[CTX_Q_INF], P[P_HREF], org, y)
     return new_mode, OK
 
 
 @njit(cache=True)
-def integrate(
-    q0, H0, t0, mode0, P, t_end, rtol, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, stop_early,
-    t_out, q_out, H_out, mode_out, max_steps,
-):  # fmt: skip
-    """Integrate the switching system from (t0, q0, H0) in mode0 to t_end, one mode at a time.
-
-    Each component is integrated as its deviation from an origin, 0 or its final value (q_inf, H_inf in
-    P), chosen at every mode change (_choose_origin): a step of 1e-6 deg keeps its digits in
-    q - q_inf, a start from rest in q itself. Output at t_out (filled in place). Returns (status, t_flow,
-    t_bed, t_final, q_final, H_final, n_steps, n_switch, counts[3], t_arrest); t_bed is the first time
-    the state reaches the surface mu_b = alpha. Call it through :class:`granular.full.Problem`, which
-    names these.
-    """
-    counts = np.zeros(3, dtype=np.int64)
-    Y = np.zeros((8, 2))
-    y, y_tmp, atol, org = Y[_Y], Y[_Y_TMP], Y[_ATOL], Y[_ORG]
-    K = np.zeros((7, 2))
-    EV = np.empty((3, 4))
-    ev_old = EV[_EV_OLD]
-    mode = mode0
-    t = t0
+def _begin(mode, Y, EV, P, ctx, res, t_out, traj):
+    """The state at the start (ctx's t0, q0, H0) into Y, its event values into EV[_EV_OLD], res and the
+    outputs at or before t0; returns the next output index."""
+    y, atol, org = Y[_Y], Y[_ATOL], Y[_ORG]
+    t0, q0, H0, q_inf = ctx[CTX_T0], ctx[CTX_Q0], ctx[CTX_H0], ctx[CTX_Q_INF]
     y[0] = q0
     y[1] = H0
-    atol[0] = rtol * ATOL_FRACTION * max(abs(q0 - q_inf), 1e-300)
-    atol[1] = rtol * ATOL_FRACTION * max(abs(H0 - P[P_HREF]), 1e-300)
+    atol[0] = ctx[CTX_RTOL] * ATOL_FRACTION * max(abs(q0 - q_inf), 1e-300)
+    atol[1] = ctx[CTX_RTOL] * ATOL_FRACTION * max(abs(H0 - P[P_HREF]), 1e-300)
     _choose_origin(q0, H0, q_inf, P[P_HREF], org, y)
-    t_flow = math.nan
-    t_bed = t0 if mode0 == MODE_S else math.nan
-    t_arrest = math.nan
-    n_steps = 0
-    n_switch = 0
-    status = OK
+    res[:] = 0.0
+    res[RES_STATUS] = OK
+    res[RES_T_FINAL] = t0
+    res[RES_T_FLOW] = math.nan
+    res[RES_T_BED] = t0 if mode == MODE_S else math.nan
+    res[RES_T_ARREST] = math.nan
     j_out = 0
     while j_out < t_out.size and t_out[j_out] <= t0:
-        _write(mode, y, P, org, j_out, q_out, H_out, mode_out)
+        _write(mode, y, P, org, traj, j_out)
         j_out += 1
-    event_values(mode, y, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_old)
-    flow_found = ev_old[2] <= 0.0
-    if flow_found:
-        t_flow = t0
-    while t < t_end:
-        K[0, 0], K[0, 1] = rhs(mode, y, P, org, counts)
-        h = _initial_step(mode, y, K, P, org, atol, rtol, 1 if mode == MODE_S else 0, t_end - t, counts)
-        if ev_old[3] <= 0.0:
-            # entered a mode already at the arrest floor
-            t_arrest = t
-            break
-        may_stop = stop_early and mode == MODE_S and not math.isnan(t_bed) and H_floor <= 0.0
-        status, which, theta, t, h, t_flow, flow_found, j_out, n_steps = _advance(
-            mode, Y, K, EV, P, counts, t, t_end, h, rtol, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor,
-            flow_found, t_flow, may_stop, t_out, q_out, H_out, mode_out, j_out, n_steps, max_steps,
-        )  # fmt: skip
-        if status != OK or which < 0:
-            break
-        # a terminal event inside the last step: go to it and change mode (or stop)
-        _dense(y, h, K, theta, y_tmp)
-        t = t + theta * h
-        n_switch += 1
-        new_mode, outcome = _switch(mode, which, y, y_tmp, P, org, q_inf, allow_e, allow_d)
-        if outcome == _ARRESTED:
-            t_arrest = t
-            break
-        if mode != MODE_S and new_mode == MODE_S and math.isnan(t_bed):
-            t_bed = t
-        if outcome == NEEDED_AN_EFFECT_THE_SCENE_LACKS:
-            status = NEEDED_AN_EFFECT_THE_SCENE_LACKS
-            break
-        mode = new_mode
-        event_values(mode, y, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_old)
-        if stop_early and flow_found and mode == MODE_S and not math.isnan(t_bed) and H_floor <= 0.0:
-            break
-    if status == OK:
-        while j_out < t_out.size and t_out[j_out] <= t + 1e-12 * max(1.0, abs(t)):
-            _write(mode, y, P, org, j_out, q_out, H_out, mode_out)
-            j_out += 1
-    return (status, t_flow, t_bed, t, _flux(mode, y, P, org), org[1] + y[1], n_steps, n_switch, counts, t_arrest)
+    event_values(mode, y, P, org, ctx, EV[_EV_OLD])
+    if EV[_EV_OLD, 2] <= 0.0:
+        res[RES_T_FLOW] = t0
+    return j_out
 
 
 @njit(cache=True)
-def _locate(y, h, K, mode, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, k, g_lo, g_hi, y_tmp, ev_tmp):
-    """theta in (0, 1] where event k crosses zero on the dense output (Illinois false position)."""
+def integrate(P, ctx, t_out, traj, res, counts):
+    """Integrate the switching system of context ctx from its start to its t_end, one mode at a time.
+
+    Each component is integrated as its deviation from an origin, 0 or its final value (q_inf, H_inf in
+    P), chosen at every mode change (_choose_origin): a step of 1e-6 deg keeps its digits in
+    q - q_inf, a start from rest in q itself. Output at t_out into the columns of traj (rows TRAJ_*);
+    what the run measured into res (RES_*), its right-hand-side calls in modes D, S, E into counts.
+    Call it through :class:`granular.full.Problem`, which names these.
+    """
+    Y = np.zeros((8, 2))
+    y, org = Y[_Y], Y[_ORG]
+    K = np.zeros((7, 2))
+    EV = np.empty((3, 4))
+    ev_old = EV[_EV_OLD]
+    counts[:] = 0
+    mode = int(ctx[CTX_MODE0])
+    j_out = _begin(mode, Y, EV, P, ctx, res, t_out, traj)
+    t_end = ctx[CTX_T_END]
+    while res[RES_T_FINAL] < t_end:
+        K[0, 0], K[0, 1] = rhs(mode, y, P, org, counts)
+        h = _initial_step(mode, t_end - res[RES_T_FINAL], Y, K, P, ctx, counts)
+        if ev_old[3] <= 0.0:
+            # entered a mode already at the arrest floor
+            res[RES_T_ARREST] = res[RES_T_FINAL]
+            break
+        which, j_out = _advance(mode, h, j_out, Y, K, EV, P, ctx, res, counts, t_out, traj)
+        if res[RES_STATUS] != OK or which < 0:
+            break
+        # a terminal event inside the last step: the run is at it; change mode (or stop)
+        res[RES_N_SWITCH] += 1
+        new_mode, outcome = _switch(mode, which, Y, P, ctx)
+        if outcome == _ARRESTED:
+            res[RES_T_ARREST] = res[RES_T_FINAL]
+            break
+        if mode != MODE_S and new_mode == MODE_S and math.isnan(res[RES_T_BED]):
+            res[RES_T_BED] = res[RES_T_FINAL]
+        if outcome == NEEDED_AN_EFFECT_THE_SCENE_LACKS:
+            res[RES_STATUS] = NEEDED_AN_EFFECT_THE_SCENE_LACKS
+            break
+        mode = new_mode
+        event_values(mode, y, P, org, ctx, ev_old)
+        if not math.isnan(res[RES_T_FLOW]) and _stops_early(mode, ctx, res):
+            break
+    t = res[RES_T_FINAL]
+    if res[RES_STATUS] == OK:
+        while j_out < t_out.size and t_out[j_out] <= t + 1e-12 * max(1.0, abs(t)):
+            _write(mode, y, P, org, traj, j_out)
+            j_out += 1
+    res[RES_Q_FINAL] = _flux(mode, y, P, org)
+    res[RES_H_FINAL] = org[1] + y[1]
+
+
+@njit(cache=True)
+def _locate(k, mode, h, Y, K, EV, P, ctx):
+    """theta in (0, 1] where event k crosses zero on the dense output of the step (y = Y[_Y], h, K)
+    between its values EV[_EV_OLD, k] and EV[_EV_NEW, k] (Illinois false position)."""
+    y, y_tmp, org, ev_tmp = Y[_Y], Y[_Y_TMP], Y[_ORG], EV[_EV_TMP]
     a, b = 0.0, 1.0
-    fa, fb = g_lo, g_hi
+    fa, fb = EV[_EV_OLD, k], EV[_EV_NEW, k]
     side = 0
     for _ in range(EVENT_MAX_ITER):
         th = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if not (a < th < b):
             th = 0.5 * (a + b)
         _dense(y, h, K, th, y_tmp)
-        event_values(mode, y_tmp, P, org, q_inf, dq_target, allow_e, allow_d, H_floor, q_floor, ev_tmp)
+        event_values(mode, y_tmp, P, org, ctx, ev_tmp)
         f = ev_tmp[k]
         if f > 0.0:
             a, fa = th, f
@@ -551,59 +602,44 @@ def from_rest_start(t_h, P):
 
 
 @njit(cache=True)
-def start_state(q0, H0, P, t_handover, allow_e, allow_d):
-    """Where the integration starts: (status, t0, q, H, mode).
+def start_state(q0, H0, t_handover, P, ctx):
+    """Where the integration of context ctx starts, written into its t0, q0, H0, mode0; returns the status.
 
     From rest (H0 = 0) on the exact erosion branch at the hand-over time (or earlier, see
-    from_rest_start), else at t = 0 in the mode sigma = q - Q(H) gives. status is LEFT_ITS_DOMAIN if
-    the erosion branch never rises above the manifold, NEEDED_AN_EFFECT_THE_SCENE_LACKS if the start needs a
-    wave the scene lacks, else OK.
+    from_rest_start), else at t = 0 in the mode sigma = q - Q(H) gives. The status is LEFT_ITS_DOMAIN
+    if the erosion branch never rises above the manifold, NEEDED_AN_EFFECT_THE_SCENE_LACKS if the start
+    needs a wave ctx does not allow, else OK.
     """
+    status = OK
     if H0 <= 0.0:
         t0, q, H = from_rest_start(t_handover, P)
         mode = MODE_E
         if not (q > manifold_flux(H, P)):
-            return LEFT_ITS_DOMAIN, t0, q, H, mode
+            status = LEFT_ITS_DOMAIN
     else:
         q, H, t0 = q0, H0, 0.0
         sig = q - manifold_flux(H, P)
         mode = MODE_E if sig > 0.0 else (MODE_D if sig < 0.0 else MODE_S)
-    if (mode == MODE_E and not allow_e) or (mode == MODE_D and not allow_d):
-        return NEEDED_AN_EFFECT_THE_SCENE_LACKS, t0, q, H, mode
-    return OK, t0, q, H, mode
+    lacks_e = mode == MODE_E and not ctx[CTX_ALLOW_E] > 0.5
+    if status == OK and (lacks_e or (mode == MODE_D and not ctx[CTX_ALLOW_D] > 0.5)):
+        status = NEEDED_AN_EFFECT_THE_SCENE_LACKS
+    ctx[CTX_T0], ctx[CTX_Q0], ctx[CTX_H0], ctx[CTX_MODE0] = t0, q, H, mode
+    return status
 
 
 @njit(cache=True)
-def full_kernel(q0, H0, Pmat, t_end, rtol, q_inf, dq_target, allow_e, allow_d, arrest, handover, out, counts_out):
-    """Full model for every sample (rows of Pmat); timescale outputs only.
+def full_kernel(q0, H0, handover, Pmat, Cmat, out, counts_out):
+    """Full model for every sample (rows of Pmat and of the contexts Cmat); timescale outputs only.
 
-    out columns (KERNEL_OUTPUTS): 0 status, 1 t_flow, 2 t_bed, 3 t_final, 4 q_final, 5 H_final,
-    6 n_steps, 7 n_switch, 8 t_arrest. counts_out: evaluations in modes D, S, E.
+    Each sample starts after a step from the steady state (q0, H0), from rest at its hand-over
+    time (start_state writes the start into its row of Cmat). out rows: KERNEL_OUTPUTS (RES_*; a
+    start that failed sets the status only); counts_out: evaluations in modes D, S, E.
     """
-    t_dummy = np.empty(0)
-    qd = np.empty(0)
-    Hd = np.empty(0)
-    md = np.empty(0, dtype=np.int64)
+    t_none = np.empty(0)
+    traj_none = np.empty((3, 0))
     for i in range(q0.size):
-        P = Pmat[i]
-        H_floor = ARREST_FLOOR * H0[i] if arrest[i] else 0.0
-        q_floor = ARREST_FLOOR * q0[i] if arrest[i] else 0.0
-        status, t0, qh, Hh, mode0 = start_state(q0[i], H0[i], P, handover[i], allow_e[i], allow_d[i])
+        status = start_state(q0[i], H0[i], handover[i], Pmat[i], Cmat[i])
         if status != OK:
-            out[i, 0] = status
+            out[i, RES_STATUS] = status
             continue
-        status, t_flow, t_bed, t_final, q_final, H_final, n_steps, n_switch, counts, t_arrest = integrate(
-            qh, Hh, t0, mode0, P, t_end[i], rtol, q_inf[i], dq_target[i], allow_e[i], allow_d[i], H_floor, q_floor,
-            True, t_dummy, qd, Hd, md, ENSEMBLE_MAX_STEPS,
-        )  # fmt: skip
-        out[i, 0] = status
-        out[i, 1] = t_flow
-        out[i, 2] = t_bed
-        out[i, 3] = t_final
-        out[i, 4] = q_final
-        out[i, 5] = H_final
-        out[i, 6] = n_steps
-        out[i, 7] = n_switch
-        out[i, 8] = t_arrest
-        for k in range(3):
-            counts_out[i, k] = counts[k]
+        integrate(Pmat[i], Cmat[i], t_none, traj_none, out[i], counts_out[i])

@@ -88,10 +88,23 @@ def start(P: np.ndarray, q0: float, H0: float, t_wave: float, allow_erosion: boo
     """The start of the full model after a step: from rest (H0 = 0) on the exact erosion branch at
     ``FROM_REST_HANDOVER * t_wave``, else at t = 0 in the mode the sign of q - Q(H) gives."""
     kernels.announce("full")
-    status, t0, q, H, mode = _full.start_state(
-        float(q0), float(H0), P, FROM_REST_HANDOVER * float(t_wave), bool(allow_erosion), bool(allow_deposition)
-    )
+    ctx = np.zeros(_full.N_CTX)
+    ctx[_full.CTX_ALLOW_E], ctx[_full.CTX_ALLOW_D] = bool(allow_erosion), bool(allow_deposition)
+    status = _full.start_state(float(q0), float(H0), FROM_REST_HANDOVER * float(t_wave), P, ctx)
+    t0, q, H, mode = (ctx[k] for k in (_full.CTX_T0, _full.CTX_Q0, _full.CTX_H0, _full.CTX_MODE0))
     return Start(float(t0), float(q), float(H), int(mode), from_rest=bool(H0 <= 0.0), status=int(status))
+
+
+def manifold_flux(H: float, P: np.ndarray) -> float:
+    """Q(H): the flux on the sliding surface mu_b = alpha (Eq. 14 solved for q) at depth H, parameter vector P."""
+    return float(_full.manifold_flux(float(H), P))
+
+
+def manifold_coefficients(P: np.ndarray) -> tuple[float, float, float, float]:
+    """(C, alpha, m, rate) of the slow manifold of parameter vector P: Q(H) = Q(H; C, alpha, m) of
+    :func:`granular.closures.manifold_flux`, m = mu_w / W, rate = nu cos(phi1) m."""
+    m = P[_full.P_MUW] / P[_full.P_W]
+    return P[_full.P_C], P[_full.P_ALPHA], m, P[_full.P_NU] * P[_full.P_COS1] * m
 
 
 @dataclass(frozen=True)
@@ -151,8 +164,10 @@ class Problem:
         """Integrate from the start to the last of ``times`` (non-decreasing) with output there."""
         times = np.ascontiguousarray(times, dtype=float)
         call, buffers = self._compiled(times)
-        raw = call() if self.start.status == OK else None
-        return self._result(raw, times, buffers)
+        ran = self.start.status == OK
+        if ran:
+            call()
+        return self._result(ran, times, buffers)
 
     def timed_call(self, times) -> Callable[[], object]:
         """A function of no arguments that runs only the compiled integration (what CPU-time studies time)."""
@@ -163,38 +178,64 @@ class Problem:
         s = self.start
         later = times >= s.t
         sub_t = np.ascontiguousarray(times[later])
-        q = np.full(sub_t.size, np.nan)
-        H = np.full(sub_t.size, np.nan)
-        mode = np.zeros(sub_t.size, dtype=np.int64)
-        t_end = max(float(times[-1]), s.t)
-        args = (s.q, s.H, s.t, s.mode, self.P, t_end, float(self.rtol), float(self.q_inf), float(self.dq_target))
-        flags = (bool(self.allow_erosion), bool(self.allow_deposition), float(self.H_floor), float(self.q_floor))
+        traj = np.full((3, sub_t.size), np.nan)
+        traj[_full.TRAJ_MODE] = 0.0
+        res = np.empty(_full.N_RES)
+        counts = np.zeros(3, dtype=np.int64)
+        ctx = self._context(max(float(times[-1]), s.t))
 
         def call():
-            return _full.integrate(*args, *flags, False, sub_t, q, H, mode, int(self.max_steps))
+            return _full.integrate(self.P, ctx, sub_t, traj, res, counts)
 
-        return call, (later, q, H, mode)
+        return call, (later, traj, res, counts)
 
-    def _result(self, raw, times, buffers) -> Result:
-        later, q_sub, H_sub, m_sub = buffers
+    def _context(self, t_end: float) -> np.ndarray:
+        """The run's context vector (see granular._full.CTX_FIELDS): never stops early."""
+        s = self.start
+        ctx = np.zeros(_full.N_CTX)
+        values = {
+            _full.CTX_T0: s.t,
+            _full.CTX_Q0: s.q,
+            _full.CTX_H0: s.H,
+            _full.CTX_MODE0: s.mode,
+            _full.CTX_Q_INF: self.q_inf,
+            _full.CTX_DQ_TARGET: self.dq_target,
+            _full.CTX_ALLOW_E: bool(self.allow_erosion),
+            _full.CTX_ALLOW_D: bool(self.allow_deposition),
+            _full.CTX_H_FLOOR: self.H_floor,
+            _full.CTX_Q_FLOOR: self.q_floor,
+            _full.CTX_RTOL: self.rtol,
+            _full.CTX_T_END: t_end,
+            _full.CTX_MAX_STEPS: self.max_steps,
+        }
+        for k, v in values.items():
+            ctx[k] = v
+        return ctx
+
+    def _result(self, ran: bool, times, buffers) -> Result:
+        later, traj, res, counts = buffers
         q = np.full(times.size, np.nan)
         H = np.full(times.size, np.nan)
         mode = np.zeros(times.size, dtype=np.int64)
-        if raw is None:  # the start already failed
+        if not ran:  # the start already failed
             s = self.start
-            raw = (s.status, math.nan, math.nan, s.t, s.q, s.H, 0, 0, np.zeros(3, dtype=np.int64), math.nan)
-        status, t_flow, t_bed, t_final, q_final, H_final, n_steps, n_switch, counts, t_arrest = raw
-        q[later], H[later], mode[later] = q_sub, H_sub, m_sub
+            res[:] = (s.status, math.nan, math.nan, s.t, s.q, s.H, 0, 0, math.nan)
+        got = dict(zip(_full.KERNEL_OUTPUTS, res.tolist(), strict=True))
+        q[later], H[later] = traj[_full.TRAJ_Q], traj[_full.TRAJ_H]
+        mode[later] = traj[_full.TRAJ_MODE]
         if self.start.from_rest:
             for j in np.flatnonzero(~later):
                 q[j], H[j] = _full.erosion_branch(times[j], 0.0, 0.0, self.P)
             mode[~later] = MODE_EROSION
+        t_arrest = got["t_arrest"]
         if self.arrests and t_arrest == t_arrest:  # arrested: depth zero from t_arrest on
             after = times > t_arrest
             q[after], H[after] = 0.0, 0.0
+        int_fields = ("status", "n_steps", "n_switch")
         return Result(
-            int(status), float(t_flow), float(t_bed), float(t_final), float(q_final), float(H_final), int(n_steps),
-            int(n_switch), int(counts[0]), int(counts[1]), int(counts[2]), float(t_arrest), times, q, H, mode,
+            **{k: int(v) if k in int_fields else v for k, v in got.items()},
+            n_eval_deposition=int(counts[0]), n_eval_sliding=int(counts[1]), n_eval_erosion=int(counts[2]),
+            time=times, q=q, H=H, mode=mode,
         )  # fmt: skip
 
 
@@ -246,21 +287,25 @@ def evaluate(a: dict[str, np.ndarray], scene: Scene, wave_speed: str, rtol: floa
     P = parameter_matrix(a, wave_speed)
     arrest = red["H_inf"] <= 0.0
     t_red = np.where(arrest, red["t_arrest"], red["t_flow"])
-    t_end = 50.0 * t_red + 100.0 * t_wave
     erosion = scene.regime == "erosion"
-    allow_e = np.full(n, erosion)
-    allow_d = np.full(n, not erosion)
-    dq_target = flux_target(red["q0"], red["q_inf"])
-    handover = FROM_REST_HANDOVER * t_wave
-    out = np.zeros((n, len(_full.KERNEL_OUTPUTS)))
-    counts = np.zeros((n, 3), dtype=np.int64)
     # contiguous copies: the reduced columns are strided views, and one array layout means one compiled
     # signature, so the cache built by granular.precompile serves every caller
     q0, H0, q_inf = (np.ascontiguousarray(red[k], dtype=float) for k in ("q0", "H0", "q_inf"))
-    _full.full_kernel(
-        q0, H0, P, t_end, float(rtol), q_inf, np.ascontiguousarray(dq_target, dtype=float), allow_e, allow_d,
-        np.ascontiguousarray(arrest), handover, out, counts,
-    )  # fmt: skip
+    ctx = np.zeros((n, _full.N_CTX))  # the start columns are the kernel's to fill
+    ctx[:, _full.CTX_Q_INF] = q_inf
+    ctx[:, _full.CTX_DQ_TARGET] = flux_target(red["q0"], red["q_inf"])
+    ctx[:, _full.CTX_ALLOW_E] = erosion
+    ctx[:, _full.CTX_ALLOW_D] = not erosion
+    ctx[:, _full.CTX_H_FLOOR] = np.where(arrest, ARREST_FLOOR * H0, 0.0)
+    ctx[:, _full.CTX_Q_FLOOR] = np.where(arrest, ARREST_FLOOR * q0, 0.0)
+    ctx[:, _full.CTX_RTOL] = rtol
+    ctx[:, _full.CTX_T_END] = 50.0 * t_red + 100.0 * t_wave
+    ctx[:, _full.CTX_MAX_STEPS] = _full.ENSEMBLE_MAX_STEPS
+    ctx[:, _full.CTX_STOP_EARLY] = 1.0
+    handover = np.ascontiguousarray(FROM_REST_HANDOVER * t_wave, dtype=float)
+    out = np.zeros((n, _full.N_RES))
+    counts = np.zeros((n, 3), dtype=np.int64)
+    _full.full_kernel(q0, H0, handover, P, ctx, out, counts)
     col = {name: out[:, k] for k, name in enumerate(_full.KERNEL_OUTPUTS)}
     status = col["status"].astype(np.int8)
     status[(status == OK) & np.isnan(col["t_flow"])] = _full.DID_NOT_RELAX_BEFORE_T_END

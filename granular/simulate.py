@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import _full, _reduced, checks, full, inputs, reduced, units
+from . import _reduced, checks, full, inputs, reduced, units
 from . import closures as cl
 from .model import FLUX_UNITS, LENGTH_UNITS, STATUS, TIME_UNITS, checked_scene_and_parameters
 from .parameters import Parameters
@@ -129,14 +129,14 @@ def _reduced_problem(a, red, P, t_out, rtol, max_steps):
         x, w = _reduced.gauss_legendre(DEFAULT_QUADRATURE_NODES)
         Hv = float(cl.steady_depth(a["tan1"][0], a["alpha"][0], a["mu_w"][0], a["W"][0]))
         tau = float(red["tau_lin"])
-        t0 = _reduced.manifold_time(0.0, Hv, H_s, Hv - H_s, Hv, tau, x, w, *_manifold_args(P))
+        t0 = _reduced.manifold_time(0.0, Hv, H_s, Hv - H_s, Hv, tau, x, w, *full.manifold_coefficients(P))
         for j in np.flatnonzero(t_out < t0):
             # inside the first stretch, H follows from inverting the same quadrature
             H = _invert_manifold_time(t_out[j], H_s, Hv, tau, x, w, P) if t_out[j] > 0 else 0.0
-            early[j] = (_full.manifold_flux(H, P) if t_out[j] > 0 else 0.0, H)
+            early[j] = (full.manifold_flux(H, P) if t_out[j] > 0 else 0.0, H)
     q_inf = float(red["q_inf"])
     H_floor, q_floor = full.arrest_floors(red["q0"], red["H0"], red["H_inf"])
-    start = full.Start(t0, float(_full.manifold_flux(H_s, P)), H_s, full.MODE_SLIDING)
+    start = full.Start(t0, full.manifold_flux(H_s, P), H_s, full.MODE_SLIDING)
     problem = full.Problem(
         P, start, q_inf, full.flux_target(float(red["q0"]), q_inf), False, False, H_floor, q_floor,
         arrests=bool(red["H_inf"] <= 0.0), rtol=float(rtol), max_steps=int(max_steps),
@@ -193,15 +193,9 @@ def _dataset(run: full.Result, H0: float, mub: np.ndarray) -> xr.Dataset:
     )
 
 
-def _manifold_args(P):
-    """(C, alpha, m, rate) of _reduced.manifold_time from a full-model parameter vector."""
-    m = P[_full.P_MUW] / P[_full.P_W]
-    return P[_full.P_C], P[_full.P_ALPHA], m, P[_full.P_NU] * P[_full.P_COS1] * m
-
-
 def _invert_manifold_time(t, H_hi, Hv, tau, x, w, P):
     """H in (0, H_hi) with manifold_time(0 -> H) = t, by bisection on the monotone quadrature."""
-    args = _manifold_args(P)
+    args = full.manifold_coefficients(P)
     lo, hi = 0.0, H_hi
     for _ in range(200):
         mid = 0.5 * (lo + hi)
