@@ -63,12 +63,11 @@ ARREST_FLOOR = 1e-6
 # step limit of each sample of the ensemble kernel (a single trajectory sets its own)
 ENSEMBLE_MAX_STEPS = 200_000
 
-# A run's context, one float64 vector like P (granular.full fills it; one row per sample for the
-# ensemble): where the integration starts (start_state writes it), what the event functions compare
-# against (the final flux, the flux target of t_flow, the waves the scene allows as 1/0, the arrest
-# floors) and the step control (stop_early 1: end on the sliding surface once t_flow and t_bed are
-# known). Arrays, not records: numba passes an array by pointer, a namedtuple field by field (the
-# namedtuple version, 80e5261, ran 11-22 % slower). max_steps is exact up to 2**53.
+# A run's context, one float64 vector like P (granular.full fills it, a row per sample for the ensemble):
+# the start (start_state writes it), what the events compare against (final flux, flux target of t_flow,
+# the waves allowed as 1/0, arrest floors), the step control (stop_early 1: end on the sliding surface
+# once t_flow and t_bed are known; max_steps exact up to 2**53). An array, not a record: numba passes it
+# by pointer, a namedtuple field by field (the namedtuple version, 80e5261, ran 11-22 % slower).
 CTX_FIELDS = ("t0", "q0", "H0", "mode0", "q_inf", "dq_target", "allow_e", "allow_d", "H_floor", "q_floor",
               "rtol", "t_end", "max_steps", "stop_early")  # fmt: skip
 (CTX_T0, CTX_Q0, CTX_H0, CTX_MODE0, CTX_Q_INF, CTX_DQ_TARGET, CTX_ALLOW_E, CTX_ALLOW_D, CTX_H_FLOOR, CTX_Q_FLOOR,
@@ -186,14 +185,6 @@ def rhs(mode, y, P, org, counts):
 
 
 @njit(cache=True)
-def _flux_dev(mode, y, P, org, q_inf):
-    """q - q_inf of a state (on the surface q = Q(H))."""
-    if mode == MODE_S:
-        return manifold_flux(org[1] + y[1], P) - q_inf
-    return (org[0] - q_inf) + y[0]
-
-
-@njit(cache=True)
 def event_values(mode, y, P, org, ctx, out):
     """Event functions at a state y (relative to org) of a run with context ctx; each fires when it falls to <= 0.
 
@@ -204,8 +195,8 @@ def event_values(mode, y, P, org, ctx, out):
     out[3]: arrest, depth or flux down to its floor (floors are 0 unless the flow arrests).
     """
     H = org[1] + y[1]
-    dq = _flux_dev(mode, y, P, org, ctx[CTX_Q_INF])
     q = manifold_flux(H, P) if mode == MODE_S else org[0] + y[0]
+    dq = (q - ctx[CTX_Q_INF]) if mode == MODE_S else (org[0] - ctx[CTX_Q_INF]) + y[0]  # the digits of q - q_inf
     out[1] = 1.0
     if mode == MODE_S:
         v = _sliding_speed_dev(y[1], org[1], P)
@@ -306,10 +297,7 @@ def _initial_step(mode, t_span, Y, K, P, ctx, counts):
 @njit(cache=True)
 def _stand(res, status, t, t_flow, n_steps):
     """Record where a leg left the run (status, time, t_flow, steps so far) in res."""
-    res[RES_STATUS] = status
-    res[RES_T_FINAL] = t
-    res[RES_T_FLOW] = t_flow
-    res[RES_N_STEPS] = n_steps
+    res[RES_STATUS], res[RES_T_FINAL], res[RES_T_FLOW], res[RES_N_STEPS] = status, t, t_flow, n_steps
 
 
 @njit(cache=True)
@@ -414,10 +402,7 @@ def _advance(mode, h, j_out, Y, K, EV, P, ctx, res, counts, t_out, traj):
 
 @njit(cache=True)
 def _stops_early(mode, ctx, res):
-    """Whether the run may end now that t_flow is known: on the sliding surface once t_bed is (ctx stop_early).
-
-    Not where an arrest floor is set: an arresting flow runs on to its arrest.
-    """
+    """Whether the run may end once t_flow is known: sliding, t_bed known, no arrest floor (ctx stop_early)."""
     return ctx[CTX_STOP_EARLY] > 0.5 and mode == MODE_S and not math.isnan(res[RES_T_BED]) and ctx[CTX_H_FLOOR] <= 0.0
 
 
@@ -466,17 +451,13 @@ def _begin(mode, Y, EV, P, ctx, res, t_out, traj):
     outputs at or before t0; returns the next output index."""
     y, atol, org = Y[_Y], Y[_ATOL], Y[_ORG]
     t0, q0, H0, q_inf = ctx[CTX_T0], ctx[CTX_Q0], ctx[CTX_H0], ctx[CTX_Q_INF]
-    y[0] = q0
-    y[1] = H0
+    y[0], y[1] = q0, H0
     atol[0] = ctx[CTX_RTOL] * ATOL_FRACTION * max(abs(q0 - q_inf), 1e-300)
     atol[1] = ctx[CTX_RTOL] * ATOL_FRACTION * max(abs(H0 - P[P_HREF]), 1e-300)
     _choose_origin(q0, H0, q_inf, P[P_HREF], org, y)
-    res[:] = 0.0
-    res[RES_STATUS] = OK
-    res[RES_T_FINAL] = t0
-    res[RES_T_FLOW] = math.nan
-    res[RES_T_BED] = t0 if mode == MODE_S else math.nan
-    res[RES_T_ARREST] = math.nan
+    res[:] = 0.0  # no steps, no switches
+    res[RES_STATUS], res[RES_T_FINAL], res[RES_T_BED] = OK, t0, (t0 if mode == MODE_S else math.nan)
+    res[RES_T_FLOW], res[RES_T_ARREST] = math.nan, math.nan
     j_out = 0
     while j_out < t_out.size and t_out[j_out] <= t0:
         _write(mode, y, P, org, traj, j_out)
@@ -509,8 +490,7 @@ def integrate(P, ctx, t_out, traj, res, counts):
     while res[RES_T_FINAL] < t_end:
         K[0, 0], K[0, 1] = rhs(mode, y, P, org, counts)
         h = _initial_step(mode, t_end - res[RES_T_FINAL], Y, K, P, ctx, counts)
-        if ev_old[3] <= 0.0:
-            # entered a mode already at the arrest floor
+        if ev_old[3] <= 0.0:  # entered a mode already at the arrest floor
             res[RES_T_ARREST] = res[RES_T_FINAL]
             break
         which, j_out = _advance(mode, h, j_out, Y, K, EV, P, ctx, res, counts, t_out, traj)
@@ -536,8 +516,7 @@ def integrate(P, ctx, t_out, traj, res, counts):
         while j_out < t_out.size and t_out[j_out] <= t + 1e-12 * max(1.0, abs(t)):
             _write(mode, y, P, org, traj, j_out)
             j_out += 1
-    res[RES_Q_FINAL] = _flux(mode, y, P, org)
-    res[RES_H_FINAL] = org[1] + y[1]
+    res[RES_Q_FINAL], res[RES_H_FINAL] = _flux(mode, y, P, org), org[1] + y[1]
 
 
 @njit(cache=True)

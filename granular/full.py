@@ -170,7 +170,8 @@ class Problem:
         return self._result(ran, times, buffers)
 
     def timed_call(self, times) -> Callable[[], object]:
-        """A function of no arguments that runs only the compiled integration (what CPU-time studies time)."""
+        """A function of no arguments that runs only the compiled integration (what CPU-time studies time);
+        it returns the run's result vector, entries as in granular._full.KERNEL_OUTPUTS."""
         return self._compiled(np.ascontiguousarray(times, dtype=float))[0]
 
     def _compiled(self, times):
@@ -185,7 +186,8 @@ class Problem:
         ctx = self._context(max(float(times[-1]), s.t))
 
         def call():
-            return _full.integrate(self.P, ctx, sub_t, traj, res, counts)
+            _full.integrate(self.P, ctx, sub_t, traj, res, counts)
+            return res
 
         return call, (later, traj, res, counts)
 
