@@ -5,8 +5,9 @@ imports nothing of it.
 
 numba compiles a kernel on its first call and caches the machine code on disk (``cache=True``:
 ``granular/__pycache__``, or ``NUMBA_CACHE_DIR``); later processes load it in milliseconds. The
-first call after an install costs about 2 s for the reduced model and 12 s for the full model, per
-process, so parallel jobs that all start cold each pay it. Each family compiles only when it is
+first call after an install costs :data:`COMPILE_SECONDS` (reduced and full model; measured on this
+project's 2-core machines, quoted by the notice and the README), per process, so parallel jobs that
+all start cold each pay it. Each family compiles only when it is
 first used: a reduced-fidelity run never compiles the full model.
 """
 
@@ -23,8 +24,11 @@ FAMILIES = {
     "reduced": ("_reduced", ("reduced_kernel", "manifold_time")),
     "full": ("_full", ("full_kernel", "integrate", "start_state")),
 }
-#: Rough first-compile cost on this project's 2-core machines, for the notice.
-COMPILE_SECONDS = {"reduced": 2, "full": 12}
+#: First-compile cost of each family on this project's 2-core machines, for the notice and the README:
+#: 16 s and 25 s of CPU (each in a fresh process with an empty NUMBA_CACHE_DIR, load average ~3; the
+#: full model's kernels are the larger). ``python -m granular.precompile`` builds both in parallel and
+#: took 41 s (73 s under heavier load): on a busy 2-core machine they run one after the other.
+COMPILE_SECONDS = {"reduced": 15, "full": 25}
 _announced: set[str] = set()
 
 

@@ -289,3 +289,14 @@ def test_the_readme_example_runs(capsys):
     t_e, t_flow = (float(v) for v in capsys.readouterr().out.splitlines()[0].split())
     assert round(t_e, 4) == 1.0e-3 and round(t_flow) == 67  # "~1.0e-3 and ~67 time units"
     assert namespace["result"].study.N == 256 and len(namespace["result"].verdict) == 5
+
+
+def test_the_readme_quotes_the_compile_time_the_notice_gives():
+    """README's "(about N s, once after an install)" is the notice's numbers (granular.kernels.COMPILE_SECONDS)
+    for both families built one after the other, as on a busy 2-core machine."""
+    from granular import kernels
+
+    text = " ".join((ROOT / "README.md").read_text().split())
+    quoted = re.search(r"on-disk cache \(about (\d+) s, once after an install\)", text)
+    assert quoted, "README no longer quotes the compile time"
+    assert int(quoted.group(1)) == sum(kernels.COMPILE_SECONDS.values())
