@@ -443,8 +443,12 @@ def _mirror_structure(src, out, dim: str, plan: dict) -> None:
     values and attributes, ``dim`` of the plan's length; values only of the variables without ``dim``."""
     for name, d in src.dimensions.items():
         out.createDimension(name, plan["length"] if name == dim else len(d))
-    # xarray writes a concatenation's data variables first, then its coordinates
-    names = sorted(src.variables, key=lambda n: n in src.dimensions)
+    # xarray writes a concatenation's data variables first, then its dimension coordinates, then the
+    # labels (auxiliary coordinates x(x_index), which the data variables name in their ``coordinates``)
+    labels = {
+        c for v in src.variables.values() if "coordinates" in v.ncattrs() for c in v.getncattr("coordinates").split()
+    }
+    names = sorted(src.variables, key=lambda n: (n in src.dimensions or n in labels, n not in src.dimensions))
     for name, var in ((n, src.variables[n]) for n in names):
         filters = var.filters() or {}
         chunking = var.chunking()

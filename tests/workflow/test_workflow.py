@@ -227,14 +227,20 @@ def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tmp_path, sa
             same_variables(one / name, two / name)
 
 
-def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_variables):
+def test_a_study_run_from_python_equals_the_workflow_run(tmp_path, same_variables):
     """granular.run_study on the study file Snakemake ran: the same files, variable by variable and
-    attribute by attribute (apart from when and how each was made), and datasets equal to its files."""
+    attribute by attribute (apart from when and how each was made), and datasets equal to its files.
+    Its own Snakemake run (two of the scenes, sharded as TINY says): other tests rerun parts of the tiny
+    fixture's run with changed settings."""
     import granular
+    from granular import io
 
-    workdir, _ = tiny
+    workdir = tmp_path / "snakemake"
+    workdir.mkdir()
+    two_scenes = {**TINY, "scenes": {"ease": None, "steepen": None}}
+    run(workdir, two_scenes, "-c2")
     result = granular.run_study(workdir / "study.yaml", tmp_path / "tiny", log=lambda line: None)
-    assert result.study.name == "tiny" and set(result.scenes) == {"deposition", "ease", "erosion", "steepen"}
+    assert result.study.name == "tiny" and set(result.scenes) == {"deposition", "erosion"}
     snakemake_run = workdir / "results" / "tiny"
     compared = 0
     for scene in result.scenes:
@@ -246,8 +252,8 @@ def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_va
                 assert {k: a.getncattr(k) for k in a.ncattrs() if k not in skip} == {
                     k: b.getncattr(k) for k in b.ncattrs() if k not in skip
                 }, (scene, name)
-            with xr.open_dataset(theirs) as disk:
-                xr.testing.assert_identical(getattr(result[scene], name).drop_attrs(), disk.load().drop_attrs())
+            disk = io.read_netcdf(theirs)
+            xr.testing.assert_identical(getattr(result[scene], name).drop_attrs(), disk.drop_attrs())
     assert compared > 100
     assert "\n".join(result.verdict) + "\n" == (snakemake_run / "verdict.txt").read_text()
     with pytest.raises(FileExistsError, match="overwrite=True"):
