@@ -121,6 +121,8 @@ def run_study(
     directory and keeps only the datasets, loaded into memory. Files already there are not replaced
     unless ``overwrite``. Progress goes to ``log`` one line per step.
     """
+    if figures and out is None:
+        raise ValueError("run_study: figures=True needs out, the directory the figures are written into")
     study = load_study(source)
     st.check_memory(study, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     if out is None:

@@ -58,3 +58,8 @@ def test_a_study_file_that_is_not_a_mapping_or_missing_is_refused(tmp_path):
         run.load_study(tmp_path / "list.yaml")
     with pytest.raises(study.ConfigError, match="No such file"):
         run.load_study(tmp_path / "missing.yaml")
+
+
+def test_figures_need_a_directory_to_go_into():
+    with pytest.raises(ValueError, match="figures=True needs out"):
+        run.run_study({"study": "q", "N": 64}, figures=True)
