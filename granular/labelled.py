@@ -55,14 +55,6 @@ def broadcast(values: Mapping[str, object], where: str) -> tuple[dict, Labels | 
     return out, Labels(tuple(template.dims), dict(template.coords))
 
 
-def labels_of(values: Mapping[str, object]) -> Labels | None:
-    """The labels of values already broadcast by :func:`broadcast` (None if none is labelled)."""
-    for v in values.values():
-        if isinstance(v, xr.DataArray):
-            return Labels(tuple(v.dims), dict(v.coords))
-    return None
-
-
 def plain(value):
     """A DataArray's values as a numpy array (anything else as it is)."""
     return value.values if isinstance(value, xr.DataArray) else value

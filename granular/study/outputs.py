@@ -88,43 +88,42 @@ def scene_outputs(
     """
     out: list[Output] = []
     for name in chosen:
-        for o in (
-            _standard_outputs(scene, fidelity, transform)
-            if name == "standard"
-            else [chosen_output(name, scene, fidelity, transform)]
-        ):
+        for one in STANDARD_OUTPUTS if name == "standard" else (name,):
+            o = chosen_output(one, scene, fidelity, transform)
             if o is not None and o not in out:
                 out.append(o)
     return out
 
 
-def _standard_outputs(scene: Scene, fidelity: str, transform: str) -> list[Output]:
-    wave = scene.wave_time
-    third = "t_arrest" if scene.kind == "arrest" else "tau_lin"
-    out = [*map(Output.variable, (wave, "t_flow", third)), Output.ratio(wave, "t_flow")]
-    if fidelity == "full":
-        out.append(Output.variable("t_bed"))
-        if transform != "log10":
-            out.append(Output.difference("t_flow", "t_flow_reduced"))
-    return out
+#: What ``standard`` stands for, in order; each scene keeps those it has (:func:`chosen_output`).
+STANDARD_OUTPUTS = (
+    "t_wave",
+    "t_flow",
+    "tau_lin",
+    "t_arrest",
+    "t_wave_over_t_flow",
+    "t_bed",
+    "t_flow_minus_t_flow_reduced",
+)
 
 
 def chosen_output(name: str, scene: Scene, fidelity: str, transform: str) -> Output | None:
     """The output a single name of :data:`OUTPUT_CHOICES` stands for in a scene; None where the scene has
     none (t_arrest outside arrest scenes, tau_lin in them, t_bed and the difference below fidelity full,
     the difference under log10)."""
+    arrest = scene.kind == "arrest"
+    if (name == "t_arrest" and not arrest) or (name == "tau_lin" and arrest):
+        return None
+    if name in ("t_bed", "t_flow_minus_t_flow_reduced") and fidelity != "full":
+        return None
     if name == "t_wave":
         return Output.variable(scene.wave_time)
     if name == "t_wave_over_t_flow":
         return Output.ratio(scene.wave_time, "t_flow")
     if name == "bed_change":
         return Output.variable("eroded_depth" if scene.regime == "erosion" else "deposit")
-    if name in ("t_bed", "t_flow_minus_t_flow_reduced") and fidelity != "full":
-        return None
     if name == "t_flow_minus_t_flow_reduced":
         return None if transform == "log10" else Output.difference("t_flow", "t_flow_reduced")
-    if (name == "t_arrest") != (scene.kind == "arrest") and name in ("t_arrest", "tau_lin"):
-        return None
     return Output.variable(name)
 
 
