@@ -133,7 +133,6 @@ def timescales(
         values["deposit"] = values["H0"] - values["H_inf"]
     ds = _ensemble_dataset(values, status, good, inputs.ensemble_shape(params, scene), labels)
     ds.attrs.update(_run_attrs(scene, wave_speed, fidelity, rtol, quadrature_nodes))
-    units.name_scales(ds)
     return ds
 
 
