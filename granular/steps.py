@@ -86,10 +86,13 @@ def gather(
     log(f"{scene}: gathered {len(shard_paths)} shards, {n_samples} samples, {n_bad} invalid -> {out_path}")
 
 
-def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None:
+def analyse(
+    study: Study, scene: str, files: SceneFiles, log: Log = print, run: st.SequentialScene | None = None
+) -> None:
     """Everything after the ensemble: Sobol' indices (sobol.nc), the separation check (separation.nc)
     and the figures, from the files: each stage reads only what it needs, so the job holds one stage's
-    data at a time (at N = 2^19 with S2 about 1.4 GB, the largest job of a sharded scene)."""
+    data at a time (at N = 2^19 with S2 about 1.4 GB, the largest job of a sharded scene). With ``run``
+    (a sequential run, ``sobol.target``), sobol.nc also records its looks and the verdict its accuracy."""
     t0 = time.perf_counter()
     for_sobol = st.sobol_variables(study, scene)
     with io.open_netcdf(files.ensemble) as lazy:
@@ -101,11 +104,16 @@ def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print) -> No
         log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
 
     ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress)
+    if run is not None:
+        looks = st.looks_dataset(run.looks, study.sobol.target, run.stop_reason, run.N_start)
+        ds = ds.merge(looks, combine_attrs="no_conflicts")
     ens = ens[wanted]  # the Sobol'-only outputs go before the design's inputs come in
     io.write_netcdf(ds, files.sobol, provenance=st.provenance(study, scene))
     log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
     inputs = io.read_netcdf(files.samples, variables=[*study.inputs(scene), "block", "replicate"])
     sep = st.separation(study, scene, inputs, ens)
+    if run is not None:
+        sep.attrs["verdict"] += "; " + st.accuracy_text(run.looks, study.sobol.target, run.stop_reason)
     del inputs, ens
     io.write_netcdf(sep, files.separation, provenance=st.provenance(study, scene))
     log(st.verdict(sep))
@@ -115,12 +123,27 @@ def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print) -> No
 
 
 def scene(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None:
-    """One scene in one job: the design, the model over all of it, the ensemble, then :func:`analyse`."""
+    """One scene in one job: the design, the model over all of it, the ensemble, then :func:`analyse`.
+    With ``sobol.target``, the design and the model runs grow until the target (:func:`sequential_scene`)."""
+    if study.sobol.target is not None:
+        sequential_scene(study, scene, files, log)
+        return
     samples = sample(study, scene, files.samples, log)
     ds = st.gather([_evaluate(study, scene, 0, samples, log)], samples.sizes["sample"])
     _write_ensemble(study, scene, ds, files.ensemble, log)
     del samples, ds
     analyse(study, scene, files, log)
+
+
+def sequential_scene(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None:
+    """One scene to ``sobol.target`` in one job: the looks in memory, then the files at the N reached
+    (the numbers of a fixed-N run at that N) and :func:`analyse` with the run's record."""
+    run = st.sequential_scene(study, scene, log)
+    at_N = run.study  # the study at the N reached: its files say so
+    run.samples.attrs["scene_name"] = scene
+    io.write_netcdf(run.samples, files.samples, provenance=st.provenance(at_N, scene))
+    _write_ensemble(at_N, scene, st.gather([run.ensemble], run.samples.sizes["sample"]), files.ensemble, log)
+    analyse(at_N, scene, files, log, run=run)
 
 
 def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = print) -> bool:

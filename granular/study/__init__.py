@@ -8,6 +8,7 @@ through :mod:`granular.io`; the workflow's thin scripts glue the two). The data 
     design.py      Study --problem, sample--> samples;  shard_slice
     evaluation.py  samples --evaluate (per shard, adaptive fidelity)--> shards --gather--> ensemble
     sobol.py       ensemble --sobol_indices--> sobol  (indices_dataset; estimators.py: the estimators)
+    sequential.py  sobol.target: the design doubled until the indices are known to the half-width asked
     separation_check.py  ensemble --separation--> separation (+ audit, verdict)
 
 beside ``outputs.py`` (what a scene produces) and ``attrs.py`` (names, codes and shared attributes).
@@ -44,8 +45,17 @@ from .estimators import bootstrap_seed, replicate_indices, salib_indices
 from .evaluation import audit_escalates, bed_lags, evaluate, expected_switches, gather, gathered_attrs
 from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
 from .separation_check import claim_holds, separation, separation_variables, verdict
+from .sequential import (
+    Sequential,
+    SequentialScene,
+    accuracy_text,
+    looks_dataset,
+    scene_function,
+    sequential_indices,
+    sequential_scene,
+)
 from .sobol import indices_dataset, kept_blocks, sobol_indices, sobol_variables
-from .spec import PARAMETER_ORDER, Study, StudyScene
+from .spec import PARAMETER_ORDER, Study, StudyScene, Target
 
 __all__ = [
     "DEFAULTS",
@@ -59,9 +69,13 @@ __all__ = [
     "PARAMETER_ORDER",
     "SAMPLER",
     "STUDY_FIDELITIES",
+    "Sequential",
+    "SequentialScene",
+    "Target",
     "Study",
     "StudyScene",
     "ConfigError",
+    "accuracy_text",
     "audit_escalates",
     "bed_lags",
     "block_size",
@@ -75,6 +89,7 @@ __all__ = [
     "gathered_attrs",
     "indices_dataset",
     "kept_blocks",
+    "looks_dataset",
     "make_scene",
     "memory_estimate",
     "model_parameters",
@@ -87,11 +102,14 @@ __all__ = [
     "resolve_config",
     "salib_indices",
     "sample",
+    "scene_function",
     "scene_outputs",
     "scene_variables",
     "scene_wave_speeds",
     "separation",
     "separation_variables",
+    "sequential_indices",
+    "sequential_scene",
     "shard_slice",
     "sobol_indices",
     "sobol_variables",

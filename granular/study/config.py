@@ -40,6 +40,7 @@ from .spec import (
     canonical_entry,
     frozen_mapping,
 )
+from .targets import TARGET_OPTIONS, check_target_section, target_from
 from .validity import validity_problems
 
 STUDY_FIDELITIES = (*FIDELITIES, "adaptive")
@@ -168,6 +169,7 @@ OPTIONS: tuple[Option, ...] = (
         " eroded_depth or deposit), in the order given",
         choices=OUTPUT_CHOICES,
     ),
+    *TARGET_OPTIONS,
     Option(
         "separation.threshold",
         0.01,
@@ -279,6 +281,7 @@ def resolved_config(config: Mapping) -> dict:
             f"sobol.replicates = {R} must be a power of two with N / replicates >= {MIN_REPLICATE_ROWS}"
             f" base rows each (N = {cfg['N']}: replicates 2 .. {max(2, cfg['N'] // MIN_REPLICATE_ROWS)})"
         )
+    check_target_section(cfg)
     for section in ("scenes", "parameters"):
         if not isinstance(cfg[section], Mapping):
             raise ConfigError(f"{section} must be a mapping of names to entries, got {cfg[section]!r}")
@@ -331,7 +334,9 @@ def _study(cfg: dict) -> Study:
         invalid_samples=cfg["invalid_samples"],
         dummy_parameter=cfg["dummy_parameter"],
         progress_seconds=float(cfg["progress_seconds"]),
-        sobol=SobolOptions(**{**sec["sobol"], "outputs": tuple(sec["sobol"]["outputs"])}),
+        sobol=SobolOptions(
+            **{**sec["sobol"], "outputs": tuple(sec["sobol"]["outputs"]), "target": target_from(sec["sobol"]["target"])}
+        ),
         separation=SeparationOptions(**{**sec["separation"], "quantiles": tuple(sec["separation"]["quantiles"])}),
         figures=FigureOptions(**sec["figures"]),
         adaptive=AdaptiveOptions(**sec["adaptive"]),

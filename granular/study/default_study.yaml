@@ -23,6 +23,13 @@ sobol:
   bootstrap: 200          # bootstrap resamples (interval: bootstrap)
   transform: none         # none | log10 (indices of log10 of each output)
   outputs: standard       # which outputs get indices: standard and/or t_wave, q_inf, bed_change, t_bed, ... (config/README.md)
+  target:                 # accuracy on demand (docs/study.md): N doubles until the indices are known to +- halfwidth
+    halfwidth: null       # null: the fixed N above; e.g. 0.01: start at N, stop when every judged index is that close
+    indices: [S1, ST]     # the index kinds judged
+    outputs: all          # the outputs judged (all analysed, or names as in sobol.outputs)
+    N_max: 65536          # budget: the largest N ...
+    wall_seconds: null    # ... and the wall time per scene (null: none)
+    correction: true      # against optional stopping: the previous look, halved, must agree
 
 separation:
   threshold: 0.01         # "much shorter": two orders of magnitude, t_wave / t_flow < 0.01

@@ -151,15 +151,7 @@ def sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
     columns = unit_columns(prob["names"], N, second_order=study.second_order, seed=study.seed, replicates=R)
     step = study.block_size(scene_name)
     n = N * step
-    ds = xr.Dataset(coords={"sample": cf.var("sample", "sample", np.arange(n), VARIABLES)})
-    for name, u in zip(prob["names"], columns, strict=True):  # one column of the unit design at a time
-        if name == DUMMY:
-            ds[name] = cf.var(name, "sample", u, VARIABLES)
-            continue
-        spec = study.input_spec(scene_name, name)
-        # an uncertain angle (degrees) of the study's table, else a parameter (in its scale)
-        variable = VARIABLES[name] if name in ("phi0", "phi1") else _parameter_variable(name)
-        ds[name] = ("sample", transform(spec, u), variable.attrs(distribution=_dist(spec)))
+    ds = _inputs(study, scene_name, prob["names"], columns, n)
     layout = {
         "block": np.repeat(np.arange(N), step),
         "replicate": np.repeat(np.arange(R, dtype=np.int16), N // R * step),
@@ -185,6 +177,40 @@ def sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
         replicates=R,
         sampler=SAMPLER,
     )
+    return ds
+
+
+def _inputs(study: Study, scene_name: str | None, names, columns, n: int) -> xr.Dataset:
+    """The design's inputs on dim ``sample``, mapped from unit columns (an iterable, one column at a time)
+    to their distributions: the parameters in their scales, the angles in degrees, the dummy as it is."""
+    ds = xr.Dataset(coords={"sample": cf.var("sample", "sample", np.arange(n), VARIABLES)})
+    for name, u in zip(names, columns, strict=True):
+        if name == DUMMY:
+            ds[name] = cf.var(name, "sample", u, VARIABLES)
+            continue
+        spec = study.input_spec(scene_name, name)
+        # an uncertain angle (degrees) of the study's table, else a parameter (in its scale)
+        variable = VARIABLES[name] if name in ("phi0", "phi1") else _parameter_variable(name)
+        ds[name] = ("sample", transform(spec, u), variable.attrs(distribution=_dist(spec)))
+    return ds
+
+
+def samples_from_unit(study: Study, scene_name: str, U: np.ndarray) -> xr.Dataset:
+    """Samples of a scene from unit-cube rows ``U`` (n, D) of whole Saltelli blocks, the columns of
+    :meth:`Study.design_names`: the inputs as :func:`sample` maps them, each block its own ``block``,
+    no audit (a function of the unit cube, e.g. for a benchmark; the study's files come from :func:`sample`)."""
+    names = list(study.design_names(scene_name))
+    step = study.block_size(scene_name)
+    U = np.asarray(U, dtype=float)
+    if U.ndim != 2 or U.shape[1] != len(names) or U.shape[0] % step:
+        raise ValueError(
+            f"U has shape {U.shape}; expected whole blocks of {step} rows of the {len(names)} columns {names}"
+        )
+    n = U.shape[0]
+    ds = _inputs(study, scene_name, names, U.T, n)
+    ds["block"] = cf.var("block", "sample", np.repeat(np.arange(n // step), step), VARIABLES)
+    ds["column"] = cf.var("column", "sample", np.tile(np.arange(step), n // step).astype(np.int16), VARIABLES)
+    ds["audit"] = cf.var("audit", "sample", np.zeros(n, dtype=bool), VARIABLES)
     return ds
 
 

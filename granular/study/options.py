@@ -21,7 +21,8 @@ class Option:
 
     ``kind``: ``integer``, ``number``, ``boolean``, ``choice``, ``name`` (a non-empty string without
     '/'), ``choices`` (a choice or a list of distinct choices) or ``levels`` (a non-empty list of
-    numbers in [minimum, maximum]). Bounds are inclusive unless ``open_min``/``open_max``.
+    numbers in [minimum, maximum]). Bounds are inclusive unless ``open_min``/``open_max``; a
+    ``nullable`` option also takes null.
     """
 
     key: str
@@ -33,10 +34,14 @@ class Option:
     open_min: bool = False
     open_max: bool = False
     choices: tuple = ()
+    #: null is allowed too (it switches the option's feature off)
+    nullable: bool = False
 
     def check(self, value) -> object:
         """``value`` if it obeys the rule (a list for ``choices``); ConfigError naming the key otherwise."""
         k, v = self.key, value
+        if v is None and self.nullable:
+            return None
         if self.kind == "integer":
             if not isinstance(v, int) or isinstance(v, bool) or v < self.minimum:
                 raise ConfigError(f"{k} = {v!r} must be an integer >= {self.minimum}")

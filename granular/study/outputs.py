@@ -140,6 +140,24 @@ def check_outputs(study: Study) -> None:
     for sc in study.scenes.values():
         if not scene_outputs(sc.scene, *args, chosen):
             raise ConfigError(f"sobol.outputs = {list(chosen)} gives scene {sc.name} no output; add standard")
+    target = study.sobol.target
+    for name in () if target is None or "all" in target.outputs else target.outputs:
+        if all(not target_outputs(study, sc.scene, (name,)) for sc in study.scenes.values()):
+            raise ConfigError(
+                f"sobol.target.outputs: {name!r} is not an analysed output of any scene of this study"
+                f" (sobol.outputs = {list(chosen)})"
+            )
+
+
+def target_outputs(study: Study, scene: Scene, names: tuple[str, ...] | None = None) -> list[Output]:
+    """The analysed outputs of a scene that ``sobol.target`` judges (``names``, default the target's):
+    every analysed output for ``all``, else those named that the scene analyses."""
+    args = (study.fidelity, study.sobol.transform)
+    analysed = scene_outputs(scene, *args, study.sobol.outputs)
+    names = study.sobol.target.outputs if names is None else names
+    if "all" in names:
+        return analysed
+    return [o for o in scene_outputs(scene, *args, names) if o in analysed]
 
 
 def scene_variables(scene: Scene, fidelity: str) -> list[str]:

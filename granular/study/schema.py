@@ -45,6 +45,8 @@ def _option_schema(o: Option) -> dict:
         ]
     elif o.kind == "levels":
         out.update(type="array", minItems=1, items={"type": "number", "minimum": o.minimum, "maximum": o.maximum})
+    if o.nullable:
+        out["type"] = [out["type"], "null"]
     return out
 
 
@@ -142,6 +144,10 @@ def _md_value(v) -> str:
 
 
 def _rule_text(o: Option) -> str:
+    return _plain_rule_text(o) + (" or `null`" if o.nullable else "")
+
+
+def _plain_rule_text(o: Option) -> str:
     if o.kind == "integer":
         return f"integer >= {o.minimum}" + (", a power of two" if o.key == "N" else "")
     if o.kind == "number":

@@ -61,6 +61,24 @@ def _plain(value):
 
 
 @dataclass(frozen=True)
+class Target:
+    """``sobol.target``: accuracy on demand. N doubles (each replicate's scrambled Sobol' sequence
+    extended, no model run repeated) until every requested index above the noise has a half-width at
+    or below ``halfwidth``, or the budget (``N_max`` base rows, ``wall_seconds``) is spent
+    (:mod:`granular.study.sequential`)."""
+
+    halfwidth: float
+    #: index kinds judged: S1, ST (and S2 with second_order)
+    indices: tuple[str, ...] = ("S1", "ST")
+    #: the outputs judged, in the vocabulary of ``sobol.outputs``; ("all",) judges every analysed output
+    outputs: tuple[str, ...] = ("all",)
+    N_max: int = 65536
+    wall_seconds: float | None = None
+    #: the two-look rule against optional stopping (docs/study.md): the previous look, halved, must agree
+    correction: bool = True
+
+
+@dataclass(frozen=True)
 class SobolOptions:
     """``sobol.*``: the interval and its level, the replicates or bootstrap resamples, the transform."""
 
@@ -71,6 +89,8 @@ class SobolOptions:
     transform: str
     #: what gets indices (granular.study.outputs.OUTPUT_CHOICES; ("standard",) by default)
     outputs: tuple[str, ...] = ("standard",)
+    #: accuracy on demand; None: the fixed N of the study (the default)
+    target: Target | None = None
 
     @property
     def R(self) -> int:
@@ -261,7 +281,7 @@ class Study:
                 out.update(rtol=self.rtol, adaptive_threshold=self.adaptive.threshold)
         if stage in ("analyse", "scene"):
             out.update(
-                sobol=_plain(vars(self.sobol)),
+                sobol=_plain({**vars(self.sobol), "target": self.sobol.target and vars(self.sobol.target)}),
                 separation={k: _plain(v) for k, v in vars(self.separation).items() if k != "fail"},
                 invalid_samples=self.invalid_samples,
             )

@@ -152,6 +152,95 @@ properties:
             - bed_change
             - t_bed
             - t_flow_minus_t_flow_reduced
+      target:
+        type: object
+        additionalProperties: false
+        properties:
+          halfwidth:
+            description: 'accuracy on demand: N doubles (no model run repeated) until every index of sobol.target.indices
+              above the noise, of sobol.target.outputs, has a confidence half-width at or below this,
+              or the budget is spent; null: the fixed N (docs/study.md)'
+            default: null
+            type:
+            - number
+            - 'null'
+            exclusiveMinimum: 0.0
+            exclusiveMaximum: 1.0
+          indices:
+            description: the index kinds the target judges (S2 needs second_order)
+            default:
+            - S1
+            - ST
+            oneOf:
+            - enum:
+              - S1
+              - ST
+              - S2
+            - type: array
+              minItems: 1
+              uniqueItems: true
+              items:
+                enum:
+                - S1
+                - ST
+                - S2
+          outputs:
+            description: 'the outputs the target judges: all analysed outputs, or names as in sobol.outputs'
+            default: all
+            oneOf:
+            - enum:
+              - all
+              - standard
+              - t_wave
+              - t_flow
+              - tau_lin
+              - t_arrest
+              - t_wave_over_t_flow
+              - q0
+              - H0
+              - q_inf
+              - H_inf
+              - bed_change
+              - t_bed
+              - t_flow_minus_t_flow_reduced
+            - type: array
+              minItems: 1
+              uniqueItems: true
+              items:
+                enum:
+                - all
+                - standard
+                - t_wave
+                - t_flow
+                - tau_lin
+                - t_arrest
+                - t_wave_over_t_flow
+                - q0
+                - H0
+                - q_inf
+                - H_inf
+                - bed_change
+                - t_bed
+                - t_flow_minus_t_flow_reduced
+          N_max:
+            description: 'budget: the largest N the target may reach (a power of two, at least N)'
+            default: 65536
+            type: integer
+            minimum: 8
+          wall_seconds:
+            description: 'budget: no further doubling once the scene has run this long (null: no wall-time
+              budget)'
+            default: null
+            type:
+            - number
+            - 'null'
+            exclusiveMinimum: 0.0
+          correction:
+            description: 'against optional stopping: stop only when the previous look''s half-widths,
+              halved, also meet the target (measured coverage in docs/study.md); false: stop at the first
+              look that meets it'
+            default: true
+            type: boolean
   separation:
     type: object
     additionalProperties: false

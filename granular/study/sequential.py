@@ -1,0 +1,390 @@
+"""Accuracy on demand (``sobol.target``): double N until the requested Sobol' indices are known to the
+half-width asked for, or the budget is spent.
+
+Each look k has N_k = N_0 2^k base rows in R replicates. Replicate r's rows at N_k are the first
+N_k / R points of its scrambled Sobol' sequence, so the design at N_{k-1} is a subset of the design at
+N_k (:func:`old_blocks`) and a look runs the model on the new blocks only (:func:`new_blocks`): the
+design at the N reached is exactly the fixed-N design at that N, and so are its indices.
+
+Stopping. A look *meets* the target when every judged index (:func:`judged_halfwidths`) has a
+half-width at or below it. Stopping at the first such look biases coverage (optional stopping): with
+R = 4 the half-width has 3 degrees of freedom, and a look whose replicates happen to agree closely
+both stops and reports an interval too narrow for its error. The correction (``correction: true``):
+the previous look, halved (the RQMC rate N^-1 of a doubling), must meet the target too, so one
+look's luck does not decide alone. Its price and effect are measured in docs/study.md.
+
+:func:`sequential_indices` runs the loop on any function of the unit cube (tested on Ishigami and
+Sobol' G); :func:`sequential_scene` runs a study's scene, with adaptive fidelity's audit decided at
+every look as a fixed-N run at that N decides it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from .attrs import DUMMY, transformed
+from .design import sample, samples_from_unit, unit_design
+from .evaluation import evaluate as evaluate_samples
+from .outputs import scene_outputs, target_outputs
+from .sobol import indices_dataset, sobol_indices, sobol_variables
+from .spec import Study, Target
+from .targets import check_target
+
+#: Why a sequential run stopped (the ``stop_reason`` attribute of sobol.nc).
+STOP_REASONS = {
+    "target": "every judged index has a half-width at or below the target",
+    "N_max": "budget: the next doubling would exceed sobol.target.N_max",
+    "wall": "budget: the next doubling would end after sobol.target.wall_seconds",
+}
+
+
+@dataclass(frozen=True)
+class Look:
+    """One look of a sequential run: the design at ``N`` base rows and what it showed."""
+
+    N: int
+    #: model runs so far (rows evaluated, wave speeds counted once)
+    runs: int
+    #: wall time so far
+    seconds: float
+    #: the largest half-width of a judged index (0 when none is judged)
+    halfwidth: float
+    #: every judged index at or below the target at this look
+    reached: bool
+    #: ... and the stopping rule agrees (with the correction: the previous look, halved, as well)
+    met: bool
+
+
+@dataclass(frozen=True)
+class Sequential:
+    """A sequential run's result: the indices at the N reached (as :func:`indices_dataset`) and its looks."""
+
+    indices: xr.Dataset
+    looks: tuple[Look, ...]
+    stop_reason: str
+
+    @property
+    def N(self) -> int:
+        return self.looks[-1].N
+
+    @property
+    def runs(self) -> int:
+        return self.looks[-1].runs
+
+    @property
+    def seconds(self) -> float:
+        return self.looks[-1].seconds
+
+
+def new_blocks(N_prev: int, N: int, R: int) -> np.ndarray:
+    """Base rows of the design at ``N`` that the design at ``N_prev`` lacks (all of them for N_prev = 0).
+
+    Replicate r holds base rows r N/R .. (r + 1) N/R - 1; its first N_prev / R rows are the
+    replicate's rows at N_prev (the same points of its scrambled sequence).
+    """
+    n, n_prev = N // R, N_prev // R
+    return (np.arange(R)[:, None] * n + np.arange(n_prev, n)[None, :]).ravel()
+
+
+def old_blocks(N_prev: int, N: int, R: int) -> np.ndarray:
+    """Where the base rows of the design at ``N_prev`` sit in the design at ``N``, in their order."""
+    return (np.arange(R)[:, None] * (N // R) + np.arange(N_prev // R)[None, :]).ravel()
+
+
+def block_rows(blocks: np.ndarray, step: int) -> np.ndarray:
+    """The design rows of some base rows (whole blocks of ``step`` rows)."""
+    return (np.asarray(blocks)[:, None] * step + np.arange(step)[None, :]).ravel()
+
+
+def judged_halfwidths(ds: xr.Dataset, kinds, outputs) -> tuple[np.ndarray, np.ndarray]:
+    """The half-widths of the indices a target judges, flattened, and which of them are judged.
+
+    Judged: the requested ``kinds`` (S1, ST, S2) of the ``outputs``, every real parameter (not the
+    dummy), whose upper confidence bound lies above the noise (the dummy's floor and the round-off
+    floor, :func:`granular.study.sobol.indices_dataset`): an index known to sit within the noise
+    is known as well as the design can know it. A wide interval at a small N reaches above the noise,
+    so it is judged.
+    """
+    hw, judged = [], []
+    for k in kinds:
+        idx = ds[k].sel(output=list(outputs))
+        conf = ds[f"{k}_conf"].sel(output=list(outputs))
+        floor = np.maximum(ds[f"noise_floor_{k}"], ds[f"roundoff_floor_{k}"]).sel(output=list(outputs))
+        real = idx["parameter"] != DUMMY
+        if "parameter_2" in idx.dims:
+            real = real & (idx["parameter_2"] != DUMMY)
+        upper = (idx + conf).where(real)
+        hw.append(conf.values.ravel())
+        judged.append(((upper > floor) & conf.notnull()).values.ravel())
+    return np.concatenate(hw), np.concatenate(judged)
+
+
+def _largest(hw: np.ndarray, judged: np.ndarray) -> float:
+    return float(hw[judged].max()) if judged.any() else 0.0
+
+
+def prefix_halfwidths(ds: xr.Dataset, prev: xr.Dataset | None, kinds, outputs) -> np.ndarray | None:
+    """The half-widths of :func:`judged_halfwidths` on the design at N / 2 (the previous look), aligned
+    element by element: S1 and ST from ``ds``'s own convergence record (its N / 2 prefix is that
+    design), S2 from the previous look's dataset (None at the first look when S2 is judged)."""
+    N = int(ds["n_base"].values[-1])
+    half = ds.sel(n_base=N // 2)
+    out = []
+    for k in kinds:
+        if k == "S2":
+            if prev is None:
+                return None
+            out.append(prev["S2_conf"].sel(output=list(outputs)).values.ravel())
+        else:
+            out.append(half[f"{k}_conf_convergence"].sel(output=list(outputs)).values.ravel())
+    return np.concatenate(out)
+
+
+def judge(ds: xr.Dataset, prev: xr.Dataset | None, target: Target, outputs) -> tuple[float, bool, bool]:
+    """(largest judged half-width, the target reached at this look, the stopping rule met)."""
+    hw, judged = judged_halfwidths(ds, target.indices, outputs)
+    largest = _largest(hw, judged)
+    reached = largest <= target.halfwidth
+    if not (reached and target.correction):
+        return largest, reached, reached
+    before = prefix_halfwidths(ds, prev, target.indices, outputs)
+    # the previous look's half-widths, halved, on this look's judged indices
+    met = before is not None and _largest(before / 2, judged & np.isfinite(before)) <= target.halfwidth
+    return largest, reached, bool(met)
+
+
+def stop_reason(look: Look, target: Target, elapsed: float) -> str | None:
+    """Why to stop after ``look`` (a key of :data:`STOP_REASONS`), or None to double N.
+
+    The next doubling runs as many rows as every look so far, so it takes about ``elapsed`` again.
+    """
+    if look.met:
+        return "target"
+    if 2 * look.N > target.N_max:
+        return "N_max"
+    if target.wall_seconds is not None and 2 * elapsed > target.wall_seconds:
+        return "wall"
+    return None
+
+
+def extend(old: np.ndarray | None, new: np.ndarray, N_prev: int, N: int, R: int) -> np.ndarray:
+    """Per-block values (N_prev, ...) and those of the new blocks into the design at N, (N, ...)."""
+    new = np.asarray(new)
+    out = np.empty((N, *new.shape[1:]), dtype=new.dtype)
+    if old is not None:
+        out[old_blocks(N_prev, N, R)] = old
+    out[new_blocks(N_prev, N, R)] = new
+    return out
+
+
+def sequential_indices(
+    evaluate: Callable[[np.ndarray], Mapping[str, np.ndarray]],
+    names: list[str],
+    N0: int,
+    target: Target,
+    *,
+    replicates: int = 4,
+    seed: int = 0,
+    confidence_level: float = 0.95,
+    second_order: bool = False,
+    output_rtol: float | None = None,
+    log: Callable[[str], None] | None = None,
+) -> Sequential:
+    """Sobol' indices of ``evaluate`` to the half-width ``target.halfwidth``, doubling N from ``N0``.
+
+    ``evaluate(U)`` takes unit-cube rows (n, D) of whole Saltelli blocks (SALib's block order, the
+    columns ``names``, a ``"dummy"`` the model ignores) and returns ``{output: (n,) values}``. Every
+    output is analysed; ``target.outputs`` other than ``("all",)`` names those judged.
+    """
+    check_target(target, N0, second_order=second_order)
+    D, R = len(names), replicates
+    step = 2 * D + 2 if second_order else D + 2
+    t0 = time.perf_counter()
+    Y: dict[str, np.ndarray] = {}
+    looks: list[Look] = []
+    N, N_prev, prev, runs = N0, 0, None, 0
+    while True:
+        U = unit_design(names, N, second_order=second_order, seed=seed, replicates=R).reshape(N, step, D)
+        out = evaluate(U[new_blocks(N_prev, N, R)].reshape(-1, D))
+        runs += (N - N_prev) * step
+        Y = {k: extend(Y.get(k), np.asarray(v, dtype=float).reshape(-1, step), N_prev, N, R) for k, v in out.items()}
+        ds = indices_dataset(
+            {k: y.ravel() for k, y in Y.items()},
+            names,
+            N,
+            second_order=second_order,
+            confidence_level=confidence_level,
+            interval="replicates",
+            replicates=R,
+            output_rtol=output_rtol,
+        )
+        judged = list(Y) if "all" in target.outputs else list(target.outputs)
+        look = _look(ds, prev, target, judged, N, runs, time.perf_counter() - t0)
+        looks.append(look)
+        reason = stop_reason(look, target, look.seconds)
+        if log is not None:
+            log(progress_line(look, target, reason))
+        if reason is not None:
+            return Sequential(ds, tuple(looks), reason)
+        N_prev, N, prev = N, 2 * N, ds
+
+
+def _look(ds, prev, target, outputs, N, runs, seconds) -> Look:
+    largest, reached, met = judge(ds, prev, target, outputs)
+    return Look(N, runs, seconds, largest, reached, met)
+
+
+def progress_line(look: Look, target: Target, reason: str | None) -> str:
+    """A log line per look: N, runs, the largest half-width against the target, and what comes next."""
+    state = "reached" if look.reached else "not reached"
+    if look.reached and not look.met:
+        state += ", the previous look (halved) not yet"
+    then = f"stop: {STOP_REASONS[reason]}" if reason else f"doubling to N = {2 * look.N}"
+    return (
+        f"N = {look.N}: largest half-width {look.halfwidth:.3g} (target {target.halfwidth:g}, {state}),"
+        f" {look.runs} model runs, {look.seconds:.1f} s; {then}"
+    )
+
+
+def scene_function(study: Study, scene_name: str) -> tuple[list[str], Callable[[np.ndarray], dict]]:
+    """A scene's analysed outputs as a function of the unit cube: ``(names, evaluate)`` for
+    :func:`sequential_indices` (inputs mapped as the study maps them; one wave speed; no audit)."""
+    names = list(study.design_names(scene_name))
+    sc = study.scene(scene_name)
+    if sc.wave_speeds is not None and len(sc.wave_speeds) > 1:
+        raise ValueError(f"scene {scene_name}: scene_function needs one wave speed, the study has {sc.wave_speeds}")
+    outputs = scene_outputs(sc.scene, study.fidelity, study.sobol.transform, study.sobol.outputs)
+
+    def evaluate(U: np.ndarray) -> dict:
+        ens = evaluate_samples(study, scene_name, samples_from_unit(study, scene_name, U))
+        if "wave_speed" in ens.dims:
+            ens = ens.isel(wave_speed=0)
+        values = {}
+        for o in outputs:
+            y = o.values(ens).values
+            if study.sobol.transform == "log10":
+                y = np.log10(y)
+            values[transformed(o.name, study.sobol.transform)] = y
+        return values
+
+    return names, evaluate
+
+
+@dataclass(frozen=True)
+class SequentialScene:
+    """A study scene run to its target: the study at the N reached, its design, ensemble, indices and looks."""
+
+    study: Study
+    samples: xr.Dataset
+    ensemble: xr.Dataset
+    sobol: xr.Dataset
+    looks: tuple[Look, ...]
+    stop_reason: str
+    #: the N of the first look (the study's N)
+    N_start: int
+
+
+def sequential_scene(study: Study, scene_name: str, log: Callable[[str], None] = print) -> SequentialScene:
+    """One scene of a study with ``sobol.target``: the design, the model and the indices at N = study.N,
+    2 N, ... until :func:`stop_reason`. Each look runs the model on its new blocks and on any old block
+    whose audit flag the larger design changes (adaptive fidelity's audit is drawn per N); if the audit's
+    verdict (escalation to the full model everywhere) changes, on every block. So the files at the N
+    reached hold the numbers of a fixed-N run at that N."""
+    target = study.sobol.target
+    scene = study.scene(scene_name).scene
+    outputs = [transformed(o.name, study.sobol.transform) for o in target_outputs(study, scene)]
+    t0 = time.perf_counter()
+    N, N_prev, prev, ens, old_samples, runs = study.N, 0, None, None, None, 0
+    looks: list[Look] = []
+    while True:
+        at_N = study.replace(N=N)
+        samples = sample(at_N, scene_name)
+        ens, evaluated = _extend_ensemble(at_N, scene_name, samples, old_samples, ens, N_prev, log)
+        runs += evaluated
+        ds = sobol_indices(at_N, scene_name, ens[sobol_variables(at_N, scene_name)])
+        look = _look(ds, prev, target, outputs, N, runs, time.perf_counter() - t0)
+        looks.append(look)
+        reason = stop_reason(look, target, look.seconds)
+        log(f"{scene_name}: {progress_line(look, target, reason)}")
+        if reason is not None:
+            return SequentialScene(at_N, samples, ens, ds, tuple(looks), reason, study.N)
+        N_prev, N, prev, old_samples = N, 2 * N, ds, samples
+
+
+def _extend_ensemble(study, scene_name, samples, old_samples, old, N_prev, log) -> tuple[xr.Dataset, int]:
+    """The ensemble of ``samples`` (the design at study.N) from the previous look's (``old``, on
+    ``old_samples``) and model runs on what is new: (ensemble, rows evaluated)."""
+    N, R, step = study.N, study.sobol.R, study.block_size(scene_name)
+    if old is None:
+        return evaluate_samples(study, scene_name, samples, progress=log, label=f"{scene_name}: "), N * step
+    at = old_blocks(N_prev, N, R)
+    audit_new = samples["audit"].values.reshape(N, step)[at, 0]
+    audit_old = old_samples["audit"].values.reshape(N_prev, step)[:, 0]
+    keep = audit_new == audit_old
+    todo = np.sort(np.concatenate([new_blocks(N_prev, N, R), at[~keep]]))
+    part = evaluate_samples(study, scene_name, samples.isel(sample=block_rows(todo, step)), audit_samples=samples)
+    if part.attrs.get("escalated") != old.attrs.get("escalated"):
+        log(f"{scene_name}: the audit's verdict changed at N = {N}; the model runs again on every block")
+        return evaluate_samples(study, scene_name, samples, progress=log, label=f"{scene_name}: "), N * step
+    kept = old.isel(sample=block_rows(np.flatnonzero(keep), step))
+    joined = xr.concat(
+        [kept, part], dim="sample", data_vars="all", coords="minimal", compat="override", join="override"
+    )
+    # rows in the order of the design at N: kept old blocks at their new places, then the evaluated ones
+    where = np.concatenate([block_rows(at[keep], step), block_rows(todo, step)])
+    ens = joined.isel(sample=np.argsort(where, kind="stable"))
+    ens = ens.assign_coords(sample=samples["sample"].values)
+    ens["sample"].attrs.update(samples["sample"].attrs)
+    ens.attrs = dict(part.attrs)
+    for k in set(part.attrs) & set(old.attrs):
+        if k.startswith("n_eval_"):  # the full model's work: what this look ran plus what it kept
+            ens.attrs[k] = int(part.attrs[k]) + int(old.attrs[k])
+    return ens, len(todo) * step
+
+
+def looks_dataset(looks: tuple[Look, ...], target: Target, stop_reason: str, N_start: int) -> xr.Dataset:
+    """The record of a sequential run for sobol.nc: each look on dim ``look``, the target and why it stopped."""
+    values = {
+        "look_N": ([lk.N for lk in looks], "base sample size N of the look"),
+        "look_runs": ([lk.runs for lk in looks], "model runs so far (rows evaluated; each wave speed counted once)"),
+        "look_seconds": ([lk.seconds for lk in looks], "wall time so far, in units of s"),
+        "look_halfwidth": ([lk.halfwidth for lk in looks], "largest confidence half-width of a judged index"),
+        "look_reached": ([lk.reached for lk in looks], "every judged index at or below the target half-width"),
+        "look_met": ([lk.met for lk in looks], "the stopping rule met (with the correction: the previous look too)"),
+    }
+    ds = xr.Dataset(
+        {
+            name: ("look", np.asarray(v), {"long_name": text, "units": "s" if name == "look_seconds" else "1"})
+            for name, (v, text) in values.items()
+        },
+        coords={"look": ("look", np.arange(len(looks)), {"long_name": "look of the sequential run", "units": "1"})},
+    )
+    ds["look_seconds"].attrs["long_name"] = "wall time so far"
+    ds.attrs.update(
+        target_halfwidth=target.halfwidth,
+        target_indices=", ".join(target.indices),
+        target_outputs=", ".join(target.outputs),
+        target_N_max=target.N_max,
+        target_wall_seconds=target.wall_seconds if target.wall_seconds is not None else "none",
+        target_correction=int(target.correction),
+        N_start=N_start,
+        N_reached=looks[-1].N,
+        stop_reason=stop_reason,
+        stop_reason_text=STOP_REASONS[stop_reason],
+    )
+    return ds
+
+
+def accuracy_text(looks: tuple[Look, ...], target: Target, stop_reason: str) -> str:
+    """What the verdict line says of a sequential run: the N reached and the largest half-width left."""
+    last = looks[-1]
+    how = "target reached" if stop_reason == "target" else f"target NOT reached: {STOP_REASONS[stop_reason]}"
+    return (
+        f"accuracy: N = {last.N} reached ({how}), largest judged half-width {last.halfwidth:.3g}"
+        f" (target {target.halfwidth:g}), {last.runs} model runs"
+    )
