@@ -1,0 +1,226 @@
+"""Accuracy on demand (``sobol.target``): the doubling reuses every model run, stops where it says, and
+its final intervals cover the truth as often as they claim, with and without the correction for
+optional stopping (Ishigami, Sobol' G and the default box against references computed here)."""
+
+import numpy as np
+import pytest
+
+import granular
+from granular import io
+from granular import study as st
+from granular.study.sequential import block_rows, judged_halfwidths, new_blocks, old_blocks
+from granular.study.targets import check_target
+
+ISHIGAMI_A, ISHIGAMI_B = 7.0, 0.1
+
+
+def ishigami(U):
+    x = -np.pi + 2 * np.pi * U[:, :3]
+    return {"y": np.sin(x[:, 0]) + ISHIGAMI_A * np.sin(x[:, 1]) ** 2 + ISHIGAMI_B * x[:, 2] ** 4 * np.sin(x[:, 0])}
+
+
+def ishigami_truth():
+    """Analytic S1 and ST of Ishigami (Saltelli et al. 2008, the Primer), the dummy's 0 last."""
+    a, b = ISHIGAMI_A, ISHIGAMI_B
+    V1, V2, V13 = 0.5 * (1 + b * np.pi**4 / 5) ** 2, a**2 / 8, 8 * b**2 * np.pi**8 / 225
+    V = V1 + V2 + V13
+    return {"S1": np.array([V1, V2, 0, 0]) / V, "ST": np.array([V1 + V13, V2, V13, 0]) / V}
+
+
+G_A = np.array([0.0, 1.0, 4.5, 9.0, 99.0, 99.0])
+
+
+def sobol_g(U):
+    return {"y": np.prod((np.abs(4 * U[:, :6] - 2) + G_A) / (1 + G_A), axis=1)}
+
+
+def sobol_g_truth():
+    """Analytic S1 and ST of Sobol' G: V_i = 1 / (3 (1 + a_i)^2), V = prod(1 + V_i) - 1."""
+    Vi = 1 / (3 * (1 + G_A) ** 2)
+    V = np.prod(1 + Vi) - 1
+    return {"S1": np.r_[Vi / V, 0], "ST": np.r_[Vi * np.prod(1 + Vi) / (1 + Vi) / V, 0]}
+
+
+def names_of(D):
+    return [f"x{i}" for i in range(D)] + ["dummy"]
+
+
+def test_the_smaller_design_is_part_of_the_larger():
+    """Replicate r's rows at N / 4 are its first rows at N: old_blocks finds them, new_blocks the rest."""
+    names, R = names_of(3), 4
+    step = len(names) + 2
+    small, large = (st.unit_design(names, N, seed=7, replicates=R) for N in (64, 256))
+    np.testing.assert_array_equal(large[block_rows(old_blocks(64, 256, R), step)], small)
+    both = np.sort(np.r_[old_blocks(64, 256, R), new_blocks(64, 256, R)])
+    np.testing.assert_array_equal(both, np.arange(256))
+
+
+def test_no_model_run_is_repeated_and_the_result_is_the_fixed_N_one():
+    seen = []
+
+    def counted(U):
+        seen.append(U.copy())
+        return ishigami(U)
+
+    names = names_of(3)
+    target = st.Target(halfwidth=0.02, N_max=2**14)
+    run = st.sequential_indices(counted, names, 128, target, seed=11)
+    rows = np.concatenate(seen)
+    step = len(names) + 2
+    assert len(np.unique(rows, axis=0)) == len(rows) == run.N * step == run.runs
+    assert [lk.N for lk in run.looks] == [128 * 2**k for k in range(len(run.looks))]
+    # the indices at the N reached are those of the fixed-N design at that N, bit for bit
+    U = st.unit_design(names, run.N, seed=11, replicates=4)
+    fixed = st.indices_dataset(ishigami(U), names, run.N, interval="replicates", replicates=4)
+    for k in ("S1", "ST", "S1_conf", "ST_conf"):
+        np.testing.assert_array_equal(run.indices[k].values, fixed[k].values)
+    assert run.stop_reason == "target" and run.looks[-1].met and not any(lk.met for lk in run.looks[:-1])
+    assert run.looks[-1].halfwidth <= 0.02 < run.looks[0].halfwidth
+
+
+def test_the_budget_stops_it_and_says_so():
+    names = names_of(3)
+    run = st.sequential_indices(ishigami, names, 64, st.Target(halfwidth=1e-4, N_max=512), seed=1)
+    assert run.stop_reason == "N_max" and run.N == 512 and not run.looks[-1].met
+    run = st.sequential_indices(ishigami, names, 64, st.Target(halfwidth=1e-4, wall_seconds=1e-9), seed=1)
+    assert run.stop_reason == "wall" and run.N == 64
+
+
+@pytest.mark.parametrize(
+    "target, message",
+    [
+        ({"halfwidth": 0.0}, "sobol.target.halfwidth = 0.0 is outside the allowed range 0 < halfwidth < 1"),
+        ({"halfwidth": 0.01, "N_max": 3000}, "sobol.target.N_max = 3000 must be a power of two >= N = 1024"),
+        ({"halfwidth": 0.01, "N_max": 512}, "sobol.target.N_max = 512 must be a power of two >= N = 1024"),
+        ({"halfwidth": 0.01, "indices": ["S1", "S2"]}, "needs second_order: true"),
+        ({"halfwidth": 0.01, "indices": ["S3"]}, "sobol.target.indices = 'S3' is not one of"),
+    ],
+)
+def test_the_config_and_the_api_refuse_alike(target, message):
+    with pytest.raises(st.ConfigError, match=message.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[")):
+        st.default_study().replace(sobol={"target": target})
+    fields = {**target}
+    for k in ("indices", "outputs"):
+        if k in fields:
+            fields[k] = tuple(fields[k])
+    with pytest.raises(st.ConfigError, match=message.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[")):
+        check_target(st.Target(**fields), 1024)
+
+
+def test_a_sharded_target_and_a_bootstrap_target_are_refused():
+    with pytest.raises(st.ConfigError, match="shards = 2"):
+        st.default_study().replace(shards=2, sobol={"target": {"halfwidth": 0.01}})
+    with pytest.raises(st.ConfigError, match="interval: replicates"):
+        st.default_study().replace(sobol={"interval": "bootstrap", "target": {"halfwidth": 0.01}})
+    with pytest.raises(st.ConfigError, match="'t_bed' is not an analysed output"):
+        st.default_study().replace(sobol={"target": {"halfwidth": 0.01, "outputs": ["t_bed"]}})
+
+
+def test_a_scene_to_its_target_holds_the_numbers_of_the_fixed_N_run():
+    """Adaptive fidelity included: its audit, drawn per N, is redone where the larger design changes it."""
+    study = st.default_study().replace(N=256, sobol={"target": {"halfwidth": 0.05}})
+    run = st.sequential_scene(study, "erosion", log=lambda line: None)
+    assert run.stop_reason == "target" and run.study.N > 256
+    fixed = st.default_study().replace(N=run.study.N)
+    samples = st.sample(fixed, "erosion")
+    ens = st.evaluate(fixed, "erosion", samples)
+    for name in [*samples.data_vars, *ens.data_vars]:
+        mine = (run.samples if name in samples else run.ensemble)[name].values
+        np.testing.assert_array_equal(mine, (samples if name in samples else ens)[name].values, err_msg=name)
+    sob = st.sobol_indices(fixed, "erosion", ens[st.sobol_variables(fixed, "erosion")])
+    for name in ("S1", "ST", "S1_conf", "ST_conf"):
+        np.testing.assert_array_equal(run.sobol[name].values, sob[name].values)
+    step = fixed.block_size("erosion")
+    # the runs: the design at the N reached once, and the blocks whose audit flag changed again
+    assert run.study.N * step <= run.looks[-1].runs <= 1.05 * run.study.N * step
+
+
+def test_the_files_record_the_looks_and_the_verdict_the_accuracy(tmp_path):
+    config = {
+        "study": "target",
+        "N": 64,
+        "fidelity": "reduced",
+        "scenes": {"ease": None, "steepen": None},
+        "sobol": {"target": {"halfwidth": 0.05}},
+    }
+    granular.run_study(config, out=tmp_path, log=lambda line: None)
+    for scene in ("erosion", "deposition"):
+        sobol = io.read_netcdf(tmp_path / scene / "sobol.nc")
+        N = int(sobol.attrs["N_reached"])
+        assert sobol.attrs["stop_reason"] == "target" and sobol.attrs["N_start"] == 64
+        assert list(sobol["look_N"].values) == [64 * 2**k for k in range(sobol.sizes["look"])]
+        assert sobol["look_N"].values[-1] == N == io.read_netcdf(tmp_path / scene / "samples.nc").attrs["N"]
+        assert sobol["look_met"].values[-1] and sobol["look_halfwidth"].values[-1] <= 0.05
+        assert sobol["look_seconds"].attrs["units"] == "s"
+    verdict = (tmp_path / "verdict.txt").read_text()
+    assert verdict.count("accuracy: N = ") == 2 and "(target reached)" in verdict
+
+
+# ---- coverage: do the final intervals cover the truth as often as they say? ----
+
+SEEDS = range(1, 41)
+
+
+def box_reference():
+    """The default box's erosion scene (closed form): indices of an independent design at N = 2^17 (seeds
+    not used below, R = 1) and, from a second one, the reference's own error."""
+    study = st.default_study().replace(fidelity="closed_form")
+    names, f = st.scene_function(study, "erosion")
+    refs = []
+    for seed in (9001, 9002):
+        U = st.unit_design(names, 2**17, seed=seed)
+        y = f(U)
+        refs.append(
+            {k: np.array([st.replicate_indices(y[o], len(names), False, 1, 0.95)[k] for o in y]) for k in ("S1", "ST")}
+        )
+    return names, f, refs
+
+
+def coverage(f, names, truth, target, N0):
+    """Over SEEDS, at the stopping look: the fraction of judged S1 and ST intervals (real parameters)
+    holding the truth; the median over indices of mean half-width / (1.96 RMS error);
+    the mean N reached."""
+    hits, widths, errors, Ns = [], [], [], []
+    for seed in SEEDS:
+        run = st.sequential_indices(f, names, N0, target, seed=seed)
+        hw, judged = judged_halfwidths(run.indices, ("S1", "ST"), list(run.indices["output"].values))
+        est = np.concatenate([run.indices[k].values.ravel() for k in ("S1", "ST")])
+        err = est - np.concatenate([truth[k].ravel() for k in ("S1", "ST")])
+        hits.append(np.abs(err[judged]) <= hw[judged])
+        widths.append(np.where(judged, hw, np.nan))
+        errors.append(np.where(judged, err, np.nan))
+        Ns.append(run.N)
+    widths, errors = np.array(widths), np.array(errors)
+    ever = np.isfinite(widths).any(axis=0)  # indices judged in some seed (never the dummy's)
+    widths, errors = widths[:, ever], errors[:, ever]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.nanmean(widths, axis=0) / (1.96 * np.sqrt(np.nanmean(errors**2, axis=0)))
+    return np.concatenate(hits).mean(), np.nanmedian(ratio), np.mean(Ns)
+
+
+@pytest.mark.parametrize("problem", ["ishigami", "sobol_g", "default_box"])
+def test_the_final_intervals_cover_the_truth(problem, capsys):
+    if problem == "ishigami":
+        names, f, truth = names_of(3), ishigami, ishigami_truth()
+    elif problem == "sobol_g":
+        names, f, truth = names_of(6), sobol_g, sobol_g_truth()
+    else:
+        names, f, refs = box_reference()
+        truth = refs[0]  # (output, parameter)
+        # the reference's own error is far below the intervals being tested
+        assert max(np.abs(refs[0][k] - refs[1][k]).max() for k in ("S1", "ST")) < 0.002
+    truth = {k: np.atleast_2d(v) for k, v in truth.items()}  # (output, parameter), the dummy included
+    results = {}
+    for correction in (False, True):
+        target = st.Target(halfwidth=0.02, N_max=2**15, correction=correction)
+        results[correction] = coverage(f, names, truth, target, 64)
+    with capsys.disabled():
+        for correction, (cov, ratio, N) in results.items():
+            print(
+                f"\n{problem}: target 0.02, {len(SEEDS)} seeds, correction {correction}: coverage {cov:.3f},"
+                f" median half-width / (1.96 RMS error) {ratio:.2f},"
+                f" mean N reached {N:.0f}"
+            )
+    cov, ratio, _ = results[True]
+    assert 0.90 <= cov <= 0.99
+    assert 0.5 <= ratio <= 2.5  # an interval is a claim: not several times wider than the error it bounds
