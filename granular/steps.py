@@ -86,13 +86,11 @@ def gather(
     log(f"{scene}: gathered {len(shard_paths)} shards, {n_samples} samples, {n_bad} invalid -> {out_path}")
 
 
-def analyse(
-    study: Study, scene: str, files: SceneFiles, log: Log = print, run: st.SequentialScene | None = None
-) -> None:
+def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print, record: st.Record | None = None) -> None:
     """Everything after the ensemble: Sobol' indices (sobol.nc), the separation check (separation.nc)
     and the figures, from the files: each stage reads only what it needs, so the job holds one stage's
-    data at a time (at N = 2^19 with S2 about 1.4 GB, the largest job of a sharded scene). With ``run``
-    (a sequential run, ``sobol.target``), sobol.nc also records its looks and the verdict its accuracy."""
+    data at a time (at N = 2^19 with S2 about 1.4 GB, the largest job of a sharded scene). With ``record``
+    (of a sequential run, ``sobol.target``), sobol.nc also records its looks and the verdict its accuracy."""
     t0 = time.perf_counter()
     for_sobol = st.sobol_variables(study, scene)
     with io.open_netcdf(files.ensemble) as lazy:
@@ -104,16 +102,16 @@ def analyse(
         log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
 
     ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress)
-    if run is not None:
-        looks = st.looks_dataset(run.looks, study.sobol.target, run.stop_reason, run.N_start)
+    if record is not None:
+        looks = st.looks_dataset(record, study.sobol.target)
         ds = ds.merge(looks, combine_attrs="no_conflicts")
     ens = ens[wanted]  # the Sobol'-only outputs go before the design's inputs come in
     io.write_netcdf(ds, files.sobol, provenance=st.provenance(study, scene))
     log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
     inputs = io.read_netcdf(files.samples, variables=[*study.inputs(scene), "block", "replicate"])
     sep = st.separation(study, scene, inputs, ens)
-    if run is not None:
-        sep.attrs["verdict"] += "; " + st.accuracy_text(run.looks, study.sobol.target, run.stop_reason)
+    if record is not None:
+        sep.attrs["verdict"] += "; " + st.accuracy_text(record, study.sobol.target)
     del inputs, ens
     io.write_netcdf(sep, files.separation, provenance=st.provenance(study, scene))
     log(st.verdict(sep))
@@ -143,7 +141,7 @@ def sequential_scene(study: Study, scene: str, files: SceneFiles, log: Log = pri
     run.samples.attrs["scene_name"] = scene
     io.write_netcdf(run.samples, files.samples, provenance=st.provenance(at_N, scene))
     _write_ensemble(at_N, scene, st.gather([run.ensemble], run.samples.sizes["sample"]), files.ensemble, log)
-    analyse(at_N, scene, files, log, run=run)
+    analyse(at_N, scene, files, log, record=run.record)
 
 
 def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = print) -> bool:

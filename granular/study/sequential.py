@@ -276,67 +276,70 @@ def scene_function(study: Study, scene_name: str) -> tuple[list[str], Callable[[
 
 
 @dataclass(frozen=True)
+class Record:
+    """What a sequential scene's files keep of its run: its looks, why it stopped, the N it started from."""
+
+    looks: tuple[Look, ...]
+    stop_reason: str
+    N_start: int
+
+    def to_dict(self) -> dict:
+        return {"looks": [vars(lk) for lk in self.looks], "stop_reason": self.stop_reason, "N_start": self.N_start}
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> Record:
+        return cls(tuple(Look(**lk) for lk in d["looks"]), d["stop_reason"], int(d["N_start"]))
+
+
+@dataclass(frozen=True)
 class SequentialScene:
-    """A study scene run to its target: the study at the N reached, its design, ensemble, indices and looks."""
+    """A study scene run to its target: the study at the N reached, its design, ensemble, indices and record."""
 
     study: Study
     samples: xr.Dataset
     ensemble: xr.Dataset
     sobol: xr.Dataset
-    looks: tuple[Look, ...]
-    stop_reason: str
-    #: the N of the first look (the study's N)
-    N_start: int
+    record: Record
 
 
-def sequential_scene(study: Study, scene_name: str, log: Callable[[str], None] = print) -> SequentialScene:
-    """One scene of a study with ``sobol.target``: the design, the model and the indices at N = study.N,
-    2 N, ... until :func:`stop_reason`. Each look runs the model on its new blocks and on any old block
-    whose audit flag the larger design changes (adaptive fidelity's audit is drawn per N); if the audit's
-    verdict (escalation to the full model everywhere) changes, on every block. So the files at the N
-    reached hold the numbers of a fixed-N run at that N."""
-    target = study.sobol.target
-    scene = study.scene(scene_name).scene
-    outputs = [transformed(o.name, study.sobol.transform) for o in target_outputs(study, scene)]
-    t0 = time.perf_counter()
-    N, N_prev, prev, ens, old_samples, runs = study.N, 0, None, None, None, 0
-    looks: list[Look] = []
-    while True:
-        at_N = study.replace(N=N)
-        samples = sample(at_N, scene_name)
-        ens, evaluated = _extend_ensemble(at_N, scene_name, samples, old_samples, ens, N_prev, log)
-        runs += evaluated
-        ds = sobol_indices(at_N, scene_name, ens[sobol_variables(at_N, scene_name)])
-        look = _look(ds, prev, target, outputs, N, runs, time.perf_counter() - t0)
-        looks.append(look)
-        reason = stop_reason(look, target, look.seconds)
-        log(f"{scene_name}: {progress_line(look, target, reason)}")
-        if reason is not None:
-            return SequentialScene(at_N, samples, ens, ds, tuple(looks), reason, study.N)
-        N_prev, N, prev, old_samples = N, 2 * N, ds, samples
+def look_study(study: Study, look: int) -> Study:
+    """The study at look ``look``: N = study.N 2^look (the rest unchanged)."""
+    return study.replace(N=study.N * 2**look)
 
 
-def _extend_ensemble(study, scene_name, samples, old_samples, old, N_prev, log) -> tuple[xr.Dataset, int]:
-    """The ensemble of ``samples`` (the design at study.N) from the previous look's (``old``, on
-    ``old_samples``) and model runs on what is new: (ensemble, rows evaluated)."""
+def blocks_to_run(study: Study, scene_name: str, samples: xr.Dataset, before: xr.Dataset | None) -> np.ndarray:
+    """The base rows of ``samples`` (the design at study.N) a look runs the model on: all at the first
+    look (``before`` None), else the new ones and any old one whose audit flag the larger design changes
+    (adaptive fidelity's audit is drawn per N; ``before`` is the previous look's design)."""
     N, R, step = study.N, study.sobol.R, study.block_size(scene_name)
-    if old is None:
-        return evaluate_samples(study, scene_name, samples, progress=log, label=f"{scene_name}: "), N * step
+    if before is None:
+        return np.arange(N)
+    N_prev = before.sizes["sample"] // step
     at = old_blocks(N_prev, N, R)
-    audit_new = samples["audit"].values.reshape(N, step)[at, 0]
-    audit_old = old_samples["audit"].values.reshape(N_prev, step)[:, 0]
-    keep = audit_new == audit_old
-    todo = np.sort(np.concatenate([new_blocks(N_prev, N, R), at[~keep]]))
-    part = evaluate_samples(study, scene_name, samples.isel(sample=block_rows(todo, step)), audit_samples=samples)
+    changed = samples["audit"].values.reshape(N, step)[at, 0] != before["audit"].values.reshape(N_prev, step)[:, 0]
+    return np.sort(np.concatenate([new_blocks(N_prev, N, R), at[changed]]))
+
+
+def join_ensemble(
+    study: Study, scene_name: str, samples: xr.Dataset, before: xr.Dataset, old: xr.Dataset, part: xr.Dataset
+) -> xr.Dataset | None:
+    """The ensemble of ``samples`` (the design at study.N): the previous look's (``old``, on the design
+    ``before``) where it still holds, and ``part``, the model on :func:`blocks_to_run` (its ``sample``
+    coordinate the rows of ``samples``). None when the audit's verdict (escalation to the full model
+    everywhere) differs between the two: then every block must run again."""
     if part.attrs.get("escalated") != old.attrs.get("escalated"):
-        log(f"{scene_name}: the audit's verdict changed at N = {N}; the model runs again on every block")
-        return evaluate_samples(study, scene_name, samples, progress=log, label=f"{scene_name}: "), N * step
+        return None
+    step = study.block_size(scene_name)
+    N, N_prev, R = study.N, before.sizes["sample"] // step, study.sobol.R
+    at = old_blocks(N_prev, N, R)
+    ran = np.unique(part["sample"].values // step)
+    keep = ~np.isin(at, ran)
     kept = old.isel(sample=block_rows(np.flatnonzero(keep), step))
     joined = xr.concat(
         [kept, part], dim="sample", data_vars="all", coords="minimal", compat="override", join="override"
     )
     # rows in the order of the design at N: kept old blocks at their new places, then the evaluated ones
-    where = np.concatenate([block_rows(at[keep], step), block_rows(todo, step)])
+    where = np.concatenate([block_rows(at[keep], step), part["sample"].values])
     ens = joined.isel(sample=np.argsort(where, kind="stable"))
     ens = ens.assign_coords(sample=samples["sample"].values)
     ens["sample"].attrs.update(samples["sample"].attrs)
@@ -344,11 +347,55 @@ def _extend_ensemble(study, scene_name, samples, old_samples, old, N_prev, log) 
     for k in set(part.attrs) & set(old.attrs):
         if k.startswith("n_eval_"):  # the full model's work: what this look ran plus what it kept
             ens.attrs[k] = int(part.attrs[k]) + int(old.attrs[k])
-    return ens, len(todo) * step
+    return ens
 
 
-def looks_dataset(looks: tuple[Look, ...], target: Target, stop_reason: str, N_start: int) -> xr.Dataset:
+def judge_look(
+    study: Study, scene_name: str, ensemble: xr.Dataset, prev: xr.Dataset | None, runs: int, seconds: float
+) -> tuple[xr.Dataset, Look, str | None]:
+    """The indices of a look's ensemble, the look, and why to stop (None: double N). ``prev``: the
+    previous look's indices (read only when the target judges S2)."""
+    target = study.sobol.target
+    scene = study.scene(scene_name).scene
+    outputs = [transformed(o.name, study.sobol.transform) for o in target_outputs(study, scene)]
+    ds = sobol_indices(study, scene_name, ensemble[sobol_variables(study, scene_name)])
+    look = _look(ds, prev, target, outputs, study.N, runs, seconds)
+    return ds, look, stop_reason(look, target, seconds)
+
+
+def sequential_scene(study: Study, scene_name: str, log: Callable[[str], None] = print) -> SequentialScene:
+    """One scene of a study with ``sobol.target`` in one process: the design, the model and the indices
+    at N = study.N, 2 N, ... until :func:`stop_reason`, each look running the model on
+    :func:`blocks_to_run` only (on every block if the audit's verdict changes). So the files at the N
+    reached hold the numbers of a fixed-N run at that N."""
+    t0 = time.perf_counter()
+    before = ens = prev = None
+    looks: list[Look] = []
+    runs, k = 0, 0
+    while True:
+        at_N = look_study(study, k)
+        samples = sample(at_N, scene_name)
+        todo = blocks_to_run(at_N, scene_name, samples, before)
+        step = at_N.block_size(scene_name)
+        rows = samples.isel(sample=block_rows(todo, step))
+        part = evaluate_samples(at_N, scene_name, rows, audit_samples=samples, progress=log, label=f"{scene_name}: ")
+        runs += todo.size * step
+        ens = part if ens is None else join_ensemble(at_N, scene_name, samples, before, ens, part)
+        if ens is None:
+            log(f"{scene_name}: the audit's verdict changed at N = {at_N.N}; the model runs again on every block")
+            ens = evaluate_samples(at_N, scene_name, samples, progress=log, label=f"{scene_name}: ")
+            runs += samples.sizes["sample"]
+        ds, look, reason = judge_look(at_N, scene_name, ens, prev, runs, time.perf_counter() - t0)
+        looks.append(look)
+        log(f"{scene_name}: {progress_line(look, study.sobol.target, reason)}")
+        if reason is not None:
+            return SequentialScene(at_N, samples, ens, ds, Record(tuple(looks), reason, study.N))
+        before, prev, k = samples, ds, k + 1
+
+
+def looks_dataset(record: Record, target: Target) -> xr.Dataset:
     """The record of a sequential run for sobol.nc: each look on dim ``look``, the target and why it stopped."""
+    looks, stop_reason, N_start = record.looks, record.stop_reason, record.N_start
     values = {
         "look_N": ([lk.N for lk in looks], "base sample size N of the look"),
         "look_runs": ([lk.runs for lk in looks], "model runs so far (rows evaluated; each wave speed counted once)"),
@@ -380,9 +427,9 @@ def looks_dataset(looks: tuple[Look, ...], target: Target, stop_reason: str, N_s
     return ds
 
 
-def accuracy_text(looks: tuple[Look, ...], target: Target, stop_reason: str) -> str:
+def accuracy_text(record: Record, target: Target) -> str:
     """What the verdict line says of a sequential run: the N reached and the largest half-width left."""
-    last = looks[-1]
+    last, stop_reason = record.looks[-1], record.stop_reason
     how = "target reached" if stop_reason == "target" else f"target NOT reached: {STOP_REASONS[stop_reason]}"
     return (
         f"accuracy: N = {last.N} reached ({how}), largest judged half-width {last.halfwidth:.3g}"

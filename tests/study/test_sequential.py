@@ -120,7 +120,7 @@ def test_a_scene_to_its_target_holds_the_numbers_of_the_fixed_N_run():
     """Adaptive fidelity included: its audit, drawn per N, is redone where the larger design changes it."""
     study = st.default_study().replace(N=256, sobol={"target": {"halfwidth": 0.05}})
     run = st.sequential_scene(study, "erosion", log=lambda line: None)
-    assert run.stop_reason == "target" and run.study.N > 256
+    assert run.record.stop_reason == "target" and run.study.N > 256
     fixed = st.default_study().replace(N=run.study.N)
     samples = st.sample(fixed, "erosion")
     ens = st.evaluate(fixed, "erosion", samples)
@@ -132,7 +132,7 @@ def test_a_scene_to_its_target_holds_the_numbers_of_the_fixed_N_run():
         np.testing.assert_array_equal(run.sobol[name].values, sob[name].values)
     step = fixed.block_size("erosion")
     # the runs: the design at the N reached once, and the blocks whose audit flag changed again
-    assert run.study.N * step <= run.looks[-1].runs <= 1.05 * run.study.N * step
+    assert run.study.N * step <= run.record.looks[-1].runs <= 1.05 * run.study.N * step
 
 
 def test_the_files_record_the_looks_and_the_verdict_the_accuracy(tmp_path):
