@@ -49,13 +49,13 @@ def evaluate_shard(study: Study, scene: str, shard: int, samples_path: str, out_
     """The model over one shard of the samples (samples.nc -> shards/NNN.nc)."""
     rows = st.shard_slice(study, shard, scene)
     samples = io.read_netcdf(samples_path, rows={"sample": rows})  # its own rows, not the whole design
-    audit = _audit_rows(samples_path) if study.fidelity == "adaptive" else None
+    audit = audit_rows(samples_path) if study.fidelity == "adaptive" else None
     ds = _evaluate(study, scene, shard, samples, log, rows=rows, audit_samples=audit)
     io.write_netcdf(ds, out_path, provenance=st.provenance(study, scene))
     log(f"{scene} shard {shard + 1}/{study.shards} -> {out_path}")
 
 
-def _audit_rows(samples_path: str) -> xr.Dataset:
+def audit_rows(samples_path: str) -> xr.Dataset:
     """The rows of the whole design that adaptive fidelity's audit runs (every shard decides on them alike)."""
     with io.open_netcdf(samples_path) as ds:
         idx = np.flatnonzero(ds["audit"].values)
@@ -80,7 +80,7 @@ def gather(
         if io.concat_netcdf(shard_paths, out_path, attrs, provenance) is None:
             # opened lazily: the concatenation reads each variable once, so the job holds the ensemble
             # once rather than the shards and their concatenation
-            _write_ensemble(study, scene, st.gather(shards, n_samples).load(), out_path, log)
+            write_ensemble(study, scene, st.gather(shards, n_samples).load(), out_path, log)
             return
     n_bad = int((~io.read_netcdf(out_path, variables=["valid"])["valid"].values).sum())
     log(f"{scene}: gathered {len(shard_paths)} shards, {n_samples} samples, {n_bad} invalid -> {out_path}")
@@ -128,7 +128,7 @@ def scene(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None
         return
     samples = sample(study, scene, files.samples, log)
     ds = st.gather([_evaluate(study, scene, 0, samples, log)], samples.sizes["sample"])
-    _write_ensemble(study, scene, ds, files.ensemble, log)
+    write_ensemble(study, scene, ds, files.ensemble, log)
     del samples, ds
     analyse(study, scene, files, log)
 
@@ -140,7 +140,7 @@ def sequential_scene(study: Study, scene: str, files: SceneFiles, log: Log = pri
     at_N = run.study  # the study at the N reached: its files say so
     run.samples.attrs["scene_name"] = scene
     io.write_netcdf(run.samples, files.samples, provenance=st.provenance(at_N, scene))
-    _write_ensemble(at_N, scene, st.gather([run.ensemble], run.samples.sizes["sample"]), files.ensemble, log)
+    write_ensemble(at_N, scene, st.gather([run.ensemble], run.samples.sizes["sample"]), files.ensemble, log)
     analyse(at_N, scene, files, log, record=run.record)
 
 
@@ -177,7 +177,7 @@ def _evaluate(study: Study, scene: str, shard: int, samples: xr.Dataset, log: Lo
     return ds
 
 
-def _write_ensemble(study: Study, scene: str, ds: xr.Dataset, path: str, log: Log) -> None:
+def write_ensemble(study: Study, scene: str, ds: xr.Dataset, path: str, log: Log) -> None:
     ds.attrs.pop("shard", None)
     io.write_netcdf(ds, path, provenance=st.provenance(study, scene))
     n_bad = int((~ds["valid"].values.astype(bool)).sum())

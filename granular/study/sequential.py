@@ -314,6 +314,8 @@ def blocks_to_run(study: Study, scene_name: str, samples: xr.Dataset, before: xr
     N, R, step = study.N, study.sobol.R, study.block_size(scene_name)
     if before is None:
         return np.arange(N)
+    if study.fidelity != "adaptive":  # only adaptive fidelity reads the audit flags
+        return new_blocks(before.sizes["sample"] // step, N, R)
     N_prev = before.sizes["sample"] // step
     at = old_blocks(N_prev, N, R)
     changed = samples["audit"].values.reshape(N, step)[at, 0] != before["audit"].values.reshape(N_prev, step)[:, 0]

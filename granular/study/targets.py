@@ -71,7 +71,7 @@ def check_target_section(cfg: Mapping) -> None:
     """The rules of a config's ``sobol.target`` beyond its options' own (when a half-width is set)."""
     target = cfg["sobol"]["target"]
     if target["halfwidth"] is not None:
-        _section_rules(target, cfg["N"], cfg["sobol"]["interval"], cfg["shards"], cfg["second_order"])
+        _section_rules(target, cfg["N"], cfg["sobol"]["interval"], cfg["second_order"])
 
 
 def check_target(target: Target, N: int, *, second_order: bool = False) -> None:
@@ -88,10 +88,10 @@ def check_target(target: Target, N: int, *, second_order: bool = False) -> None:
         o.check(section[o.key.rsplit(".", 1)[-1]])
     if target.halfwidth is None:
         raise ConfigError("sobol.target.halfwidth = None: a Target needs a half-width")
-    _section_rules(section, N, "replicates", 1, second_order)
+    _section_rules(section, N, "replicates", second_order)
 
 
-def _section_rules(target: Mapping, N: int, interval: str, shards: int, second_order: bool) -> None:
+def _section_rules(target: Mapping, N: int, interval: str, second_order: bool) -> None:
     N_max = target["N_max"]
     if N_max & (N_max - 1) or N_max < N:
         raise ConfigError(f"sobol.target.N_max = {N_max} must be a power of two >= N = {N}")
@@ -99,11 +99,6 @@ def _section_rules(target: Mapping, N: int, interval: str, shards: int, second_o
         raise ConfigError(
             "sobol.target needs sobol.interval: replicates (the bootstrap interval is not calibrated on a"
             " scrambled Sobol' design, so a half-width target on it means nothing)"
-        )
-    if shards > 1:
-        raise ConfigError(
-            f"sobol.target with shards = {shards}: a sharded study's looks are not built yet; set shards: 1"
-            " (the scene runs its looks in one job) or remove sobol.target"
         )
     if "S2" in target["indices"] and not second_order:
         raise ConfigError("sobol.target.indices = [..., S2] needs second_order: true")

@@ -107,9 +107,7 @@ def test_the_config_and_the_api_refuse_alike(target, message):
         check_target(st.Target(**fields), 1024)
 
 
-def test_a_sharded_target_and_a_bootstrap_target_are_refused():
-    with pytest.raises(st.ConfigError, match="shards = 2"):
-        st.default_study().replace(shards=2, sobol={"target": {"halfwidth": 0.01}})
+def test_a_bootstrap_target_and_an_output_not_analysed_are_refused():
     with pytest.raises(st.ConfigError, match="interval: replicates"):
         st.default_study().replace(sobol={"interval": "bootstrap", "target": {"halfwidth": 0.01}})
     with pytest.raises(st.ConfigError, match="'t_bed' is not an analysed output"):

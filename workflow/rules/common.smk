@@ -7,6 +7,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.logging import logger
 from snakemake.utils import validate
 
+from granular import looks
 from granular.precompile import build_missing as build_kernels
 from granular.run import figure_names
 from granular.study import ConfigError, check_memory, resolve_config, shard_slice, unnamed_study_name
@@ -37,6 +38,7 @@ wildcard_constraints:
     # names are checked to be literal (granular.study.config.NAME_PATTERN); escaped all the same
     scene="|".join(re.escape(s) for s in SCENES),
     shard=r"\d{3}",
+    look=r"\d+",
 
 
 def depends_on(stage):

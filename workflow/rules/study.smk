@@ -29,6 +29,117 @@ if STUDY.shards == 1:
         script:
             "../scripts/scene.py"
 
+elif STUDY.sobol.target is not None:
+    # A sharded study with a target: each look k (N 2^k) is a design, its shards and a checkpoint that
+    # decides; the scene's files come from the last look (granular.looks).
+
+    def previous_look(name):
+        """Look k - 1's file ``name`` (none at look 0), for look k's jobs."""
+        return lambda w: [] if int(w.look) == 0 else f"{RESULTS}/{w.scene}/looks/{int(w.look) - 1}/{name}"
+
+    rule look_sample:
+        input:
+            before=previous_look("samples.nc"),
+        output:
+            samples=f"{RESULTS}/{{scene}}/looks/{{look}}/samples.nc",
+            todo=f"{RESULTS}/{{scene}}/looks/{{look}}/todo.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/look-{{look}}-sample.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/look-{{look}}-sample.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=1500,
+            runtime=10,
+        params:
+            depends_on=depends_on("sample"),
+        script:
+            "../scripts/look_sample.py"
+
+    rule look_shard:
+        input:
+            todo=f"{RESULTS}/{{scene}}/looks/{{look}}/todo.nc",
+            samples=f"{RESULTS}/{{scene}}/looks/{{look}}/samples.nc",
+        output:
+            f"{RESULTS}/{{scene}}/looks/{{look}}/shards/{{shard}}.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/look-{{look}}-shard-{{shard}}.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/look-{{look}}-shard-{{shard}}.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=2000,
+            runtime=60,
+        params:
+            depends_on=depends_on("evaluate"),
+        script:
+            "../scripts/look_shard.py"
+
+    checkpoint look_judge:
+        input:
+            samples=f"{RESULTS}/{{scene}}/looks/{{look}}/samples.nc",
+            todo=f"{RESULTS}/{{scene}}/looks/{{look}}/todo.nc",
+            shards=expand(f"{RESULTS}/{{{{scene}}}}/looks/{{{{look}}}}/shards/{{shard}}.nc", shard=SHARDS),
+            before_samples=previous_look("samples.nc"),
+            before_ensemble=previous_look("ensemble.nc"),
+            before_sobol=previous_look("sobol.nc"),
+            before_record=previous_look("record.json"),
+        output:
+            ensemble=f"{RESULTS}/{{scene}}/looks/{{look}}/ensemble.nc",
+            sobol=f"{RESULTS}/{{scene}}/looks/{{look}}/sobol.nc",
+            record=f"{RESULTS}/{{scene}}/looks/{{look}}/record.json",
+        log:
+            f"{RESULTS}/{{scene}}/logs/look-{{look}}-judge.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/look-{{look}}-judge.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=2500,
+            runtime=30,
+        params:
+            depends_on=depends_on("analyse"),
+        script:
+            "../scripts/look_judge.py"
+
+    def last_look(w):
+        """The last look's files: each checkpoint's record says whether another look follows."""
+        k = 0
+        while not looks.stopped(checkpoints.look_judge.get(scene=w.scene, look=k).output.record):
+            k += 1
+        where = f"{RESULTS}/{w.scene}/looks/{k}"
+        return {
+            "samples": f"{where}/samples.nc",
+            "ensemble": f"{where}/ensemble.nc",
+            "record": f"{where}/record.json",
+        }
+
+    rule look_finish:
+        input:
+            unpack(last_look),
+        output:
+            **figure_outputs(),
+            samples=f"{RESULTS}/{{scene}}/samples.nc",
+            ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+            sobol=f"{RESULTS}/{{scene}}/sobol.nc",
+            separation=f"{RESULTS}/{{scene}}/separation.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/look-finish.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/look-finish.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=2500,
+            runtime=60,
+        params:
+            figures=list(FIGURES),
+            depends_on=depends_on("analyse"),
+        script:
+            "../scripts/look_finish.py"
+
 else:
 
     rule sample:

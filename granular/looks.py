@@ -1,0 +1,148 @@
+"""A sharded study with ``sobol.target``: its rules as functions of files, look by look.
+
+Look k of a scene lives in ``results/<study>/<scene>/looks/<k>/``: :func:`sample` writes the design at
+N 2^k (``samples.nc``) and the rows the look runs (``todo.nc``: new blocks, and old ones whose audit
+flag changed); one :func:`evaluate_shard` per shard runs the model on its part of ``todo.nc``;
+:func:`judge` joins them to the previous look's ensemble, computes the indices and decides
+(``record.json``: the looks so far, and a stop reason or none). The workflow's checkpoint reads that
+decision and asks for look k + 1 or for :func:`finish`, which writes the scene's files at the N
+reached (the numbers of the one-job run, :func:`granular.steps.sequential_scene`).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from . import io, steps
+from . import study as st
+from .study import Study
+from .study.attrs import COUNTERS
+from .study.sequential import block_rows, progress_line
+
+Log = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class LookFiles:
+    """One look's files (see the module docstring)."""
+
+    samples: str
+    todo: str
+    shards: tuple[str, ...]
+    ensemble: str
+    sobol: str
+    record: str
+
+
+def optional_path(entry) -> str | None:
+    """A rule's input that is one path or none (Snakemake gives a string, or an empty list)."""
+    if isinstance(entry, str):
+        return entry
+    return entry[0] if len(entry) else None
+
+
+def read_record(path: str) -> dict:
+    """A look's ``record.json``: ``started`` (unix time of look 0), the looks so far, ``stop_reason`` (None: go on)."""
+    with open(path) as f:
+        return json.load(f)
+
+
+def stopped(path: str) -> bool:
+    """True when the look whose record is at ``path`` is the last."""
+    return read_record(path)["stop_reason"] is not None
+
+
+def sample(
+    study: Study, scene: str, look: int, before: str | None, samples_path: str, todo_path: str, log: Log = print
+):
+    """The design at look ``look`` and the rows it runs (``before``: the previous look's samples.nc)."""
+    at = st.look_study(study, look)
+    samples = st.sample(at, scene)
+    samples.attrs["scene_name"] = scene
+    previous = None if before is None else io.read_netcdf(before, variables=["audit"])
+    todo = st.blocks_to_run(at, scene, samples, previous)
+    rows = samples.isel(sample=block_rows(todo, at.block_size(scene)))
+    if look == 0:
+        rows.attrs["sequential_started"] = time.time()  # the wall-time budget counts from here
+    io.write_netcdf(samples, samples_path, provenance=st.provenance(at, scene))
+    io.write_netcdf(rows, todo_path, provenance=st.provenance(at, scene))
+    log(f"{scene} look {look}: N = {at.N}, {todo.size} of {at.N} blocks to run -> {todo_path}")
+
+
+def evaluate_shard(
+    study: Study, scene: str, look: int, shard: int, todo_path: str, samples_path: str, out_path: str, log: Log = print
+) -> None:
+    """The model on shard ``shard`` of a look's rows to run (whole blocks, in order)."""
+    at = st.look_study(study, look)
+    step = at.block_size(scene)
+    with io.open_netcdf(todo_path) as lazy:
+        n_blocks = lazy.sizes["sample"] // step
+    edges = np.linspace(0, n_blocks, study.shards + 1).round().astype(int) * step
+    rows = slice(int(edges[shard]), int(edges[shard + 1]))
+    part = io.read_netcdf(todo_path, rows={"sample": rows})
+    audit = steps.audit_rows(samples_path) if at.fidelity == "adaptive" else None
+    label = f"{scene} look {look} shard {shard + 1}/{study.shards}: "
+    ds = st.evaluate(at, scene, part, audit_samples=audit, progress=log, label=label)
+    io.write_netcdf(ds, out_path, provenance=st.provenance(at, scene))
+    log(f"{label}{part.sizes['sample']} samples evaluated -> {out_path}")
+
+
+def judge(study: Study, scene: str, look: int, files: LookFiles, before: LookFiles | None, log: Log = print) -> None:
+    """A look's ensemble (the previous one's and its shards'), its indices and the decision."""
+    at = st.look_study(study, look)
+    samples = io.read_netcdf(files.samples)
+    part = _joined_shards([io.read_netcdf(p) for p in files.shards])
+    if before is None:
+        with io.open_netcdf(files.todo) as todo:
+            record = {"started": float(todo.attrs["sequential_started"]), "looks": []}
+        ens = part
+    else:
+        record = read_record(before.record)
+        previous = io.read_netcdf(before.samples, variables=["audit"])
+        ens = st.join_ensemble(at, scene, samples, previous, io.read_netcdf(before.ensemble), part)
+    runs = (record["looks"][-1]["runs"] if record["looks"] else 0) + part.sizes["sample"]
+    if ens is None:
+        log(f"{scene}: the audit's verdict changed at N = {at.N}; the model runs again on every block")
+        ens = st.evaluate(at, scene, samples, progress=log, label=f"{scene}: ")
+        runs += samples.sizes["sample"]
+    prev_sobol = io.read_netcdf(before.sobol) if before is not None and "S2" in at.sobol.target.indices else None
+    ds, lk, reason = st.judge_look(at, scene, ens, prev_sobol, runs, time.time() - record["started"])
+    record["looks"].append(vars(lk))
+    record.update(stop_reason=reason, N_start=study.N)
+    steps.write_ensemble(at, scene, st.gather([ens], samples.sizes["sample"]), files.ensemble, log)
+    io.write_netcdf(ds, files.sobol, provenance=st.provenance(at, scene))
+    io.write_json(record, files.record, default=_plain)
+    log(f"{scene}: {progress_line(lk, at.sobol.target, reason)}")
+
+
+def finish(study: Study, scene: str, files: LookFiles, out: steps.SceneFiles, log: Log = print) -> None:
+    """The scene's files at the N reached: the last look's design and ensemble, then the analysis with the record."""
+    record = read_record(files.record)
+    at = st.look_study(study, len(record["looks"]) - 1)
+    shutil.copyfile(files.samples, out.samples)
+    shutil.copyfile(files.ensemble, out.ensemble)
+    steps.analyse(at, scene, out, log, record=st.Record.from_dict(record))
+
+
+def _joined_shards(shards: list[xr.Dataset]) -> xr.Dataset:
+    """A look's shards along ``sample`` (rows of the design at its N, not 0..n - 1), work counts added."""
+    ds = xr.concat(shards, dim="sample", data_vars="all", coords="minimal", compat="override", join="override")
+    ds.attrs = dict(shards[0].attrs)
+    for k in COUNTERS:
+        if k in ds.attrs:
+            ds.attrs[k] = int(sum(int(sh.attrs[k]) for sh in shards))
+    return ds
+
+
+def _plain(value):
+    """numpy scalars in a record as JSON numbers."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
