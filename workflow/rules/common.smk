@@ -80,3 +80,17 @@ def figure_outputs():
         )
         for name, category in FIGURES.items()
     }
+
+
+def previous_look(name):
+    """Look k - 1's file ``name`` (none at look 0), for look k's jobs (a sharded study with sobol.target)."""
+    return lambda w: [] if int(w.look) == 0 else f"{RESULTS}/{w.scene}/looks/{int(w.look) - 1}/{name}"
+
+
+def last_look(w):
+    """The last look's files: each look_judge checkpoint's record says whether another look follows."""
+    k = 0
+    while not looks.stopped(checkpoints.look_judge.get(scene=w.scene, look=k).output.record):
+        k += 1
+    where = f"{RESULTS}/{w.scene}/looks/{k}"
+    return {name: f"{where}/{name}.{ext}" for name, ext in (("samples", "nc"), ("ensemble", "nc"), ("record", "json"))}

@@ -33,10 +33,6 @@ elif STUDY.sobol.target is not None:
     # A sharded study with a target: each look k (N 2^k) is a design, its shards and a checkpoint that
     # decides; the scene's files come from the last look (granular.looks).
 
-    def previous_look(name):
-        """Look k - 1's file ``name`` (none at look 0), for look k's jobs."""
-        return lambda w: [] if int(w.look) == 0 else f"{RESULTS}/{w.scene}/looks/{int(w.look) - 1}/{name}"
-
     rule look_sample:
         input:
             before=previous_look("samples.nc"),
@@ -103,18 +99,6 @@ elif STUDY.sobol.target is not None:
             depends_on=depends_on("analyse"),
         script:
             "../scripts/look_judge.py"
-
-    def last_look(w):
-        """The last look's files: each checkpoint's record says whether another look follows."""
-        k = 0
-        while not looks.stopped(checkpoints.look_judge.get(scene=w.scene, look=k).output.record):
-            k += 1
-        where = f"{RESULTS}/{w.scene}/looks/{k}"
-        return {
-            "samples": f"{where}/samples.nc",
-            "ensemble": f"{where}/ensemble.nc",
-            "record": f"{where}/record.json",
-        }
 
     rule look_finish:
         input:
