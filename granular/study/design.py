@@ -36,15 +36,26 @@ def memory_estimate(study: Study, scene_name: str) -> int:
     """Bytes the largest job of a scene needs, about (:data:`MEMORY_PER_ROW_BYTES` per design row and
     wave speed in one job, :data:`MEMORY_PER_ROW_BYTES_SHARDED` when sharded)."""
     speeds = study.scene(scene_name).wave_speeds
-    rows = study.N * study.block_size(scene_name) * (len(speeds) if speeds else 1)
+    rows = largest_N(study) * study.block_size(scene_name) * (len(speeds) if speeds else 1)
     per_row = MEMORY_PER_ROW_BYTES if study.shards == 1 else MEMORY_PER_ROW_BYTES_SHARDED
     return int(MEMORY_BASE_BYTES + per_row * rows)
+
+
+def largest_N(study: Study) -> int:
+    """The largest N a study's design can reach: ``sobol.target.N_max`` with a target, else N."""
+    return study.sobol.target.N_max if study.sobol.target is not None else study.N
 
 
 def check_memory(study: Study, available: int) -> None:
     """ConfigError, before any job starts, when a scene's job would need more than ``available`` bytes."""
     for name in study.scenes:
         need = memory_estimate(study, name)
+        if need > available and study.sobol.target is not None:
+            raise ConfigError(
+                f"sobol.target.N_max = {study.sobol.target.N_max}: scene {name} would need about"
+                f" {need / 1e9:.1f} GB in its largest job at that N, and this machine has {available / 1e9:.1f} GB;"
+                " lower sobol.target.N_max or run on a machine with more memory"
+            )
         if need > available:
             raise ConfigError(
                 f"N = {study.N}: scene {name} needs about {need / 1e9:.1f} GB in its largest job"

@@ -222,3 +222,11 @@ def test_the_final_intervals_cover_the_truth(problem, capsys):
     cov, ratio, _ = results[True]
     assert 0.90 <= cov <= 0.99
     assert 0.5 <= ratio <= 2.5  # an interval is a claim: not several times wider than the error it bounds
+
+
+def test_the_memory_check_looks_at_the_largest_N_the_target_may_reach():
+    study = st.default_study().replace(sobol={"target": {"halfwidth": 0.01, "N_max": 2**24}})
+    need = st.memory_estimate(study, "deposition")
+    assert need == st.memory_estimate(st.default_study().replace(N=2**24), "deposition")
+    with pytest.raises(st.ConfigError, match="sobol.target.N_max = 16777216: scene deposition"):
+        st.check_memory(study, need - 1)
