@@ -120,7 +120,7 @@ def judged_halfwidths(ds: xr.Dataset, kinds, outputs) -> tuple[np.ndarray, np.nd
             real = real & (idx["parameter_2"] != DUMMY)
         upper = (idx + conf).where(real)
         hw.append(conf.values.ravel())
-        judged.append(((upper > floor) & conf.notnull()).values.ravel())
+        judged.append(((upper > floor) & conf.notnull()).transpose(*conf.dims).values.ravel())
     return np.concatenate(hw), np.concatenate(judged)
 
 
@@ -139,9 +139,10 @@ def prefix_halfwidths(ds: xr.Dataset, prev: xr.Dataset | None, kinds, outputs) -
         if k == "S2":
             if prev is None:
                 return None
-            out.append(prev["S2_conf"].sel(output=list(outputs)).values.ravel())
+            out.append(prev["S2_conf"].sel(output=list(outputs)).transpose(*ds["S2_conf"].dims).values.ravel())
         else:
-            out.append(half[f"{k}_conf_convergence"].sel(output=list(outputs)).values.ravel())
+            conf = half[f"{k}_conf_convergence"].sel(output=list(outputs))
+            out.append(conf.transpose(*ds[f"{k}_conf"].dims).values.ravel())
     return np.concatenate(out)
 
 

@@ -230,3 +230,22 @@ def test_the_memory_check_looks_at_the_largest_N_the_target_may_reach():
     assert need == st.memory_estimate(st.default_study().replace(N=2**24), "deposition")
     with pytest.raises(st.ConfigError, match="sobol.target.N_max = 16777216: scene deposition"):
         st.check_memory(study, need - 1)
+
+
+def test_an_S2_target_is_judged_on_the_S2_intervals_too():
+    """S2 is judged with the others; the correction compares it with the previous look's S2 (none at the
+    first look, which therefore never stops a corrected run)."""
+    names = names_of(3)
+    target = st.Target(halfwidth=0.05, indices=("S1", "ST", "S2"), N_max=2**13)
+    run = st.sequential_indices(ishigami, names, 64, target, seed=5, second_order=True)
+    assert run.stop_reason == "target" and len(run.looks) >= 2
+    U = st.unit_design(names, run.N, second_order=True, seed=5, replicates=4)
+    fixed = st.indices_dataset(ishigami(U), names, run.N, second_order=True, interval="replicates", replicates=4)
+    np.testing.assert_array_equal(run.indices["S2_conf"].values, fixed["S2_conf"].values)
+    hw, judged = judged_halfwidths(run.indices, ("S2",), ["y"])
+    assert judged.any() and hw[judged].max() <= 0.05
+    # without S2 judged the same run stops no later
+    fewer = st.sequential_indices(
+        ishigami, names, 64, st.Target(halfwidth=0.05, N_max=2**13), seed=5, second_order=True
+    )
+    assert fewer.N <= run.N
