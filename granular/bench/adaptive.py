@@ -14,7 +14,10 @@ parameter, 0.05, 0.01 and 0.002, from many seeds each:
   :data:`EXPERIMENT_SIZE` base rows, index quantile level 0.05 (its interval is the alpha / 2 ..
   1 - alpha / 2 quantiles, so 0.05 is the 95 % interval) and epsilon = 2 x half-width (it stops on the
   interval's length). It stops on the aggregated indices of a multivariate function, so it runs once
-  per output and its model runs add up.
+  per output and its model runs add up. Martinez because it needs the fewest runs of OpenTURNS'
+  estimators with an asymptotic distribution here: at 0.01 on t_e / t_flow (one seed) 0.95 M runs,
+  against 2.66 M for Saltelli and 4.34 M for Jansen; being a correlation, it is also free of the
+  output's mean, which here is far from zero against its spread.
 
 Each result is scored against a reference (:func:`reference`): two independent designs of
 :data:`REFERENCE_N` base rows (one scrambling each, seeds no run below uses), averaged, their
@@ -42,9 +45,8 @@ OUTPUTS = ("t_e_over_t_flow", "t_flow")
 #: take 0, 1, ... through the study's replicate streams, and OpenTURNS its own generator).
 REFERENCE_SEEDS = (2**31 - 1, 2**31 - 2)
 REFERENCE_N = 2**20
-#: OpenTURNS' batch (base rows per outer iteration): the per-batch estimator's O(1/n) bias, which
-#: averaging the batches does not remove, is ~1e-4 here, below the smallest target; larger batches
-#: overshoot the stopping point by more.
+#: OpenTURNS' smallest batch (base rows per outer iteration): the per-batch estimator's O(1/n) bias,
+#: which averaging the batches does not remove, is ~1e-4 at 1024, below the smallest target.
 EXPERIMENT_SIZE = 1024
 N0 = 256  # granular's first N (R = 4 replicates of 64 base rows)
 N_MAX = 2**23
@@ -80,6 +82,14 @@ class Run:
     ST: np.ndarray
     S1_conf: np.ndarray
     ST_conf: np.ndarray
+
+
+def experiment_size(target: float) -> int:
+    """OpenTURNS' batch at a target: a power of two of about 0.04 / target^2 base rows, at least
+    :data:`EXPERIMENT_SIZE`. It needs ~14 / target^2 base rows here (measured: 1.4e5 at 0.01), so a batch
+    is ~1/350 of them (the stop overshoots by less than that) and the ~15 ms each call of the model
+    costs beside its rows stays below a tenth of the run."""
+    return max(EXPERIMENT_SIZE, 2 ** int(math.log2(0.04 / target**2)))
 
 
 def box(study=None, scene_name: str = "erosion", outputs=OUTPUTS) -> Box:
@@ -132,7 +142,8 @@ def reference(bx: Box, N: int = REFERENCE_N, seeds=REFERENCE_SEEDS) -> dict:
 
 def granular_run(bx: Box, target: float, seed: int, *, N0: int = N0, N_max: int = N_MAX, level=0.95) -> Run:
     """granular's sequential study asked for ``target`` on S1 and ST of every output."""
-    from ..study.sequential import Target, sequential_indices
+    from ..study import Target
+    from ..study.sequential import sequential_indices
 
     t0 = time.perf_counter()
     res = sequential_indices(
@@ -211,10 +222,9 @@ def ot_output(bx: Box, output: str, target: float, seed: int, *, N_max: int, siz
     return out
 
 
-def openturns_run(
-    bx: Box, target: float, seed: int, *, N_max: int = N_MAX, size: int = EXPERIMENT_SIZE, level=0.95
-) -> Run:
+def openturns_run(bx: Box, target: float, seed: int, *, N_max: int = N_MAX, size: int | None = None, level=0.95) -> Run:
     """OpenTURNS asked for ``target`` on every output, one algorithm run per output (seeds ``seed``, ``seed + 1``...)."""
+    size = size or experiment_size(target)
     per = [
         ot_output(bx, o, target, seed * len(bx.outputs) + i, N_max=N_max, size=size, level=level)
         for i, o in enumerate(bx.outputs)
@@ -291,11 +301,15 @@ def run(
     ``earlier``: the results of an earlier run at the same reference N (e.g. one tool alone, ``seeds = 0``
     or ``ot_seeds = 0``), whose reference is reused and whose records are kept."""
     bx = box()
-    if earlier is not None and earlier["reference"]["N"] == reference_N:
+    kept = earlier is not None and earlier["reference"]["N"] == reference_N
+    if kept:
         ref = {k: np.asarray(v) if k in INDICES else v for k, v in earlier["reference"].items()}
     else:
         ref = reference(bx, reference_N)
-    log(f"reference at N = {reference_N}: {ref['seconds']:.1f} s, error {ref['error']:.2e}")
+    log(
+        f"reference at N = {reference_N}: {ref['seconds']:.1f} s, error {ref['error']:.2e}"
+        + (" (kept)" if kept else "")
+    )
     ot_seeds = ot_seeds or {}
     records = list(earlier["records"]) if earlier is not None else []
     for target in targets:
@@ -341,10 +355,11 @@ def main(argv=None) -> None:
     if args.ot_seeds is not None and len(args.ot_seeds) != len(args.targets):
         ap.error(f"--ot-seeds has {len(args.ot_seeds)} values; give one per target ({len(args.targets)})")
     ot_seeds = dict(zip(args.targets, args.ot_seeds, strict=True)) if args.ot_seeds else None
-    earlier = json.loads(Path(args.earlier).read_text()) if args.earlier else None
-    results = run(args.targets, args.seeds, ot_seeds, reference_N=2**args.reference_exponent, earlier=earlier)
+    results = json.loads(Path(args.earlier).read_text()) if args.earlier else None
+    for target in args.targets:  # the files after each target: a long run leaves what it has done
+        results = run([target], args.seeds, ot_seeds, reference_N=2**args.reference_exponent, earlier=results)
+        write(results, Path(args.out))
     print(table(results["summary"], results["reference"]))
-    write(results, Path(args.out))
 
 
 if __name__ == "__main__":
