@@ -51,6 +51,7 @@ EXPERIMENT_SIZE = 1024
 N0 = 256  # granular's first N (R = 4 replicates of 64 base rows)
 N_MAX = 2**23
 INDICES = ("S1", "ST")
+METHODS = ("granular", "openturns", "granular_uncorrected")
 
 
 @dataclass(frozen=True)
@@ -140,19 +141,28 @@ def reference(bx: Box, N: int = REFERENCE_N, seeds=REFERENCE_SEEDS) -> dict:
     return {**out, "error": float(max(spread)), "N": N, "seeds": list(seeds), "seconds": time.perf_counter() - t0}
 
 
-def granular_run(bx: Box, target: float, seed: int, *, N0: int = N0, N_max: int = N_MAX, level=0.95) -> Run:
-    """granular's sequential study asked for ``target`` on S1 and ST of every output."""
+def granular_run(
+    bx: Box, target: float, seed: int, *, N0: int = N0, N_max: int = N_MAX, level=0.95, correction: bool = True
+) -> Run:
+    """granular's sequential study asked for ``target`` on S1 and ST of every output (``correction``: its
+    two-look rule against optional stopping; without it, the method is named ``granular_uncorrected``)."""
     from ..study import Target
     from ..study.sequential import sequential_indices
 
     t0 = time.perf_counter()
     res = sequential_indices(
-        bx.evaluate, list(bx.names), N0, Target(halfwidth=target, N_max=N_max), seed=seed, confidence_level=level
+        bx.evaluate,
+        list(bx.names),
+        N0,
+        Target(halfwidth=target, N_max=N_max, correction=correction),
+        seed=seed,
+        confidence_level=level,
     )
     seconds = time.perf_counter() - t0
     ds = res.indices.sel(output=list(bx.outputs), parameter=list(bx.real))
     arrays = {k: ds[k].transpose("output", "parameter").values for k in ("S1", "ST", "S1_conf", "ST_conf")}
-    return Run("granular", target, seed, int(res.N), int(res.runs), seconds, str(res.stop_reason), **arrays)
+    method = "granular" if correction else "granular_uncorrected"
+    return Run(method, target, seed, int(res.N), int(res.runs), seconds, str(res.stop_reason), **arrays)
 
 
 def ot_distribution(bx: Box):
@@ -253,7 +263,7 @@ def summary(records: list[dict]) -> list[dict]:
     """One row per (target, method): medians (and ranges) over the seeds, coverage pooled over them."""
     rows = []
     for target in sorted({r["target"] for r in records}, reverse=True):
-        for method in ("granular", "openturns"):
+        for method in METHODS:
             rs = [r for r in records if r["target"] == target and r["method"] == method]
             if not rs:
                 continue
@@ -293,10 +303,12 @@ def run(
     reference_N=REFERENCE_N,
     N_max=N_MAX,
     earlier: dict | None = None,
+    uncorrected_seeds: int = 0,
     log=print,
 ) -> dict:
     """The whole benchmark: the reference, then per target ``seeds`` granular runs and ``ot_seeds[target]``
-    (default ``seeds``) OpenTURNS runs, alternating the two tools seed by seed (shared load hits both).
+    (default ``seeds``) OpenTURNS runs, alternating the two tools seed by seed (shared load hits both),
+    and ``uncorrected_seeds`` granular runs without the correction for optional stopping.
 
     ``earlier``: the results of an earlier run at the same reference N (e.g. one tool alone, ``seeds = 0``
     or ``ot_seeds = 0``), whose reference is reused and whose records are kept."""
@@ -313,10 +325,12 @@ def run(
     ot_seeds = ot_seeds or {}
     records = list(earlier["records"]) if earlier is not None else []
     for target in targets:
-        for seed in range(max(seeds, ot_seeds.get(target, seeds))):
+        for seed in range(max(seeds, ot_seeds.get(target, seeds), uncorrected_seeds)):
             runs = [granular_run(bx, target, seed, N_max=N_max)] if seed < seeds else []
             if seed < ot_seeds.get(target, seeds):
                 runs.append(openturns_run(bx, target, seed, N_max=N_max))
+            if seed < uncorrected_seeds:
+                runs.append(granular_run(bx, target, seed, N_max=N_max, correction=False))
             records += [record(r, ref) for r in runs]
             log(
                 f"target {target:g} seed {seed}: "
@@ -348,6 +362,7 @@ def main(argv=None) -> None:
     ap.add_argument("--targets", type=float, nargs="+", default=list(TARGETS), help="95 %% half-widths asked for")
     ap.add_argument("--seeds", type=int, default=40, help="seeds per target (granular; OpenTURNS unless --ot-seeds)")
     ap.add_argument("--ot-seeds", type=int, nargs="+", default=None, help="OpenTURNS seeds, one number per target")
+    ap.add_argument("--uncorrected-seeds", type=int, default=0, help="granular runs without the correction")
     ap.add_argument("--earlier", default=None, help="JSON of an earlier run: its reference and records are kept")
     ap.add_argument("--reference-exponent", type=int, default=int(math.log2(REFERENCE_N)), help="reference N = 2^k")
     ap.add_argument("--out", default="results/accuracy", help="directory of the JSON and CSV files")
@@ -357,7 +372,14 @@ def main(argv=None) -> None:
     ot_seeds = dict(zip(args.targets, args.ot_seeds, strict=True)) if args.ot_seeds else None
     results = json.loads(Path(args.earlier).read_text()) if args.earlier else None
     for target in args.targets:  # the files after each target: a long run leaves what it has done
-        results = run([target], args.seeds, ot_seeds, reference_N=2**args.reference_exponent, earlier=results)
+        results = run(
+            [target],
+            args.seeds,
+            ot_seeds,
+            reference_N=2**args.reference_exponent,
+            earlier=results,
+            uncorrected_seeds=args.uncorrected_seeds,
+        )
         write(results, Path(args.out))
     print(table(results["summary"], results["reference"]))
 

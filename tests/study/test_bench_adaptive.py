@@ -89,17 +89,23 @@ def test_the_reference_is_reproduced_by_independent_seeds(erosion):
 
 def test_a_whole_tiny_run_records_every_run_and_writes_its_table(tmp_path):
     lines = []
-    results = adaptive.run((0.05,), seeds=2, ot_seeds={0.05: 1}, reference_N=2**10, N_max=2**14, log=lines.append)
+    results = adaptive.run(
+        (0.05,), seeds=2, ot_seeds={0.05: 1}, uncorrected_seeds=1, reference_N=2**10, N_max=2**14, log=lines.append
+    )
     records = results["records"]
-    assert [(r["method"], r["seed"]) for r in records] == [("granular", 0), ("openturns", 0), ("granular", 1)]
+    methods = [(r["method"], r["seed"]) for r in records]
+    assert methods == [("granular", 0), ("openturns", 0), ("granular_uncorrected", 0), ("granular", 1)]
     assert len(lines) == 3 and results["outputs"] == list(adaptive.OUTPUTS)
+    # the same seed's designs are nested: without the correction the run stops at the first look that
+    # reaches the target, with it at that look or a later one
+    assert records[2]["N"] <= records[0]["N"] and records[2]["runs"] == records[2]["N"] * 8
     rows = results["summary"]
-    assert [(r["method"], r["seeds"]) for r in rows] == [("granular", 2), ("openturns", 1)]
+    assert [(r["method"], r["seeds"]) for r in rows] == [("granular", 2), ("openturns", 1), ("granular_uncorrected", 1)]
     g = [r for r in records if r["method"] == "granular"]
     assert rows[0]["runs_median"] == pytest.approx(np.median([r["runs"] for r in g]))
     assert rows[0]["coverage"] == sum(r["covered"] for r in g) / sum(r["intervals"] for r in g)
     text = adaptive.table(rows, results["reference"])
-    assert text.count("\n| 0.05 |") == 2 and "2^10" in text
+    assert text.count("\n| 0.05 |") == 3 and "2^10" in text
     adaptive.write(results, tmp_path)
     assert json.loads((tmp_path / "adaptive_benchmark.json").read_text())["summary"] == rows
     with open(tmp_path / "adaptive_benchmark.csv") as f:
