@@ -4,7 +4,7 @@ Run ``python -m granular.bench.adaptive`` (needs the ``bench`` extra, ``pip inst
 On the default study's box and scene ``erosion`` at fidelity ``reduced`` (the slow-manifold model:
 2.7 us a run here, as cheap as the closed form, so no reason to take the coarser one), outputs
 t_e / t_flow and t_flow, both tools are asked for the same 95 % half-width on S1 and ST of every
-parameter, 0.05, 0.01 and 0.002, from many seeds each:
+parameter, 0.05, 0.01 and 0.002, from many seeds each (``--scene deposition``: t_d / t_flow and t_flow):
 
 * granular: :func:`granular.study.sequential.sequential_indices` on the scene's model as a function
   of the unit cube (:func:`granular.study.sequential.scene_function`), one design for both outputs.
@@ -40,7 +40,6 @@ from pathlib import Path
 import numpy as np
 
 TARGETS = (0.05, 0.01, 0.002)
-OUTPUTS = ("t_e_over_t_flow", "t_flow")
 #: Seeds of the reference designs: scipy's scrambling seeds directly, which no benchmark run draws (they
 #: take 0, 1, ... through the study's replicate streams, and OpenTURNS its own generator).
 REFERENCE_SEEDS = (2**31 - 1, 2**31 - 2)
@@ -93,13 +92,15 @@ def experiment_size(target: float) -> int:
     return max(EXPERIMENT_SIZE, 2 ** int(math.log2(0.04 / target**2)))
 
 
-def box(study=None, scene_name: str = "erosion", outputs=OUTPUTS) -> Box:
-    """The default study's (or ``study``'s) scene as a :class:`Box` at fidelity ``reduced``."""
+def box(study=None, scene_name: str = "erosion", outputs=None) -> Box:
+    """The default study's (or ``study``'s) scene as a :class:`Box` at fidelity ``reduced``; ``outputs``
+    by default its wave time over t_flow, and t_flow."""
     from .. import study as st
     from ..study.sequential import scene_function
 
     study = (study or st.default_study()).replace(fidelity="reduced")
     names, evaluate = scene_function(study, scene_name)
+    outputs = outputs or (f"{study.scene(scene_name).scene.wave_time}_over_t_flow", "t_flow")
     real = [n for n in names if n != st.DUMMY]
     if list(names[: len(real)]) != real:
         raise ValueError(f"the dummy must be the last design column, got {names}")
@@ -304,6 +305,7 @@ def run(
     N_max=N_MAX,
     earlier: dict | None = None,
     uncorrected_seeds: int = 0,
+    scene: str = "erosion",
     log=print,
 ) -> dict:
     """The whole benchmark: the reference, then per target ``seeds`` granular runs and ``ot_seeds[target]``
@@ -312,7 +314,9 @@ def run(
 
     ``earlier``: the results of an earlier run at the same reference N (e.g. one tool alone, ``seeds = 0``
     or ``ot_seeds = 0``), whose reference is reused and whose records are kept."""
-    bx = box()
+    bx = box(scene_name=scene)
+    if earlier is not None and earlier.get("scene", "erosion") != scene:
+        raise ValueError(f"the earlier results are of scene {earlier.get('scene', 'erosion')!r}, not {scene!r}")
     kept = earlier is not None and earlier["reference"]["N"] == reference_N
     if kept:
         ref = {k: np.asarray(v) if k in INDICES else v for k, v in earlier["reference"].items()}
@@ -339,6 +343,7 @@ def run(
     ref_out = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in ref.items()}
     return {
         "reference": ref_out,
+        "scene": scene,
         "outputs": list(bx.outputs),
         "parameters": list(bx.real),
         "records": records,
@@ -362,6 +367,7 @@ def main(argv=None) -> None:
     ap.add_argument("--targets", type=float, nargs="+", default=list(TARGETS), help="95 %% half-widths asked for")
     ap.add_argument("--seeds", type=int, default=40, help="seeds per target (granular; OpenTURNS unless --ot-seeds)")
     ap.add_argument("--ot-seeds", type=int, nargs="+", default=None, help="OpenTURNS seeds, one number per target")
+    ap.add_argument("--scene", default="erosion", help="scene of the default study (erosion, deposition)")
     ap.add_argument("--uncorrected-seeds", type=int, default=0, help="granular runs without the correction")
     ap.add_argument("--earlier", default=None, help="JSON of an earlier run: its reference and records are kept")
     ap.add_argument("--reference-exponent", type=int, default=int(math.log2(REFERENCE_N)), help="reference N = 2^k")
@@ -379,6 +385,7 @@ def main(argv=None) -> None:
             reference_N=2**args.reference_exponent,
             earlier=results,
             uncorrected_seeds=args.uncorrected_seeds,
+            scene=args.scene,
         )
         write(results, Path(args.out))
     print(table(results["summary"], results["reference"]))

@@ -95,7 +95,7 @@ def test_a_whole_tiny_run_records_every_run_and_writes_its_table(tmp_path):
     records = results["records"]
     methods = [(r["method"], r["seed"]) for r in records]
     assert methods == [("granular", 0), ("openturns", 0), ("granular_uncorrected", 0), ("granular", 1)]
-    assert len(lines) == 3 and results["outputs"] == list(adaptive.OUTPUTS)
+    assert len(lines) == 3 and results["outputs"] == ["t_e_over_t_flow", "t_flow"]
     # the same seed's designs are nested: without the correction the run stops at the first look that
     # reaches the target, with it at that look or a later one
     assert records[2]["N"] <= records[0]["N"] and records[2]["runs"] == records[2]["N"] * 8
