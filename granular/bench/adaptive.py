@@ -11,13 +11,13 @@ parameter, 0.05, 0.01 and 0.002, from many seeds each (``--scene deposition``: t
 * OpenTURNS: ``SobolSimulationAlgorithm`` on the same function, its inputs drawn from the same box
   (``ot.Uniform`` and ``ot.LogUniform`` marginals, mapped back to the unit cube by their CDFs), with
   the Martinez estimator and its asymptotic (normal) distribution, batches of
-  :data:`EXPERIMENT_SIZE` base rows, index quantile level 0.05 (its interval is the alpha / 2 ..
+  :func:`experiment_size` base rows, index quantile level 0.05 (its interval is the alpha / 2 ..
   1 - alpha / 2 quantiles, so 0.05 is the 95 % interval) and epsilon = 2 x half-width (it stops on the
   interval's length). It stops on the aggregated indices of a multivariate function, so it runs once
   per output and its model runs add up. Martinez because it needs the fewest runs of OpenTURNS'
   estimators with an asymptotic distribution here: at 0.01 on t_e / t_flow (one seed) 0.95 M runs,
   against 2.66 M for Saltelli and 4.34 M for Jansen; being a correlation, it is also free of the
-  output's mean, which here is far from zero against its spread.
+  output's mean.
 
 Each result is scored against a reference (:func:`reference`): two independent designs of
 :data:`REFERENCE_N` base rows (one scrambling each, seeds no run below uses), averaged, their
@@ -45,7 +45,8 @@ TARGETS = (0.05, 0.01, 0.002)
 REFERENCE_SEEDS = (2**31 - 1, 2**31 - 2)
 REFERENCE_N = 2**20
 #: OpenTURNS' smallest batch (base rows per outer iteration): the per-batch estimator's O(1/n) bias,
-#: which averaging the batches does not remove, is ~1e-4 at 1024, below the smallest target.
+#: which averaging the batches does not remove, is a correlation's, at most 0.385 / 2n = 1.9e-4 at 1024,
+#: below the smallest target.
 EXPERIMENT_SIZE = 1024
 N0 = 256  # granular's first N (R = 4 replicates of 64 base rows)
 N_MAX = 2**23
