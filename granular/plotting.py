@@ -6,14 +6,22 @@ scene, the fidelity and, where blocks were dropped because samples fell outside 
 carries a footer with the design (study, N, scramblings, seed) and the package version.
 
 The panels are laid out by hand, in inches (:func:`_panels`): constrained layout was a third of each
-figure's CPU, and the figures were most of a scene job's time at the default N.
+figure's CPU, and the figures were most of a scene job's time at the default N. Each figure is a
+:class:`StudyFigure`, which draws its text unhinted, parses each mathtext label once per process and
+writes PNG at a lower zlib level (measured by ``python -m granular.bench.figures``).
 """
 
 from __future__ import annotations
 
+import contextlib
+from os import PathLike
+from pathlib import Path
+
+import matplotlib as mpl
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
+from matplotlib.mathtext import MathTextParser
 
 from . import __version__
 from .notation import SYMBOLS, UNITS, axis_label, label, power, scene_text, sci  # noqa: F401 (the notation here too)
@@ -22,6 +30,62 @@ from .study.attrs import dropped_text
 _INDEX_COLORS = {"S1": "C0", "ST": "C1"}
 _THRESHOLD = "C3"
 _GID = "threshold"  # tests find the threshold's mark in every ratio panel by this
+# FreeType's hinter was a sixth of the drawing (glyphs are hinted for layout and again for rendering);
+# unhinted text looks the same at 130 dpi and does not change with FreeType's version.
+_RC = {"text.hinting": "no_hinting"}
+# zlib level 3 writes PNGs as small as the default 6 in half the time
+_PNG = {"compress_level": 3}
+# Agg gives each renderer, hence each figure, its own mathtext parser, whose cache then misses on the
+# labels every figure shares; one parser per renderer type parses each (label, size) once per process.
+_PARSERS: dict = {}
+
+
+class StudyFigure(Figure):
+    """A Figure drawn with the study's settings (unhinted text, one mathtext parser for every figure, tick
+    locations cut to the view while drawing) and saved as PNG at zlib level 3; otherwise a Figure."""
+
+    def draw(self, renderer):
+        if isinstance(getattr(renderer, "mathtext_parser", None), MathTextParser):
+            renderer.mathtext_parser = _PARSERS.setdefault(type(renderer), renderer.mathtext_parser)
+        with mpl.rc_context(_RC), _ticks_in_view(self):
+            super().draw(renderer)
+
+    def savefig(self, fname, **kwargs):
+        fmt = kwargs.get("format") or (Path(fname).suffix[1:] if isinstance(fname, str | PathLike) else "")
+        if (fmt or mpl.rcParams["savefig.format"]).lower() == "png":
+            kwargs["pil_kwargs"] = {**_PNG, **(kwargs.get("pil_kwargs") or {})}
+        return super().savefig(fname, **kwargs)
+
+
+def _in_view(axis, locs):
+    """The locations among ``locs`` that ``axis`` shows (as matplotlib picks the ticks it draws)."""
+    t, locs = axis.get_transform(), np.asarray(locs, float)
+    lo, hi = np.sort(t.transform(np.asarray(axis.get_view_interval(), float)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        at, tol = t.transform(locs), 1e-10 * (hi - lo)
+    return locs[np.isfinite(at) & (at >= lo - tol) & (at <= hi + tol)]
+
+
+@contextlib.contextmanager
+def _ticks_in_view(fig: Figure):
+    """Each axis's tick locations cut to its view while the figure draws, then its own locators back:
+    matplotlib makes a Tick (five artists) for every location a locator returns, drawn or not."""
+    from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
+
+    saved = []
+    for axis in (a for ax in fig.axes if ax.get_visible() for a in (ax.xaxis, ax.yaxis)):
+        for ticker in (axis.major, axis.minor):  # shared axes share these
+            loc = ticker.locator
+            if isinstance(loc, FixedLocator | NullLocator) or isinstance(ticker.formatter, FixedFormatter):
+                continue
+            saved.append((ticker, loc))
+            ticker.locator = FixedLocator(_in_view(axis, loc()))
+            ticker.locator.set_axis(axis)
+    try:
+        yield
+    finally:
+        for ticker, loc in reversed(saved):
+            ticker.locator = loc
 
 
 def _variants(ds: xr.Dataset):
@@ -71,7 +135,7 @@ def _panels(rows, cols, panel=(2.6, 2.0), margins=(0.75, 0.2, 0.6, 0.75), gaps=(
     # whole tenths of an inch: whole pixels at the usual dpi (130, 100, 300)
     w = round(left + right + cols * pw + (cols - 1) * gw, 1)
     h = round(top + bottom + rows * ph + (rows - 1) * gh, 1)
-    fig = Figure(figsize=(w, h))
+    fig = StudyFigure(figsize=(w, h))
     grid = dict(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h, wspace=gw / pw, hspace=gh / ph)
     axes = fig.subplots(rows, cols, squeeze=False, gridspec_kw=grid, **kw)
     return fig, axes
@@ -184,8 +248,9 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
         ax.yaxis.grid(True, color="0.9", lw=0.6)
         ax.set_axisbelow(True)
         ax.set_xlim(-0.6, len(params) - 0.4)
+        # the inputs at 8 pt, as every other figure names them: each (symbol, size) is one mathtext parse
         ax.set_xticks(np.arange(len(params)), [label(p) for p in params], fontsize=8)
-        ax.tick_params(labelsize=7.5)
+        ax.tick_params(axis="y", labelsize=7.5)
         _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
         if col == 0:
             ax.set_ylabel(f"Sobol' index ({level} interval)", fontsize=8)
@@ -334,11 +399,7 @@ def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -
         above = thr > data_hi
         decades = np.log10(thr / data_hi) if above else np.log10(data_lo / thr)
         where = "above" if above else "below"
-        text = (
-            f"threshold {thr:g}: {decades:.1f} decades {where} the largest value"
-            if above
-            else (f"threshold {thr:g}: {decades:.1f} decades {where} the smallest value")
-        )
+        text = f"threshold {thr:g}: {decades:.1f} decades {where} the {'largest' if above else 'smallest'} value"
         pos = (1.0 if above else 0.0, 0.985) if axis == "x" else (0.985, 1.0 if above else 0.0)
         marker = (">" if above else "<") if axis == "x" else ("^" if above else "v")
         ax.plot(*pos, marker, color=_THRESHOLD, ms=7, transform=ax.transAxes, clip_on=False, ls="none",

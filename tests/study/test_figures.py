@@ -196,3 +196,50 @@ def test_every_format_is_written(chain, tmp_path, fmt, magic):
     _, sobol, _ = chain
     path = io.write_figure(plotting.convergence(sobol), tmp_path / f"convergence.{fmt}")
     assert path.read_bytes().startswith(magic)
+
+
+def _pixels(fig, tmp_path, name):
+    import matplotlib.image
+
+    return matplotlib.image.imread(io.write_figure(fig, tmp_path / f"{name}.png", dpi=130))
+
+
+def test_cutting_the_ticks_to_the_view_draws_the_same_pixels_and_gives_the_locators_back(chain, ease, tmp_path):
+    """The draw-time cut (a FixedLocator of the in-view locations) changes no pixel, restores each axis's
+    own locator, and makes fewer Tick objects than the uncut locators would (the point of it)."""
+    from matplotlib.figure import Figure
+
+    figs = every_figure(chain, ease)
+    for name, fig in figs.items():
+        locators = [(a.get_major_locator(), a.get_minor_locator()) for ax in fig.axes for a in (ax.xaxis, ax.yaxis)]
+        cut = _pixels(fig, tmp_path, f"{name}-cut")
+        assert locators == [
+            (a.get_major_locator(), a.get_minor_locator()) for ax in fig.axes for a in (ax.xaxis, ax.yaxis)
+        ]
+        n_cut = sum(len(a.majorTicks) + len(a.minorTicks) for ax in fig.axes for a in (ax.xaxis, ax.yaxis))
+        fig.draw = Figure.draw.__get__(fig)  # the plain Figure's drawing, text unhinted as the study's
+        with plotting.mpl.rc_context(plotting._RC):
+            plain = _pixels(fig, tmp_path, f"{name}-plain")
+        n_plain = sum(len(a.majorTicks) + len(a.minorTicks) for ax in fig.axes for a in (ax.xaxis, ax.yaxis))
+        assert cut.shape == plain.shape and np.array_equal(cut, plain), name
+        assert n_plain >= n_cut
+    assert n_plain > n_cut  # the last figure (a log ratio axis) had ticks out of view
+
+
+def test_the_figures_share_one_mathtext_parser_and_write_png_at_a_low_zlib_level(chain, tmp_path, monkeypatch):
+    from matplotlib.mathtext import MathTextParser
+    from PIL import Image
+
+    _, sobol, _ = chain
+    parsed = []
+    real = MathTextParser.parse
+    monkeypatch.setattr(
+        MathTextParser, "parse", lambda self, s, *a, **k: (parsed.append(id(self)), real(self, s, *a, **k))[1]
+    )
+    for name in ("a", "b"):
+        io.write_figure(plotting.sobol_indices(sobol), tmp_path / f"{name}.png")
+    assert len(parsed) > 0 and len(set(parsed)) == 1  # both figures' renderers parse with one parser
+    saved = []
+    monkeypatch.setattr(Image.Image, "save", lambda self, fp, format=None, **kw: saved.append((format, kw)))
+    io.write_figure(plotting.convergence(sobol), tmp_path / "c.png")
+    assert [kw.get("compress_level") for fmt, kw in saved if fmt.lower() == "png"] == [3]
