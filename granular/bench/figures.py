@@ -50,7 +50,8 @@ files = steps.SceneFiles(*(str(scene / f"{n}.nc") for n in ("samples", "ensemble
 t0 = time.process_time()
 steps._figures(files, lambda line: marks.append(time.process_time()))
 each = [b - a for a, b in zip([t0 + read[0], *marks], marks)]
-print(json.dumps({"import": imp, "read": read[0], "figures": marks[-1] - t0 - read[0], **dict(zip(names, each))}))
+print(json.dumps({"import": imp, "read": read[0], "figures": marks[-1] - t0 - read[0], **dict(zip(names, each)),
+                  "package": steps.__file__}))
 """
 
 FIGURES = ("indices", "convergence", "second_order", "ratio_distribution", "worst_ratio", "ratio_angle")
@@ -69,11 +70,15 @@ def run_once(tree: Path, scene: Path, out: Path) -> dict:
     """One scene's figures drawn by the ``granular`` package in ``tree``, in a fresh process."""
     out.mkdir(parents=True, exist_ok=True)
     env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
-    cmd = [sys.executable, "-c", _CHILD, str(scene), str(out), *figure_names(scene)]
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+    # -P and another working directory: a checkout in the working directory would shadow PYTHONPATH
+    cmd = [sys.executable, "-P", "-c", _CHILD, str(scene.resolve()), str(out.resolve()), *figure_names(scene)]
+    done = subprocess.run(cmd, env=env, cwd=out, capture_output=True, text=True, check=False)
     if done.returncode:
         raise RuntimeError(f"{tree} on {scene} failed:\n{done.stderr[-2000:]}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    res = json.loads(done.stdout.strip().splitlines()[-1])
+    if not Path(res.pop("package")).resolve().is_relative_to(tree.resolve()):
+        raise RuntimeError(f"the run meant for {tree} imported granular from elsewhere")
+    return res
 
 
 def compare(old: Path, new: Path, scenes: list[Path], rounds: int = 3, keep: Path | None = None) -> dict:

@@ -243,3 +243,24 @@ def test_the_figures_share_one_mathtext_parser_and_write_png_at_a_low_zlib_level
     monkeypatch.setattr(Image.Image, "save", lambda self, fp, format=None, **kw: saved.append((format, kw)))
     io.write_figure(plotting.convergence(sobol), tmp_path / "c.png")
     assert [kw.get("compress_level") for fmt, kw in saved if fmt.lower() == "png"] == [3]
+
+
+def test_the_figure_benchmark_draws_a_scene_in_a_fresh_process_with_the_checkout_it_names(chain, tmp_path):
+    from pathlib import Path
+
+    from granular.bench import figures as bench
+
+    samples, sobol, sep = chain
+    scene = tmp_path / "deposition"
+    scene.mkdir()
+    for name, ds in (("samples", samples), ("sobol", sobol), ("separation", sep)):
+        io.write_netcdf(ds, scene / f"{name}.nc")
+    names = bench.figure_names(scene)
+    assert names == list(bench.FIGURES)  # the chain has S2: second_order is drawn too
+    root = Path(plotting.__file__).resolve().parents[1]
+    res = bench.run_once(root, scene, tmp_path / "out")
+    assert all(res[k] > 0 for k in ("import", "read", "figures", *names))
+    assert np.isclose(sum(res[n] for n in names), res["figures"])  # each figure's share adds up
+    assert sorted(p.stem for p in (tmp_path / "out").glob("*.png")) == sorted(names)
+    with pytest.raises(SystemExit, match="no granular/plotting.py"):
+        bench.main(["--old", str(tmp_path), str(scene)])
