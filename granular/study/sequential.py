@@ -20,6 +20,7 @@ every look as a fixed-N run at that N decides it.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -202,7 +203,7 @@ def sequential_indices(
     columns ``names``, a ``"dummy"`` the model ignores) and returns ``{output: (n,) values}``. Every
     output is analysed; ``target.outputs`` other than ``("all",)`` names those judged.
     """
-    check_target(target, N0, second_order=second_order)
+    check_target(dataclasses.replace(target, outputs=("all",)), N0, second_order=second_order)  # before any run
     D, R = len(names), replicates
     step = 2 * D + 2 if second_order else D + 2
     t0 = time.perf_counter()
@@ -212,6 +213,8 @@ def sequential_indices(
     while True:
         U = unit_design(names, N, second_order=second_order, seed=seed, replicates=R).reshape(N, step, D)
         out = evaluate(U[new_blocks(N_prev, N, R)].reshape(-1, D))
+        if N_prev == 0:
+            check_target(target, N0, second_order=second_order, outputs=tuple(out))
         runs += (N - N_prev) * step
         Y = {k: extend(Y.get(k), np.asarray(v, dtype=float).reshape(-1, step), N_prev, N, R) for k, v in out.items()}
         ds = indices_dataset(

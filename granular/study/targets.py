@@ -4,6 +4,7 @@ Python API alike (:func:`check_target_section` for a config, :func:`check_target
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 
 from .options import Option
@@ -74,8 +75,15 @@ def check_target_section(cfg: Mapping) -> None:
         _section_rules(target, cfg["N"], cfg["sobol"]["interval"], cfg["second_order"])
 
 
-def check_target(target: Target, N: int, *, second_order: bool = False) -> None:
-    """ConfigError, as a config with this ``sobol.target`` would get, for a Target given in Python."""
+def check_target(target: Target, N: int, *, second_order: bool = False, outputs=None) -> None:
+    """ConfigError, as a config with this ``sobol.target`` would get, for a Target given in Python.
+    ``outputs``: the names a function of the unit cube returns, which ``target.outputs`` must then be
+    taken from (default: the study's vocabulary, as in a config)."""
+    if outputs is not None:
+        unknown = [o for o in target.outputs if o != "all" and o not in outputs]
+        if unknown:
+            raise ConfigError(f"sobol.target.outputs: {unknown} not among the function's outputs {list(outputs)}")
+        target = dataclasses.replace(target, outputs=("all",))
     section = {
         "halfwidth": target.halfwidth,
         "indices": list(target.indices),

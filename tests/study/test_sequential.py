@@ -249,3 +249,11 @@ def test_an_S2_target_is_judged_on_the_S2_intervals_too():
         ishigami, names, 64, st.Target(halfwidth=0.05, N_max=2**13), seed=5, second_order=True
     )
     assert fewer.N <= run.N
+
+
+def test_a_function_target_names_the_function_outputs():
+    names = names_of(3)
+    run = st.sequential_indices(ishigami, names, 64, st.Target(halfwidth=0.2, outputs=("y",)), seed=2)
+    assert run.stop_reason == "target"
+    with pytest.raises(st.ConfigError, match=r"\['z'\] not among the function's outputs \['y'\]"):
+        st.sequential_indices(ishigami, names, 64, st.Target(halfwidth=0.2, outputs=("z",)), seed=2)
