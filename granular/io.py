@@ -2,8 +2,8 @@
 
 The model core knows nothing of files; everything that reaches the disk goes through here.
 
-* :func:`write_netcdf` writes an ``xarray.Dataset`` with zlib compression on every numeric
-  variable, checks that every data variable carries ``units`` and ``long_name``, adds provenance
+* :func:`write_netcdf` writes an ``xarray.Dataset`` with zlib compression on the numeric variables
+  where it pays (:func:`_compresses`), checks that every data variable carries ``units`` and ``long_name``, adds provenance
   global attributes and writes atomically: first to a temporary file in the target directory,
   then ``os.replace`` onto the final name, so a failed or killed job never leaves a file that
   looks finished.
@@ -33,6 +33,7 @@ import shutil
 import sys
 import tempfile
 import traceback
+import zlib
 from collections.abc import Callable, Iterator, Mapping
 from importlib import metadata
 from pathlib import Path
@@ -57,6 +58,15 @@ COMPRESSION_LEVEL = 1
 #: shuffling the bytes apart hides them: unshuffled, a 2^18 x 14-row ensemble is 79 MB rather than
 #: 129 MB and writes 1.8x faster.
 SHUFFLE = {"f": False, "i": True, "u": True, "b": True}
+
+#: A float variable is compressed when zlib stores its first :data:`PROBE_VALUES` values in at most this
+#: fraction of their bytes; otherwise it is written raw. zlib's cost grows as its gain shrinks: level 1 runs
+#: at ~150 MB/s on the design's columns (0.16-0.22 of their bytes), ~90 MB/s on t_flow (0.36) and ~32 MB/s
+#: on an erosion scene's t_e / t_flow (0.85): 1.85 s of CPU at 2^19 x 14 rows to save 15 % of 59 MB.
+#: The probe predicts the whole (the repeats it finds are those within a Sobol' block of rows): at 2^19 x 14
+#: rows every variable's whole-column ratio was within 0.003 of its probe's.
+MAX_COMPRESSED_FRACTION = 0.5
+PROBE_VALUES = 2**14
 
 CONVENTIONS = "CF-1.10"
 
@@ -93,7 +103,8 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         Extra global attributes (see :func:`provenance`); values that netCDF cannot store
         natively (dicts, None, booleans, lists of strings) are converted to text.
     compress : bool
-        zlib compression (level ``COMPRESSION_LEVEL``, byte shuffle by :data:`SHUFFLE`) on numeric variables.
+        zlib compression (level ``COMPRESSION_LEVEL``, byte shuffle by :data:`SHUFFLE`) on the numeric
+        variables where it pays (:func:`_compresses`: integers and flags, floats it at least halves).
 
     Returns
     -------
@@ -120,7 +131,11 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         if _is_string(var):
             enc["dtype"] = "S1"  # fixed-length chars (dimension string{length}): CF tools refuse vlen strings
         if compress and var.dtype.kind in "fiub" and var.ndim > 0:
-            enc.update(zlib=True, complevel=COMPRESSION_LEVEL, shuffle=SHUFFLE[var.dtype.kind])
+            if _compresses(var.values):
+                enc.update(zlib=True, complevel=COMPRESSION_LEVEL, shuffle=SHUFFLE[var.dtype.kind])
+            else:
+                # chunked all the same, so concat_netcdf can copy a shard's chunks as they are
+                enc["chunksizes"] = (*(1 for _ in var.shape[:-1]), max(var.shape[-1], 1))
         if var.dtype.kind == "f" and name in out.data_vars:
             enc["_FillValue"] = np.nan
         elif name in out.coords:
@@ -128,6 +143,15 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         if enc:
             encoding[name] = enc
     return _atomic(path, lambda tmp: out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding))
+
+
+def _compresses(values: np.ndarray) -> bool:
+    """Whether zlib pays on ``values``: always for integers and flags (shuffled, they shrink 100x),
+    for floats when it stores a probe of them in at most :data:`MAX_COMPRESSED_FRACTION` of its bytes."""
+    if values.dtype.kind != "f":
+        return True
+    probe = np.ascontiguousarray(values.flat[:PROBE_VALUES]).tobytes()
+    return len(zlib.compress(probe, COMPRESSION_LEVEL)) <= MAX_COMPRESSED_FRACTION * len(probe)
 
 
 def _global_attrs(attrs: Mapping, provenance: Mapping | None, path: Path) -> dict:
@@ -427,15 +451,20 @@ def _chunk_plan(paths: list[str], dim: str) -> dict | None:
             if dim not in f.dimensions:
                 return None
             lengths.append(len(f.dimensions[dim]))
-            along = {n: (v.dimensions.index(dim), v.chunking()) for n, v in f.variables.items() if dim in v.dimensions}
+            # the filters too: a chunk copied into a variable that filters differently would not read back
+            along = {
+                n: (v.dimensions.index(dim), v.chunking(), v.filters())
+                for n, v in f.variables.items()
+                if dim in v.dimensions
+            }
         if layout is None:
             layout = along
-        if along != layout or any(c == "contiguous" for _, c in along.values()):
+        if along != layout or any(c == "contiguous" for _, c, _ in along.values()):
             return None
-        if i < len(paths) - 1 and any(lengths[-1] % c[axis] for axis, c in along.values()):
+        if i < len(paths) - 1 and any(lengths[-1] % c[axis] for axis, c, _ in along.values()):
             return None
     offsets = [0, *np.cumsum(lengths)[:-1].tolist()]
-    return {"length": int(sum(lengths)), "offsets": offsets, "chunked": {n: a for n, (a, _) in layout.items()}}
+    return {"length": int(sum(lengths)), "offsets": offsets, "chunked": {n: a for n, (a, _, _) in layout.items()}}
 
 
 def _mirror_structure(src, out, dim: str, plan: dict) -> None:

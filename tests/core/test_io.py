@@ -1,5 +1,6 @@
 """granular.io: netCDF round trip, provenance, compression, atomic writes."""
 
+import h5py
 import netCDF4
 import numpy as np
 import pytest
@@ -37,10 +38,59 @@ def test_round_trip_xarray_and_netcdf4(tmp_path):
     assert io.config_from_attrs(back) == {"N": 8, "seed": 3}
     assert "numpy" in back.attrs["package_versions"] and "created" in back.attrs
     with netCDF4.Dataset(path) as nc:
-        assert nc.variables["t_e"].filters()["zlib"] is True
+        assert nc.variables["t_e"].filters()["zlib"] is False  # random doubles: zlib would not halve them
+        assert nc.variables["valid"].filters()["zlib"] is True  # flags always compress
         assert nc.variables["t_e"].units == "(d/g)^(1/2)"
         np.testing.assert_array_equal(nc.variables["t_e"][:], ds["t_e"].values)
         assert nc.getncattr("Conventions").startswith("CF")
+
+
+def test_floats_are_compressed_where_zlib_at_least_halves_them(tmp_path):
+    """A design-like column (each value repeated within its block of rows) is stored compressed, random
+    doubles raw but chunked (so a concatenation can copy their chunks); integers always compressed."""
+    rng = np.random.default_rng(2)
+    n = 3 * io.PROBE_VALUES
+    repeated = np.repeat(rng.random(n // 8), 8)
+    noise = rng.random(n)
+    ds = xr.Dataset(
+        {
+            "repeated": ("sample", repeated, {"long_name": "a column of blocks", "units": "1"}),
+            "noise": ("sample", noise, {"long_name": "random doubles", "units": "1"}),
+            "block": ("sample", np.arange(n) // 8, {"long_name": "block", "units": "1"}),
+        }
+    )
+    path = io.write_netcdf(ds, tmp_path / "x.nc")
+    with netCDF4.Dataset(path) as nc:
+        assert nc["repeated"].filters()["zlib"] and nc["block"].filters()["zlib"] and nc["block"].filters()["shuffle"]
+        assert not nc["noise"].filters()["zlib"] and nc["noise"].chunking() == [n]
+        stored = {name: nc[name] for name in ("repeated", "noise")}
+        for name, values in (("repeated", repeated), ("noise", noise)):
+            assert np.array_equal(stored[name][:], values)
+    with h5py.File(path) as f:  # raw: the doubles' n x 8 bytes; compressed: well under half of them
+        assert f["noise"].id.get_storage_size() == 8 * n
+        assert f["repeated"].id.get_storage_size() < 0.5 * 8 * n
+    assert io.write_netcdf(ds, tmp_path / "y.nc", compress=False)
+    with netCDF4.Dataset(tmp_path / "y.nc") as nc:
+        assert not any(nc[name].filters()["zlib"] for name in ("repeated", "noise", "block"))
+
+
+def test_concat_declines_parts_that_filter_a_variable_differently(tmp_path):
+    """A part whose variable is raw where another's is compressed: copying its chunks would not read
+    back, so the concatenation is left to the caller."""
+    rng = np.random.default_rng(3)
+    n = io.PROBE_VALUES
+    columns = [np.repeat(rng.random(n // 8), 8), rng.random(n)]  # compresses, does not
+    paths = [
+        io.write_netcdf(
+            xr.Dataset(
+                {"x": ("sample", x, {"long_name": "x", "units": "1"})}, coords={"sample": np.arange(i * n, (i + 1) * n)}
+            ),
+            tmp_path / f"{i}.nc",
+        )
+        for i, x in enumerate(columns)
+    ]
+    assert io.concat_netcdf(paths, tmp_path / "all.nc", {}) is None
+    assert not (tmp_path / "all.nc").exists()
 
 
 def test_labels_are_auxiliary_char_coordinates_on_disk_and_indexes_when_read(tmp_path):
@@ -210,8 +260,10 @@ def test_concat_copies_the_chunks_into_the_file_a_concatenation_writes(tmp_path)
     out = io.concat_netcdf(paths, tmp_path / "all.nc", {"scene": "x", "shards": 3}, provenance={"seed": 3})
     back = io.read_netcdf(out)
     assert back.attrs["shards"] == 3 and back.attrs["seed"] == 3 and back.attrs["Conventions"].startswith("CF")
-    with netCDF4.Dataset(out) as nc:
-        assert nc["t_d"].chunking() == [2, 40]  # the parts' chunks, copied, not recompressed
+    with netCDF4.Dataset(out) as nc, netCDF4.Dataset(paths[0]) as part:
+        # the parts' chunks, copied, not recompressed: raw random t_d, compressed flags
+        for name, zlib in (("t_d", False), ("valid", True), ("block", True)):
+            assert nc[name].chunking() == part[name].chunking() and nc[name].filters()["zlib"] is zlib, name
     written = io.write_netcdf(xr.concat([io.read_netcdf(p) for p in paths], "sample"), tmp_path / "r.nc")
     reference = io.read_netcdf(written)
     with netCDF4.Dataset(out) as a, netCDF4.Dataset(written) as b:
