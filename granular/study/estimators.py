@@ -24,7 +24,13 @@ def is_constant(values: np.ndarray) -> bool:
     magnitude: round-off of a quantity the inputs do not reach (e.g. a steady depth, the same in every
     sample up to a few ulps), with nothing to decompose."""
     v = np.asarray(values, dtype=float)
-    return bool(np.ptp(v) <= ROUNDOFF_RTOL * np.max(np.abs(v)))
+    return _spread_is_roundoff(v.min(), v.max())
+
+
+def _spread_is_roundoff(lo: float, hi: float) -> bool:
+    # from the extremes alone: np.ptp is hi - lo and the largest magnitude max(|lo|, |hi|), the same
+    # numbers in two passes over the values rather than four and a copy
+    return bool(hi - lo <= ROUNDOFF_RTOL * max(abs(hi), abs(lo)))
 
 
 def bootstrap_seed(seed: int) -> np.random.Generator:
