@@ -160,17 +160,20 @@ def _ensemble_dataset(values: dict, status: np.ndarray, good: np.ndarray, shape:
     valid), with their metadata, ``status`` and ``valid``; over the labels' dims and coordinates when
     the inputs were DataArrays, else ``sample`` (1-D) or ``sample_0, sample_1, ...``."""
     n, dims = status.size, (labels.dims if labels is not None else _dims(shape))
-    ds = xr.Dataset()
+    data = {}
     for name, v in values.items():
         fill = np.nan if v.dtype.kind == "f" else 0
         every = np.full(n, fill, dtype=v.dtype)
         every[good] = v
         if v.dtype.kind == "f":
             every[status > 1] = np.nan
-        ds[name] = cf.var(name, dims, every.reshape(shape))
+        data[name] = cf.var(name, dims, every.reshape(shape))
     flags = {"flag_values": np.array(list(STATUS), dtype=np.int8), "flag_meanings": " ".join(STATUS.values())}
-    ds["status"] = cf.var("status", dims, status.reshape(shape), **flags)
-    ds["valid"] = cf.var("valid", dims, np.isin(status, VALID_STATUS).reshape(shape))
+    data["status"] = cf.var("status", dims, status.reshape(shape), **flags)
+    data["valid"] = cf.var("valid", dims, np.isin(status, VALID_STATUS).reshape(shape))
+    # one Dataset of all the variables: assigning them one at a time merges and aligns at each, and a
+    # study builds one per chunk of its rows (8 % of evaluate's CPU at 16384-row chunks)
+    ds = xr.Dataset(data)
     return ds if labels is None else ds.assign_coords(labels.coords)
 
 
