@@ -119,10 +119,13 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     lo = np.empty((len(names), nb))
     hi = np.empty((len(names), nb))
     mx = np.full((len(names), nb), -np.inf)  # an empty bin's maximum
+    every = bool(valid.all())  # then the inputs themselves, not a copy of each (7.3 M rows at 2^19 with S2)
     for i, n in enumerate(names):
-        x = samples[n].values[valid]
+        x = samples[n].values if every else samples[n].values[valid]
         edges = np.quantile(x, np.linspace(0, 1, nb + 1))
-        which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, nb - 1)
+        which = np.searchsorted(edges, x, side="right")
+        which -= 1
+        np.clip(which, 0, nb - 1, out=which)
         lo[i], hi[i] = edges[:-1], edges[1:]
         np.maximum.at(mx[i], which, r)  # one pass, not one per bin
     ds["bin_lower"] = (
@@ -219,7 +222,7 @@ def fraction_above(ratio, valid, threshold: float, samples: xr.Dataset, confiden
     Sobol' design is uniform on the box, so each replicate's fraction is unbiased and the R fractions
     are i.i.d.; the estimate pools them (above / valid over all rows), its interval is the replicate
     spread of the linearised ratio, as for the indices (:func:`granular.study.replicate_indices`)."""
-    above = (valid & (np.nan_to_num(ratio, nan=-np.inf) > threshold)).astype(float)
+    above = (valid & (ratio > threshold)).astype(float)  # NaN > threshold is False
     est = float(above.sum() / valid.sum())
     rep = samples["replicate"].values if "replicate" in samples else np.zeros(valid.size, dtype=int)
     R = int(rep.max()) + 1
@@ -244,9 +247,8 @@ def exceedance_region(samples: xr.Dataset, names: list[str], above: np.ndarray) 
     """Per input, the smallest and largest value among the samples ``above`` the threshold (NaN where none is)."""
     if not above.any():
         return np.full(len(names), np.nan), np.full(len(names), np.nan)
-    lo = np.array([float(samples[n].values[above].min()) for n in names])
-    hi = np.array([float(samples[n].values[above].max()) for n in names])
-    return lo, hi
+    picked = [samples[n].values[above] for n in names]
+    return np.array([float(x.min()) for x in picked]), np.array([float(x.max()) for x in picked])
 
 
 def region_text(names, lo, hi, samples) -> str:
