@@ -13,9 +13,7 @@ MAX_FUNCTION_LINES = 100
 # The known offenders, each with its size when the limits were set as its ceiling: it may shrink (then
 # take it off the list), not grow. Nothing else may pass the limits.
 MODULE_EXCEPTIONS = {"granular/_full.py": 624}
-FUNCTION_EXCEPTIONS = {
-    "granular/study/separation_check.py:_separation_1d": 104,
-}
+FUNCTION_EXCEPTIONS: dict[str, int] = {}
 
 
 def _module_name(path: Path, package: Path = PACKAGE) -> str:

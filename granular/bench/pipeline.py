@@ -12,7 +12,9 @@ holds them). A shard's CPU splits into the model (``granular.study.evaluate``) a
 (reading the samples, writing the shard), and the model's into its compiled kernels
 (``granular.reduced.evaluate``, ``granular.full.evaluate``) and the datasets around them: the
 pipeline's own CPU is everything but the model, and the ratio pipeline / model is the number to
-compare across machines; ``serial_over_shards`` is (sample + gather + analyse) / the shards' CPU.
+compare across machines; ``serial_over_shards`` is (sample + gather + analyse) / the shards' CPU and
+``serial_over_model`` the same over the model's CPU alone (the issue's target reads one or the other: at
+most 0.5). Both fall when the serial stages get cheaper and rise when the model does.
 Every number comes from this one run on this machine; absolute seconds move with the machine and
 its load, the ratios and their growth with N much less.
 """
@@ -177,6 +179,7 @@ def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
     # the issue's target: sample + gather + analyse against the shard jobs' CPU
     serial = sum(res[s]["cpu"] for s in ("sample", "gather", "analyse"))
     res["serial_over_shards"] = serial / res["shards"]["cpu"]
+    res["serial_over_model"] = serial / model if model > 0 else float("nan")
     return res
 
 
@@ -198,7 +201,8 @@ def table(results: dict) -> str:
     """The results as a text table: one row per N and scene."""
     head = (
         f"{'N':>9} {'scene':<11} {'sample':>7} {'shards':>7} {'(model)':>8} {'(kernel)':>8} {'gather':>7}"
-        f" {'analyse':>8} {'pipe/model':>10} {'serial/shards':>13} {'peak MB (sample/shard/gather/analyse)':>38}"
+        f" {'analyse':>8} {'pipe/model':>10} {'serial/shards':>13} {'serial/model':>12}"
+        f" {'peak MB (sample/shard/gather/analyse)':>38}"
     )
     lines = [head, "-" * len(head)]
     for N, scenes in results.items():
@@ -207,13 +211,14 @@ def table(results: dict) -> str:
             lines.append(
                 f"{'2^' + str(N.bit_length() - 1):>9} {name:<11} {r['sample']['cpu']:7.2f} {r['shards']['cpu']:7.2f}"
                 f" {r['model_cpu']:8.2f} {r['kernel_cpu']:8.2f} {r['gather']['cpu']:7.2f} {r['analyse']['cpu']:8.2f}"
-                f" {r['ratio']:10.2f} {r['serial_over_shards']:13.2f} {peaks:>38}"
+                f" {r['ratio']:10.2f} {r['serial_over_shards']:13.2f} {r['serial_over_model']:12.2f} {peaks:>38}"
             )
     lines.append("CPU seconds per scene (process_time of the step call); shards: the sum over the shards, (model) the")
     lines.append("model's part of it, (kernel) the compiled kernels' part of that; pipe/model: (sample + shards")
     lines.append(
-        "- model + gather + analyse) / model; serial/shards: (sample + gather + analyse) / shards (the target)"
+        "- model + gather + analyse) / model; serial/shards, serial/model: (sample + gather + analyse) / shards,"
     )
+    lines.append("/ model (the target: at most 0.5)")
     return "\n".join(lines)
 
 

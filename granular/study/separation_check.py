@@ -116,18 +116,7 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     )
     nb = sep.bins
     ds = ds.assign_coords(bin=("bin", np.arange(nb), {"long_name": "equal-count bin of the parameter", "units": "1"}))
-    lo = np.empty((len(names), nb))
-    hi = np.empty((len(names), nb))
-    mx = np.full((len(names), nb), -np.inf)  # an empty bin's maximum
-    every = bool(valid.all())  # then the inputs themselves, not a copy of each (7.3 M rows at 2^19 with S2)
-    for i, n in enumerate(names):
-        x = samples[n].values if every else samples[n].values[valid]
-        edges = np.quantile(x, np.linspace(0, 1, nb + 1))
-        which = np.searchsorted(edges, x, side="right")
-        which -= 1
-        np.clip(which, 0, nb - 1, out=which)
-        lo[i], hi[i] = edges[:-1], edges[1:]
-        np.maximum.at(mx[i], which, r)  # one pass, not one per bin
+    lo, hi, mx = equal_count_bins(samples, names, valid, r, nb)
     ds["bin_lower"] = (
         ("parameter", "bin"),
         lo,
@@ -164,6 +153,24 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     if "full_reason" in ens:
         ds = _audit(scene, samples, ens, ds, names)
     return ds
+
+
+def equal_count_bins(samples: xr.Dataset, names: list[str], valid: np.ndarray, r: np.ndarray, nb: int):
+    """Per input, the edges of ``nb`` equal-count bins of its valid samples (lower, upper: (inputs, nb)) and
+    the largest ratio ``r`` (the valid samples' ratios) in each bin (-inf where a bin is empty)."""
+    lo = np.empty((len(names), nb))
+    hi = np.empty((len(names), nb))
+    mx = np.full((len(names), nb), -np.inf)  # an empty bin's maximum
+    every = bool(valid.all())  # then the inputs themselves, not a copy of each (7.3 M rows at 2^19 with S2)
+    for i, n in enumerate(names):
+        x = samples[n].values if every else samples[n].values[valid]
+        edges = np.quantile(x, np.linspace(0, 1, nb + 1))
+        which = np.searchsorted(edges, x, side="right")
+        which -= 1
+        np.clip(which, 0, nb - 1, out=which)
+        lo[i], hi[i] = edges[:-1], edges[1:]
+        np.maximum.at(mx[i], which, r)  # one pass, not one per bin
+    return lo, hi, mx
 
 
 def _add_shares(ds, study, ratio, valid, samples, label) -> None:

@@ -25,6 +25,8 @@ def test_every_stage_has_a_cpu_time_and_a_peak(measured):
     assert 0 < r["kernel_cpu"] <= r["model_cpu"] <= r["shards"]["cpu"]
     serial = sum(r[s]["cpu"] for s in ("sample", "gather", "analyse"))
     assert r["serial_over_shards"] == pytest.approx(serial / r["shards"]["cpu"])
+    assert r["serial_over_model"] == pytest.approx(serial / r["model_cpu"])
+    assert r["serial_over_model"] >= r["serial_over_shards"]  # the model is part of the shards
     assert r["pipeline_cpu"] == pytest.approx(sum(r[s]["cpu"] for s in pipeline.STAGES) - r["model_cpu"])
     assert "2^6" in pipeline.table(results)
 
