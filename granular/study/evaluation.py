@@ -30,7 +30,7 @@ def evaluate(
     samples: xr.Dataset,
     *,
     audit_samples: xr.Dataset | None = None,
-    chunk: int = 65536,
+    chunk: int = 32768,
     progress: Callable[[str], None] | None = None,
     label: str = "",
 ) -> xr.Dataset:
@@ -57,8 +57,8 @@ def evaluate(
     n = samples.sizes["sample"]  # not params.size: a study whose only uncertain input is a slope has scalar parameters
     # chunks of whole blocks: the full model runs on whole Sobol' blocks
     step = study.block_size(scene_name)
-    # each chunk pays the datasets built around the kernels: 65536 rows rather than 16384 take 15-20 % less
-    # of evaluate's CPU (2^19 x 14 rows, reduced) and hold a few MB more
+    # each chunk pays the datasets built around the kernels: at 32768 rows rather than 16384 a 2^19 x 14-row
+    # shard's model took 1.69 s of CPU rather than 1.82 s for 3 MB more peak (65536: 1.64 s, 20 MB more)
     chunk = max(1, chunk // step) * step
     t0 = last = time.perf_counter()
     total = n * (len(speeds) if speeds else 1)
