@@ -30,7 +30,7 @@ def evaluate(
     samples: xr.Dataset,
     *,
     audit_samples: xr.Dataset | None = None,
-    chunk: int = 32768,
+    chunk: int = 16384,
     progress: Callable[[str], None] | None = None,
     label: str = "",
 ) -> xr.Dataset:
@@ -57,8 +57,9 @@ def evaluate(
     n = samples.sizes["sample"]  # not params.size: a study whose only uncertain input is a slope has scalar parameters
     # chunks of whole blocks: the full model runs on whole Sobol' blocks
     step = study.block_size(scene_name)
-    # each chunk pays the datasets built around the kernels: at 32768 rows rather than 16384 a 2^19 x 14-row
-    # shard's model took 1.69 s of CPU rather than 1.82 s for 3 MB more peak (65536: 1.64 s, 20 MB more)
+    # each chunk pays the datasets built around the kernels, and holds its temporaries: at 32768 rows a 2^19 x
+    # 14-row shard's model took 1.69 s of CPU rather than 1.82 s, but its peak rose by 3-23 MB (65536: 1.64 s,
+    # 11-41 MB), so 16384 stays
     chunk = max(1, chunk // step) * step
     t0 = last = time.perf_counter()
     total = n * (len(speeds) if speeds else 1)
