@@ -99,7 +99,7 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     holds = bool(r.max() < thr)
     ds["claim_holds"] = ((), holds, {"long_name": f"{label} < threshold in every valid sample", "units": "1"})
     k = min(sep.n_worst, r.size)
-    order = np.argsort(np.where(valid, ratio, -np.inf))[::-1][:k]
+    order = worst_rows(np.where(valid, ratio, -np.inf), k)
     ds = ds.assign_coords(
         worst=("worst", np.arange(k), {"long_name": "rank of the worst case (0 = largest ratio)", "units": "1"})
     )
@@ -195,6 +195,15 @@ def _add_shares(ds, study, ratio, valid, samples, label) -> None:
     n_dropped = dropped_blocks(valid, samples)
     ds["n_blocks_dropped"] = ((), n_dropped, {"long_name": BLOCK_TEXT["n_blocks_dropped"], "units": "1"})
     ds["dropped_fraction"] = ((), n_dropped / study.N, {"long_name": BLOCK_TEXT["dropped_fraction"], "units": "1"})
+
+
+def worst_rows(key: np.ndarray, k: int) -> np.ndarray:
+    """The rows of the ``k`` largest values of ``key``, largest first, ties in row order: the same rows on
+    every machine (an unstable sort orders exact ties, which the ratios have, by the CPU's sort kernel),
+    in O(n) (a partition, then a sort of the candidates alone)."""
+    n = key.size
+    cand = np.arange(n) if k >= n else np.flatnonzero(key >= np.partition(key, n - k)[n - k])
+    return cand[np.lexsort((cand, -key[cand]))][:k]
 
 
 def verdict_line(ds: xr.Dataset, tag: str, label: str, names: list[str], samples: xr.Dataset, N: int) -> str:
