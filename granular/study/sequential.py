@@ -333,7 +333,10 @@ def join_ensemble(
     ``before``) where it still holds, and ``part``, the model on :func:`blocks_to_run` (its ``sample``
     coordinate the rows of ``samples``). None when the audit's verdict (escalation to the full model
     everywhere) differs between the two: then every block must run again."""
-    if part.attrs.get("escalated") != old.attrs.get("escalated"):
+    # one flag per wave speed; a list in memory, an array once read back from a file
+    if not np.array_equal(
+        np.atleast_1d(part.attrs.get("escalated", -1)), np.atleast_1d(old.attrs.get("escalated", -1))
+    ):
         return None
     step = study.block_size(scene_name)
     N, N_prev, R = study.N, before.sizes["sample"] // step, study.sobol.R

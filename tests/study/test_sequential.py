@@ -257,3 +257,24 @@ def test_a_function_target_names_the_function_outputs():
     assert run.stop_reason == "target"
     with pytest.raises(st.ConfigError, match=r"\['z'\] not among the function's outputs \['y'\]"):
         st.sequential_indices(ishigami, names, 64, st.Target(halfwidth=0.2, outputs=("z",)), seed=2)
+
+
+def test_the_audit_verdict_is_compared_whether_read_from_a_file_or_not():
+    """join_ensemble gives up (None: every block runs again) exactly when the escalation flags differ,
+    a list per wave speed in memory and an array once read back from netCDF."""
+    study = st.default_study().replace(N=64, fidelity="reduced", wave_speed=["isothermal", "isentropic"])
+    small, large = st.sample(study.replace(N=32), "deposition"), st.sample(study, "deposition")
+    old = st.evaluate(study.replace(N=32), "deposition", small)
+    todo = st.blocks_to_run(study, "deposition", large, small)
+    part = st.evaluate(study, "deposition", large.isel(sample=block_rows(todo, study.block_size("deposition"))))
+    for flags_old, flags_part, same in (
+        ([0, 1], np.array([0, 1]), True),
+        (np.array([0, 1]), np.array([1, 1]), False),
+        (0, np.int64(0), True),
+    ):
+        old.attrs["escalated"], part.attrs["escalated"] = flags_old, flags_part
+        joined = st.join_ensemble(study, "deposition", large, small, old, part)
+        assert (joined is not None) == same
+    full = st.evaluate(study, "deposition", large)
+    for name in full.data_vars:
+        np.testing.assert_array_equal(joined[name].values, full[name].values, err_msg=name)
