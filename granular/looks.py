@@ -65,14 +65,13 @@ def sample(
     """The design at look ``look`` and the rows it runs (``before``: the previous look's samples.nc)."""
     at = st.look_study(study, look)
     samples = st.sample(at, scene)
-    samples.attrs["scene_name"] = scene
     previous = None if before is None else io.read_netcdf(before, variables=["audit"])
     todo = st.blocks_to_run(at, scene, samples, previous)
     rows = samples.isel(sample=block_rows(todo, at.block_size(scene)))
     if look == 0:
         rows.attrs["sequential_started"] = time.time()  # the wall-time budget counts from here
-    io.write_netcdf(samples, samples_path, provenance=st.provenance(at, scene))
-    io.write_netcdf(rows, todo_path, provenance=st.provenance(at, scene))
+    steps.write_samples(at, scene, samples, samples_path)
+    steps.write_samples(at, scene, rows, todo_path)
     log(f"{scene} look {look}: N = {at.N}, {todo.size} of {at.N} blocks to run -> {todo_path}")
 
 
@@ -101,24 +100,21 @@ def judge(study: Study, scene: str, look: int, files: LookFiles, before: LookFil
     part = _joined_shards([io.read_netcdf(p) for p in files.shards])
     if before is None:
         with io.open_netcdf(files.todo) as todo:
-            record = {"started": float(todo.attrs["sequential_started"]), "looks": []}
-        ens = part
+            started = float(todo.attrs["sequential_started"])
+        earlier, previous, old = (), None, None
     else:
-        record = read_record(before.record)
+        kept = read_record(before.record)
+        started, earlier = kept["started"], st.Record.from_dict(kept).looks
         previous = io.read_netcdf(before.samples, variables=["audit"])
-        ens = st.join_ensemble(at, scene, samples, previous, io.read_netcdf(before.ensemble), part)
-    runs = (record["looks"][-1]["runs"] if record["looks"] else 0) + part.sizes["sample"]
-    if ens is None:
-        log(f"{scene}: the audit's verdict changed at N = {at.N}; the model runs again on every block")
-        ens = st.evaluate(at, scene, samples, progress=log, label=f"{scene}: ")
-        runs += samples.sizes["sample"]
+        old = io.read_netcdf(before.ensemble)
+    ens, again = st.look_ensemble(at, scene, samples, previous, old, part, log)
+    runs = (earlier[-1].runs if earlier else 0) + part.sizes["sample"] + again
     prev_sobol = io.read_netcdf(before.sobol) if before is not None and "S2" in at.sobol.target.indices else None
-    ds, lk, reason = st.judge_look(at, scene, ens, prev_sobol, runs, time.time() - record["started"])
-    record["looks"].append(vars(lk))
-    record.update(stop_reason=reason, N_start=study.N)
+    ds, lk, reason = st.judge_look(at, scene, ens, prev_sobol, runs, time.time() - started)
+    record = st.Record((*earlier, lk), reason, study.N)
     steps.write_ensemble(at, scene, st.gather([ens], samples.sizes["sample"]), files.ensemble, log)
     io.write_netcdf(ds, files.sobol, provenance=st.provenance(at, scene))
-    io.write_json(record, files.record, default=_plain)
+    io.write_json({"started": started, **record.to_dict()}, files.record, default=_plain)
     log(f"{scene}: {progress_line(lk, at.sobol.target, reason)}")
 
 

@@ -39,10 +39,15 @@ class SceneFiles:
 def sample(study: Study, scene: str, out_path: str, log: Log = print) -> xr.Dataset:
     """The Sobol' design of one scene (config -> samples.nc); returns it."""
     ds = st.sample(study, scene)
-    ds.attrs["scene_name"] = scene
-    io.write_netcdf(ds, out_path, provenance=st.provenance(study, scene))
+    write_samples(study, scene, ds, out_path)
     log(f"{scene}: {ds.sizes['sample']} samples ({study.N} blocks of {ds.attrs['block_size']}) -> {out_path}")
     return ds
+
+
+def write_samples(study: Study, scene: str, ds: xr.Dataset, path: str) -> None:
+    """A design (samples.nc, or rows of it) named for its scene, with the study's provenance."""
+    ds.attrs["scene_name"] = scene
+    io.write_netcdf(ds, path, provenance=st.provenance(study, scene))
 
 
 def evaluate_shard(study: Study, scene: str, shard: int, samples_path: str, out_path: str, log: Log = print) -> None:
@@ -138,8 +143,7 @@ def sequential_scene(study: Study, scene: str, files: SceneFiles, log: Log = pri
     (the numbers of a fixed-N run at that N) and :func:`analyse` with the run's record."""
     run = st.sequential_scene(study, scene, log)
     at_N = run.study  # the study at the N reached: its files say so
-    run.samples.attrs["scene_name"] = scene
-    io.write_netcdf(run.samples, files.samples, provenance=st.provenance(at_N, scene))
+    write_samples(at_N, scene, run.samples, files.samples)
     write_ensemble(at_N, scene, st.gather([run.ensemble], run.samples.sizes["sample"]), files.ensemble, log)
     analyse(at_N, scene, files, log, record=run.record)
 

@@ -284,7 +284,8 @@ class Record:
     """What a sequential scene's files keep of its run: its looks, why it stopped, the N it started from."""
 
     looks: tuple[Look, ...]
-    stop_reason: str
+    #: a key of STOP_REASONS; None in a sharded look's record when another look follows
+    stop_reason: str | None
     N_start: int
 
     def to_dict(self) -> dict:
@@ -359,6 +360,25 @@ def join_ensemble(
     return ens
 
 
+def look_ensemble(
+    study: Study,
+    scene_name: str,
+    samples: xr.Dataset,
+    before: xr.Dataset | None,
+    old: xr.Dataset | None,
+    part: xr.Dataset,
+    log: Callable[[str], None],
+) -> tuple[xr.Dataset, int]:
+    """A look's ensemble and the rows run again for it: ``part`` (the model on :func:`blocks_to_run`)
+    joined to the previous look's ensemble ``old`` on its design ``before`` (None at the first look),
+    or, when the audit's verdict changed (:func:`join_ensemble` gives None), the model on every block."""
+    ens = part if old is None else join_ensemble(study, scene_name, samples, before, old, part)
+    if ens is not None:
+        return ens, 0
+    log(f"{scene_name}: the audit's verdict changed at N = {study.N}; the model runs again on every block")
+    return evaluate_samples(study, scene_name, samples, progress=log, label=f"{scene_name}: "), samples.sizes["sample"]
+
+
 def judge_look(
     study: Study, scene_name: str, ensemble: xr.Dataset, prev: xr.Dataset | None, runs: int, seconds: float
 ) -> tuple[xr.Dataset, Look, str | None]:
@@ -388,12 +408,8 @@ def sequential_scene(study: Study, scene_name: str, log: Callable[[str], None] =
         step = at_N.block_size(scene_name)
         rows = samples.isel(sample=block_rows(todo, step))
         part = evaluate_samples(at_N, scene_name, rows, audit_samples=samples, progress=log, label=f"{scene_name}: ")
-        runs += todo.size * step
-        ens = part if ens is None else join_ensemble(at_N, scene_name, samples, before, ens, part)
-        if ens is None:
-            log(f"{scene_name}: the audit's verdict changed at N = {at_N.N}; the model runs again on every block")
-            ens = evaluate_samples(at_N, scene_name, samples, progress=log, label=f"{scene_name}: ")
-            runs += samples.sizes["sample"]
+        ens, again = look_ensemble(at_N, scene_name, samples, before, ens, part, log)
+        runs += todo.size * step + again
         ds, look, reason = judge_look(at_N, scene_name, ens, prev, runs, time.perf_counter() - t0)
         looks.append(look)
         log(f"{scene_name}: {progress_line(look, study.sobol.target, reason)}")
