@@ -119,12 +119,13 @@ def judge(study: Study, scene: str, look: int, files: LookFiles, before: LookFil
 
 
 def finish(study: Study, scene: str, files: LookFiles, out: steps.SceneFiles, log: Log = print) -> None:
-    """The scene's files at the N reached: the last look's design and ensemble, then the analysis with the record."""
+    """The scene's files at the N reached: the last look's design, ensemble and indices, then the analysis
+    with the record."""
     record = read_record(files.record)
     at = st.look_study(study, len(record["looks"]) - 1)
     shutil.copyfile(files.samples, out.samples)
     shutil.copyfile(files.ensemble, out.ensemble)
-    steps.analyse(at, scene, out, log, record=st.Record.from_dict(record))
+    steps.analyse(at, scene, out, log, record=st.Record.from_dict(record), indices=io.read_netcdf(files.sobol))
 
 
 def _joined_shards(shards: list[xr.Dataset]) -> xr.Dataset:

@@ -91,11 +91,19 @@ def gather(
     log(f"{scene}: gathered {len(shard_paths)} shards, {n_samples} samples, {n_bad} invalid -> {out_path}")
 
 
-def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print, record: st.Record | None = None) -> None:
+def analyse(
+    study: Study,
+    scene: str,
+    files: SceneFiles,
+    log: Log = print,
+    record: st.Record | None = None,
+    indices: xr.Dataset | None = None,
+) -> None:
     """Everything after the ensemble: Sobol' indices (sobol.nc), the separation check (separation.nc)
     and the figures, from the files: each stage reads only what it needs, so the job holds one stage's
     data at a time (at N = 2^19 with S2 about 1.4 GB, the largest job of a sharded scene). With ``record``
-    (of a sequential run, ``sobol.target``), sobol.nc also records its looks and the verdict its accuracy."""
+    (of a sequential run, ``sobol.target``), sobol.nc also records its looks and the verdict its accuracy;
+    ``indices``: that run's last look's Sobol' indices, computed on this ensemble already."""
     t0 = time.perf_counter()
     for_sobol = st.sobol_variables(study, scene)
     with io.open_netcdf(files.ensemble) as lazy:
@@ -106,7 +114,7 @@ def analyse(study: Study, scene: str, files: SceneFiles, log: Log = print, recor
     def progress(line):
         log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
 
-    ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress)
+    ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress) if indices is None else indices
     if record is not None:
         looks = st.looks_dataset(record, study.sobol.target)
         ds = ds.merge(looks, combine_attrs="no_conflicts")
@@ -145,7 +153,7 @@ def sequential_scene(study: Study, scene: str, files: SceneFiles, log: Log = pri
     at_N = run.study  # the study at the N reached: its files say so
     write_samples(at_N, scene, run.samples, files.samples)
     write_ensemble(at_N, scene, st.gather([run.ensemble], run.samples.sizes["sample"]), files.ensemble, log)
-    analyse(at_N, scene, files, log, record=run.record)
+    analyse(at_N, scene, files, log, record=run.record, indices=run.sobol)
 
 
 def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = print) -> bool:

@@ -93,4 +93,5 @@ def last_look(w):
     while not looks.stopped(checkpoints.look_judge.get(scene=w.scene, look=k).output.record):
         k += 1
     where = f"{RESULTS}/{w.scene}/looks/{k}"
-    return {name: f"{where}/{name}.{ext}" for name, ext in (("samples", "nc"), ("ensemble", "nc"), ("record", "json"))}
+    files = (("samples", "nc"), ("ensemble", "nc"), ("sobol", "nc"), ("record", "json"))
+    return {name: f"{where}/{name}.{ext}" for name, ext in files}

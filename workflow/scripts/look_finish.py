@@ -12,7 +12,7 @@ if "snakemake" in globals():
     with io.rule_log(sm) as log:
         cfg = study.resolve_config(sm.config)
         i, o = sm.input, sm.output
-        last = looks.LookFiles(i.samples, "", (), i.ensemble, "", i.record)
+        last = looks.LookFiles(i.samples, "", (), i.ensemble, i.sobol, i.record)
         figures = {name: o[name] for name in sm.params.figures}
         out = steps.SceneFiles(o.samples, o.ensemble, o.sobol, o.separation, figures)
         looks.finish(cfg, sm.wildcards.scene, last, out, log=log)
