@@ -417,6 +417,7 @@ def concat_netcdf(paths, out_path, attrs: Mapping, provenance: Mapping | None = 
     import netCDF4
 
     paths = [str(p) for p in paths]
+    attrs = whole_attrs(attrs)
     plan = _chunk_plan(paths, dim)
     if plan is None:
         return None
@@ -430,6 +431,12 @@ def concat_netcdf(paths, out_path, attrs: Mapping, provenance: Mapping | None = 
         _copy_chunks(paths, tmp, plan)
 
     return _atomic(out_path, write)
+
+
+def whole_attrs(attrs: Mapping) -> dict:
+    """A part's global attributes for the file that joins the parts: without the part's own title and
+    history (they name the part; :func:`cf_global_attrs` gives the whole its own)."""
+    return {k: v for k, v in attrs.items() if k not in ("title", "history")}
 
 
 @contextlib.contextmanager

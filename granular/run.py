@@ -162,15 +162,16 @@ def _run(study: Study, directory: Path, figures: bool, log, keep: bool) -> Study
 def run_scene(
     study: Study, name: str, files: steps.SceneFiles, where: Path, log: Callable[[str], None] = print
 ) -> list[Path]:
-    """One scene as the rules run it: one ``scene`` job, or ``sample``, every ``evaluate_shard`` (into
-    ``where/shards/``), ``gather`` and ``analyse``. Returns the shard files written (none for one shard)."""
+    """One scene as the rules run it: one ``scene`` job, or every ``evaluate_shard`` (its rows of the
+    design into ``where/design/``, the model's into ``where/shards/``), ``gather`` and ``analyse``.
+    Returns the shard files written, design then model (none for one shard)."""
     if study.shards == 1:
         steps.scene(study, name, files, log=log)
         return []
-    steps.sample(study, name, files.samples, log=log)
+    designs = [str(where / "design" / f"{i:03d}.nc") for i in range(study.shards)]
     shards = [str(where / "shards" / f"{i:03d}.nc") for i in range(study.shards)]
-    for i, path in enumerate(shards):
-        steps.evaluate_shard(study, name, i, files.samples, path, log=log)
-    steps.gather(study, name, files.samples, shards, files.ensemble, log=log)
+    for i, (design, shard) in enumerate(zip(designs, shards, strict=True)):
+        steps.evaluate_shard(study, name, i, design, shard, log=log)
+    steps.gather(study, name, designs, shards, files.samples, files.ensemble, log=log)
     steps.analyse(study, name, files, log=log)
-    return [Path(p) for p in shards]
+    return [Path(p) for p in (*designs, *shards)]

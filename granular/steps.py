@@ -50,14 +50,16 @@ def write_samples(study: Study, scene: str, ds: xr.Dataset, path: str) -> None:
     io.write_netcdf(ds, path, provenance=st.provenance(study, scene))
 
 
-def evaluate_shard(study: Study, scene: str, shard: int, samples_path: str, out_path: str, log: Log = print) -> None:
-    """The model over one shard of the samples (samples.nc -> shards/NNN.nc)."""
-    rows = st.shard_slice(study, shard, scene)
-    samples = io.read_netcdf(samples_path, rows={"sample": rows})  # its own rows, not the whole design
-    audit = audit_rows(samples_path) if study.fidelity == "adaptive" else None
-    ds = _evaluate(study, scene, shard, samples, log, rows=rows, audit_samples=audit)
+def evaluate_shard(study: Study, scene: str, shard: int, design_path: str, out_path: str, log: Log = print) -> None:
+    """One shard of a scene: its rows of the design, built here from the config (-> design/NNN.nc), and
+    the model over them (-> shards/NNN.nc). The shard builds its own rows, so no job writes the whole
+    design before the model runs: :func:`gather` joins the shards' rows into samples.nc, chunk by chunk."""
+    samples = st.sample(study, scene, blocks=st.shard_blocks(study, shard))
+    write_samples(study, scene, samples, design_path)
+    audit = st.audit_sample(study, scene) if study.fidelity == "adaptive" else None
+    ds = _evaluate(study, scene, shard, samples, log, rows=st.shard_slice(study, shard, scene), audit_samples=audit)
     io.write_netcdf(ds, out_path, provenance=st.provenance(study, scene))
-    log(f"{scene} shard {shard + 1}/{study.shards} -> {out_path}")
+    log(f"{scene} shard {shard + 1}/{study.shards} -> {design_path}, {out_path}")
 
 
 def audit_rows(samples_path: str) -> xr.Dataset:
@@ -68,27 +70,44 @@ def audit_rows(samples_path: str) -> xr.Dataset:
 
 
 def gather(
-    study: Study, scene: str, samples_path: str, shard_paths: list[str], out_path: str, log: Log = print
+    study: Study,
+    scene: str,
+    design_paths: list[str],
+    shard_paths: list[str],
+    samples_path: str,
+    ensemble_path: str,
+    log: Log = print,
 ) -> None:
-    """The shards of one scene into one ensemble (shards/*.nc -> ensemble.nc).
+    """The shards of one scene into its design and its ensemble (design/*.nc -> samples.nc,
+    shards/*.nc -> ensemble.nc).
 
     The shards' compressed chunks are copied as they are (:func:`granular.io.concat_netcdf`): the job
-    neither decompresses nor compresses nor holds the ensemble. Shards whose chunks cannot tile the
-    ensemble (unequal shards) are concatenated in memory instead, one variable read at a time.
+    neither decompresses nor compresses nor holds either file. Shards whose chunks cannot tile the
+    whole (unequal shards) are concatenated in memory instead, one variable read at a time.
     """
     provenance = st.provenance(study, scene)
+    n_samples = study.N * study.block_size(scene)
     with contextlib.ExitStack() as stack:
-        n_samples = stack.enter_context(io.open_netcdf(samples_path)).sizes["sample"]
+        designs = [stack.enter_context(io.open_netcdf(p)) for p in design_paths]
+        st.check_cover(designs, n_samples)
+        if io.concat_netcdf(design_paths, samples_path, dict(designs[0].attrs), provenance) is None:
+            design = xr.concat(designs, "sample", data_vars="all", coords="minimal", compat="override", join="override")
+            design.attrs = io.whole_attrs(designs[0].attrs)
+            write_samples(study, scene, design.load(), samples_path)
         shards = [stack.enter_context(io.open_netcdf(p)) for p in shard_paths]
         attrs = st.gathered_attrs(shards, n_samples)
         attrs.pop("shard", None)
-        if io.concat_netcdf(shard_paths, out_path, attrs, provenance) is None:
+        if io.concat_netcdf(shard_paths, ensemble_path, attrs, provenance) is None:
             # opened lazily: the concatenation reads each variable once, so the job holds the ensemble
             # once rather than the shards and their concatenation
-            write_ensemble(study, scene, st.gather(shards, n_samples).load(), out_path, log)
+            ensemble = st.gather(shards, n_samples).load()
+            ensemble.attrs = io.whole_attrs(ensemble.attrs)
+            write_ensemble(study, scene, ensemble, ensemble_path, log)
             return
-    n_bad = int((~io.read_netcdf(out_path, variables=["valid"])["valid"].values).sum())
-    log(f"{scene}: gathered {len(shard_paths)} shards, {n_samples} samples, {n_bad} invalid -> {out_path}")
+    n_bad = int((~io.read_netcdf(ensemble_path, variables=["valid"])["valid"].values).sum())
+    log(
+        f"{scene}: gathered {len(shard_paths)} shards, {n_samples} samples, {n_bad} invalid -> {samples_path}, {ensemble_path}"
+    )
 
 
 def analyse(

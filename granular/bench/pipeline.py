@@ -2,17 +2,17 @@
 
 Run ``python -m granular.bench.pipeline --exponents 17 18 19``. For each N = 2^k and each scene it
 runs the rules' functions of :mod:`granular.steps` in order, each in a fresh process as Snakemake
-runs a job: :func:`~granular.steps.sample`, one :func:`~granular.steps.evaluate_shard` per shard,
-:func:`~granular.steps.gather` and :func:`~granular.steps.analyse`, on the default study with
+runs a job: one :func:`~granular.steps.evaluate_shard` per shard (its rows of the design, then the
+model on them), :func:`~granular.steps.gather` and :func:`~granular.steps.analyse`, on the default study with
 ``second_order: true``, ``shards: 4`` and fidelity ``reduced`` (``--fidelity`` to change it).
 
 Each stage reports its CPU time (``time.process_time`` around the call, imports and kernel loading
 excluded) and the peak resident memory of its process (``ru_maxrss``, imports included, as a job
 holds them). A shard's CPU splits into the model (``granular.study.evaluate``) and the rest
-(reading the samples, writing the shard), and the model's into its compiled kernels
+(building and writing its rows of the design, writing the shard), and the model's into its compiled kernels
 (``granular.reduced.evaluate``, ``granular.full.evaluate``) and the datasets around them: the
 pipeline's own CPU is everything but the model, and the ratio pipeline / model is the number to
-compare across machines; ``serial_over_shards`` is (sample + gather + analyse) / the shards' CPU and
+compare across machines; ``serial_over_shards`` is (gather + analyse) / the shards' CPU and
 ``serial_over_model`` the same over the model's CPU alone (the issue's target reads one or the other: at
 most 0.5). Both fall when the serial stages get cheaper and rise when the model does.
 Every number comes from this one run on this machine; absolute seconds move with the machine and
@@ -30,7 +30,11 @@ import tempfile
 import time
 from pathlib import Path
 
-STAGES = ("sample", "shards", "gather", "analyse")
+#: The jobs of a sharded scene, in order. There is no sample job: each shard builds its own rows of the
+#: design, and gather joins them into samples.nc (before: a sample job wrote the whole design, 5.8-6.8 s
+#: of serial CPU at N = 2^19 with S2, 2/3 of it compressing it).
+STAGES = ("shards", "gather", "analyse")
+SERIAL = ("gather", "analyse")
 
 
 def study_for(N: int, *, shards: int = 4, fidelity: str = "reduced", second_order: bool = True, scenes=None):
@@ -54,6 +58,7 @@ def study_for(N: int, *, shards: int = 4, fidelity: str = "reduced", second_orde
 def _files(out: Path, study) -> dict:
     return {
         "samples": str(out / "samples.nc"),
+        "design": [str(out / "design" / f"{i:03d}.nc") for i in range(study.shards)],
         "shards": [str(out / "shards" / f"{i:03d}.nc") for i in range(study.shards)],
         "ensemble": str(out / "ensemble.nc"),
         "sobol": str(out / "sobol.nc"),
@@ -102,17 +107,15 @@ def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None
     from .. import steps
 
     quiet = lambda line: None  # noqa: E731
-    if stage == "sample":
-        steps.sample(study, scene, files["samples"], log=quiet)
-    elif stage == "shard":
-        steps.evaluate_shard(study, scene, shard, files["samples"], files["shards"][shard], log=quiet)
+    if stage == "shard":
+        steps.evaluate_shard(study, scene, shard, files["design"][shard], files["shards"][shard], log=quiet)
     elif stage == "gather":
-        steps.gather(study, scene, files["samples"], files["shards"], files["ensemble"], log=quiet)
+        steps.gather(study, scene, files["design"], files["shards"], files["samples"], files["ensemble"], log=quiet)
     elif stage == "analyse":
         sf = steps.SceneFiles(files["samples"], files["ensemble"], files["sobol"], files["separation"])
         steps.analyse(study, scene, sf, log=quiet)
     else:
-        raise ValueError(f"stage {stage!r} is not one of sample, shard, gather, analyse")
+        raise ValueError(f"stage {stage!r} is not one of shard, gather, analyse")
 
 
 def _warm_model(study, scene: str) -> None:
@@ -159,7 +162,7 @@ def run_stage(study, scene: str, stage: str, out: str, shard: int | None = None,
 def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
     """Every stage of one scene into ``out``; per-stage CPU (s) and peak memory (MB)."""
     out = str(out)
-    res = {"sample": run_stage(study, scene, "sample", out, fresh=fresh)}
+    res = {}
     shards = [run_stage(study, scene, "shard", out, i, fresh=fresh) for i in range(study.shards)]
     res["shards"] = {
         "cpu": sum(s["cpu"] for s in shards),
@@ -176,8 +179,8 @@ def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
     res["kernel_cpu"] = res["shards"]["kernel_cpu"]
     res["pipeline_cpu"] = own
     res["ratio"] = own / model if model > 0 else float("nan")
-    # the issue's target: sample + gather + analyse against the shard jobs' CPU
-    serial = sum(res[s]["cpu"] for s in ("sample", "gather", "analyse"))
+    # the issue's target: the serial jobs (gather + analyse) against the shard jobs' CPU
+    serial = sum(res[s]["cpu"] for s in SERIAL)
     res["serial_over_shards"] = serial / res["shards"]["cpu"]
     res["serial_over_model"] = serial / model if model > 0 else float("nan")
     return res
@@ -200,25 +203,23 @@ def run(exponents, *, scenes=None, fidelity: str = "reduced", shards: int = 4, f
 def table(results: dict) -> str:
     """The results as a text table: one row per N and scene."""
     head = (
-        f"{'N':>9} {'scene':<11} {'sample':>7} {'shards':>7} {'(model)':>8} {'(kernel)':>8} {'gather':>7}"
+        f"{'N':>9} {'scene':<11} {'shards':>7} {'(model)':>8} {'(kernel)':>8} {'gather':>7}"
         f" {'analyse':>8} {'pipe/model':>10} {'serial/shards':>13} {'serial/model':>12}"
-        f" {'peak MB (sample/shard/gather/analyse)':>38}"
+        f" {'peak MB (shard/gather/analyse)':>31}"
     )
     lines = [head, "-" * len(head)]
     for N, scenes in results.items():
         for name, r in scenes.items():
             peaks = "/".join(f"{r[s]['maxrss_MB']:.0f}" for s in STAGES)
             lines.append(
-                f"{'2^' + str(N.bit_length() - 1):>9} {name:<11} {r['sample']['cpu']:7.2f} {r['shards']['cpu']:7.2f}"
+                f"{'2^' + str(N.bit_length() - 1):>9} {name:<11} {r['shards']['cpu']:7.2f}"
                 f" {r['model_cpu']:8.2f} {r['kernel_cpu']:8.2f} {r['gather']['cpu']:7.2f} {r['analyse']['cpu']:8.2f}"
-                f" {r['ratio']:10.2f} {r['serial_over_shards']:13.2f} {r['serial_over_model']:12.2f} {peaks:>38}"
+                f" {r['ratio']:10.2f} {r['serial_over_shards']:13.2f} {r['serial_over_model']:12.2f} {peaks:>31}"
             )
-    lines.append("CPU seconds per scene (process_time of the step call); shards: the sum over the shards, (model) the")
-    lines.append("model's part of it, (kernel) the compiled kernels' part of that; pipe/model: (sample + shards")
-    lines.append(
-        "- model + gather + analyse) / model; serial/shards, serial/model: (sample + gather + analyse) / shards,"
-    )
-    lines.append("/ model (the target: at most 0.5)")
+    lines.append("CPU seconds per scene (process_time of the step call); shards: the sum over the shards (each builds")
+    lines.append("its rows of the design and runs the model on them), (model) the model's part of it, (kernel) the")
+    lines.append("compiled kernels' part of that; pipe/model: (shards - model + gather + analyse) / model;")
+    lines.append("serial/shards, serial/model: (gather + analyse) / shards, / model (the target: at most 0.5)")
     return "\n".join(lines)
 
 

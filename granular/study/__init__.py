@@ -28,6 +28,7 @@ from .config import (
     validity_problems,
 )
 from .design import (
+    audit_sample,
     block_size,
     check_memory,
     memory_estimate,
@@ -36,13 +37,22 @@ from .design import (
     replicate_seeds,
     replicates,
     sample,
+    shard_blocks,
     shard_slice,
     transform,
     unit_design,
 )
 from .distributions import DISTRIBUTIONS
 from .estimators import bootstrap_seed, replicate_indices, salib_indices
-from .evaluation import audit_escalates, bed_lags, evaluate, expected_switches, gather, gathered_attrs
+from .evaluation import (
+    audit_escalates,
+    bed_lags,
+    check_cover,
+    evaluate,
+    expected_switches,
+    gather,
+    gathered_attrs,
+)
 from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
 from .separation_check import claim_holds, separation, separation_variables, verdict
 from .sequential import (
@@ -122,7 +132,10 @@ __all__ = [
     "separation_variables",
     "sequential_indices",
     "sequential_scene",
+    "shard_blocks",
     "shard_slice",
+    "audit_sample",
+    "check_cover",
     "sobol_indices",
     "sobol_variables",
     "transform",

@@ -98,9 +98,12 @@ def unit_design(
     return np.column_stack(list(unit_columns(names, N, second_order=second_order, seed=seed, replicates=replicates)))
 
 
-def unit_columns(names: list[str], N: int, *, second_order: bool = False, seed: int = 0, replicates: int = 1):
+def unit_columns(
+    names: list[str], N: int, *, second_order: bool = False, seed: int = 0, replicates: int = 1, blocks=None
+):
     """The columns of :func:`unit_design`, one at a time (an iterator of arrays of N x block size rows), so
-    a job holds one column of the unit design rather than all of them.
+    a job holds one column of the unit design rather than all of them. ``blocks`` (a slice or an index
+    array of base rows) keeps only those blocks' rows: the same numbers as those rows of the whole design.
 
     SALib's ``SALib.sample.sobol.sample`` on [0, 1] (no groups, no skipped values), bit for bit, in
     array operations: SALib fills its matrix one element at a time in Python (~25 s at N = 2^19 with
@@ -121,17 +124,20 @@ def unit_columns(names: list[str], N: int, *, second_order: bool = False, seed: 
         warnings.simplefilter("error")  # any warning (e.g. on balance properties) is a bug here
         bases = [qmc.Sobol(d=2 * D, scramble=True, seed=s).random(N // replicates) for s in seeds]
     base = np.concatenate(bases)  # (N, 2 D): replicate r's base rows are r N/R .. (r + 1) N/R - 1
+    if blocks is not None:
+        base = base[blocks]
+    n = len(base)
     step = 2 * D + 2 if second_order else D + 2
     for j in range(D):
         a, b = base[:, j], base[:, D + j]
-        col = np.empty((N, step))
+        col = np.empty((n, step))
         col[:, : D + 1] = a[:, None]  # A and AB_k, k != j
         col[:, 1 + j] = b  # AB_j
         if second_order:
             col[:, D + 1 : 2 * D + 1] = b[:, None]  # BA_k, k != j
             col[:, D + 1 + j] = a  # BA_j
         col[:, step - 1] = b  # B
-        yield col.reshape(N * step)
+        yield col.reshape(n * step)
 
 
 def replicate_seeds(seed: int, replicates: int) -> list[int]:
@@ -145,7 +151,7 @@ def replicates(study: Study) -> int:
     return study.sobol.R
 
 
-def sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
+def sample(study: Study, scene_name: str | None = None, blocks=None) -> xr.Dataset:
     """The Sobol' design of a study as a Dataset with dim ``sample`` (N x block size rows).
 
     Variables: one per uncertain parameter (in its units), ``dummy`` (uniform on [0, 1), never
@@ -155,46 +161,70 @@ def sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
     design is SALib's scrambled Sobol' sequence with the config seed; the same config gives the
     same bits. With ``scene_name``, the scene's uncertain angles (``phi0``, ``phi1``, degrees) are
     inputs of the design too; a scene without them gets the same design as ``scene_name=None``.
+    ``blocks`` (a slice or an index array of blocks, e.g. a shard's :func:`shard_blocks`) gives only
+    those blocks' rows, with their ``sample`` numbers: the same bits as those rows of the whole design,
+    so a shard builds its own rows without the whole design in a file.
     """
     prob = problem(study, scene_name)
     N = study.N
     R = study.sobol.R
-    columns = unit_columns(prob["names"], N, second_order=study.second_order, seed=study.seed, replicates=R)
+    ids = np.arange(N) if blocks is None else np.arange(N)[blocks]
+    columns = unit_columns(
+        prob["names"], N, second_order=study.second_order, seed=study.seed, replicates=R, blocks=blocks
+    )
     step = study.block_size(scene_name)
-    n = N * step
-    ds = _inputs(study, scene_name, prob["names"], columns, n)
+    rows = (ids[:, None] * step + np.arange(step)).ravel()
+    ds = _inputs(study, scene_name, prob["names"], columns, rows)
     layout = {
-        "block": np.repeat(np.arange(N), step),
-        "replicate": np.repeat(np.arange(R, dtype=np.int16), N // R * step),
-        "column": np.tile(np.arange(step), N).astype(np.int16),
+        "block": np.repeat(ids, step),
+        "replicate": np.repeat((ids // (N // R)).astype(np.int16), step),
+        "column": np.tile(np.arange(step), len(ids)).astype(np.int16),
     }
     for name, values in layout.items():
         ds[name] = cf.var(name, "sample", values, VARIABLES)
-    # ceil(audit_fraction N) whole Sobol' blocks drawn with the seed (at least one when the fraction
-    # is positive), so no index compares a reduced row with a full one of the same block
-    rng = np.random.default_rng(np.random.SeedSequence([study.seed, 0xA0D17]))
-    audit = np.zeros(N, dtype=bool)
-    audit[rng.permutation(N)[: math.ceil(study.adaptive.audit_fraction * N - 1e-9)]] = True
-    ds["audit"] = cf.var("audit", "sample", np.repeat(audit, step), VARIABLES)
-    ds.attrs.update(
-        parameters=", ".join(prob["names"]),
-        constant_parameters=", ".join(f"{k} = {v:g}" for k, v in study.constants.items()) or "none",
-        dummy_parameter=DUMMY if study.dummy_parameter else "none",
-        N=N,
-        D=prob["num_vars"],
-        block_size=step,
-        second_order=study.second_order,
-        seed=study.seed,
-        replicates=R,
-        sampler=SAMPLER,
-    )
+    ds["audit"] = cf.var("audit", "sample", np.repeat(audit_blocks(study)[ids], step), VARIABLES)
+    ds.attrs.update(design_attrs(study, scene_name))
     return ds
 
 
-def _inputs(study: Study, scene_name: str | None, names, columns, n: int) -> xr.Dataset:
-    """The design's inputs on dim ``sample``, mapped from unit columns (an iterable, one column at a time)
-    to their distributions: the parameters in their scales, the angles in degrees, the dummy as it is."""
-    ds = xr.Dataset(coords={"sample": cf.var("sample", "sample", np.arange(n), VARIABLES)})
+def audit_blocks(study: Study) -> np.ndarray:
+    """Which of the N blocks adaptive fidelity's audit runs (bool, N): ceil(audit_fraction N) whole Sobol'
+    blocks drawn with the seed (at least one when the fraction is positive), so no index compares a
+    reduced row with a full one of the same block."""
+    N = study.N
+    rng = np.random.default_rng(np.random.SeedSequence([study.seed, 0xA0D17]))
+    audit = np.zeros(N, dtype=bool)
+    audit[rng.permutation(N)[: math.ceil(study.adaptive.audit_fraction * N - 1e-9)]] = True
+    return audit
+
+
+def audit_sample(study: Study, scene_name: str | None = None) -> xr.Dataset:
+    """The rows of the design that adaptive fidelity's audit runs: every shard decides on them alike."""
+    return sample(study, scene_name, blocks=np.flatnonzero(audit_blocks(study)))
+
+
+def design_attrs(study: Study, scene_name: str | None = None) -> dict:
+    """The global attributes of a scene's design (samples.nc, and every shard's rows of it)."""
+    prob = problem(study, scene_name)
+    return {
+        "parameters": ", ".join(prob["names"]),
+        "constant_parameters": ", ".join(f"{k} = {v:g}" for k, v in study.constants.items()) or "none",
+        "dummy_parameter": DUMMY if study.dummy_parameter else "none",
+        "N": study.N,
+        "D": prob["num_vars"],
+        "block_size": study.block_size(scene_name),
+        "second_order": study.second_order,
+        "seed": study.seed,
+        "replicates": study.sobol.R,
+        "sampler": SAMPLER,
+    }
+
+
+def _inputs(study: Study, scene_name: str | None, names, columns, rows: np.ndarray) -> xr.Dataset:
+    """The design's inputs on dim ``sample`` (the row numbers ``rows``), mapped from unit columns (an
+    iterable, one column at a time) to their distributions: the parameters in their scales, the angles
+    in degrees, the dummy as it is."""
+    ds = xr.Dataset(coords={"sample": cf.var("sample", "sample", rows, VARIABLES)})
     for name, u in zip(names, columns, strict=True):
         if name == DUMMY:
             ds[name] = cf.var(name, "sample", u, VARIABLES)
@@ -218,7 +248,7 @@ def samples_from_unit(study: Study, scene_name: str, U: np.ndarray) -> xr.Datase
             f"U has shape {U.shape}; expected whole blocks of {step} rows of the {len(names)} columns {names}"
         )
     n = U.shape[0]
-    ds = _inputs(study, scene_name, names, U.T, n)
+    ds = _inputs(study, scene_name, names, U.T, np.arange(n))
     ds["block"] = cf.var("block", "sample", np.repeat(np.arange(n // step), step), VARIABLES)
     ds["column"] = cf.var("column", "sample", np.tile(np.arange(step), n // step).astype(np.int16), VARIABLES)
     ds["audit"] = cf.var("audit", "sample", np.zeros(n, dtype=bool), VARIABLES)
@@ -242,11 +272,17 @@ def model_parameters(study: Study, samples: xr.Dataset) -> Parameters:
     return Parameters(**fields)
 
 
-def shard_slice(study: Study, shard: int, scene_name: str | None = None) -> slice:
-    """Rows of shard ``shard`` (0-based): a contiguous run of whole Sobol' blocks."""
+def shard_blocks(study: Study, shard: int) -> slice:
+    """Blocks of shard ``shard`` (0-based): a contiguous run of whole Sobol' blocks."""
     n_shards = study.shards
     if not 0 <= shard < n_shards:
         raise ValueError(f"shard = {shard} is outside 0 <= shard < shards = {n_shards}")
     edges = np.linspace(0, study.N, n_shards + 1).round().astype(int)
+    return slice(int(edges[shard]), int(edges[shard + 1]))
+
+
+def shard_slice(study: Study, shard: int, scene_name: str | None = None) -> slice:
+    """Rows of shard ``shard`` (0-based): the rows of its :func:`shard_blocks`."""
+    blocks = shard_blocks(study, shard)
     step = study.block_size(scene_name)
-    return slice(int(edges[shard]) * step, int(edges[shard + 1]) * step)
+    return slice(blocks.start * step, blocks.stop * step)

@@ -169,14 +169,19 @@ def gather(shards: list[xr.Dataset], n_samples: int) -> xr.Dataset:
     return ds
 
 
-def gathered_attrs(shards: list[xr.Dataset], n_samples: int) -> dict:
-    """The ensemble's global attributes from its shards (opened lazily or not), after checking that
-    their ``sample`` coordinates cover 0..n_samples-1 once, in order."""
+def check_cover(shards: list[xr.Dataset], n_samples: int) -> None:
+    """ValueError unless the shards' ``sample`` coordinates cover 0..n_samples-1 once, in order."""
     if not shards:
         raise ValueError("gather: no shards")
     got = np.concatenate([sh["sample"].values for sh in shards])
     if got.size != n_samples or not np.array_equal(got, np.arange(n_samples)):
         raise ValueError(f"gather: the shards cover {got.size} samples, not 0..{n_samples - 1} exactly once in order")
+
+
+def gathered_attrs(shards: list[xr.Dataset], n_samples: int) -> dict:
+    """The ensemble's global attributes from its shards (opened lazily or not), after checking that
+    they cover the design once, in order (:func:`check_cover`)."""
+    check_cover(shards, n_samples)
     attrs = dict(shards[0].attrs)
     attrs["shards"] = len(shards)
     attrs["effects"] = ", ".join(

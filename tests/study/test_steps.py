@@ -17,7 +17,8 @@ def both(tmp_path_factory, tiny_config, scene_steps):
 
 def test_one_job_and_shards_write_identical_variables(both, same_variables):
     one, sharded, _ = both
-    assert len(one) == 4 and len(sharded) == 4 + 3  # samples, ensemble, sobol, separation (+ 3 shards)
+    # samples, ensemble, sobol, separation (+ 3 shards' rows of the design and 3 of the model's)
+    assert len(one) == 4 and len(sharded) == 4 + 3 + 3
     pairs = list(zip(one, [sharded[0], *sharded[-3:]], strict=True))
     compared = 0
     for a, b in pairs:
@@ -27,10 +28,12 @@ def test_one_job_and_shards_write_identical_variables(both, same_variables):
 
 
 def test_a_shard_is_cf_clean(both, cf_check):
-    """The one file type the other CF tests do not write: an evaluation shard (the compliance-checker too)."""
+    """The file types the other CF tests do not write: a shard's rows of the design and its evaluation
+    (the compliance-checker too)."""
     _, sharded, _ = both
-    assert sharded[1].parent.name == "shards"
+    assert (sharded[1].parent.name, sharded[4].parent.name) == ("design", "shards")
     cf_check(sharded[1])
+    cf_check(sharded[4])
 
 
 def test_one_job_draws_the_figures_it_is_given(both, drawn_png):

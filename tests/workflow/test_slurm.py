@@ -111,33 +111,32 @@ def test_a_study_on_slurm_equals_the_local_run(tmp_path, same_variables):
 
 
 def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, same_variables):
-    """Sharded: ease's samples file is damaged after it was written (as a failing shared file system
-    would), so both ease shards fail on the cluster, twice (the profile's retries: 1); the run exits
-    non-zero naming those jobs and their logs, and erosion's jobs finish with a local run's numbers."""
+    """Sharded: ease's ensemble is damaged after it was gathered (as a failing shared file system
+    would), so ease's analyse job fails on the cluster, twice (the profile's retries: 1); the run exits
+    non-zero naming that job and its log, and erosion's jobs finish with a local run's numbers."""
     cluster, local = tmp_path / "slurm", tmp_path / "local"
     cluster.mkdir()
     local.mkdir()
-    snakemake(cluster, "-c2", *(f"results/tiny/{s}/samples.nc" for s in ("erosion", "ease")))
-    damaged = cluster / "results/tiny/ease/samples.nc"
+    snakemake(cluster, "-c2", *(f"results/tiny/{s}/ensemble.nc" for s in ("erosion", "ease")))
+    damaged = cluster / "results/tiny/ease/ensemble.nc"
     damaged.write_text("not a netCDF file\n")
     proc = on_slurm(cluster, check=False)
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0, out[-3000:]
     # each error: the rule, the plugin's message, then jobid, input, output, and the rule's log first
     errors = re.findall(r"Error in rule (\w+):\n\s+message: (.*)\n(?:\s+(?!log:)\w+: .*\n)*\s+log: ([^,\s]+)", out)
-    assert len(errors) == 4, out[-5000:]  # two shards, two tries each
+    assert len(errors) == 2, out[-5000:]  # one job, two tries
     for rule, message, log in errors:
-        assert rule == "evaluate_shard" and re.match(r"SLURM-job '\d+' failed, SLURM status is: 'FAILED'", message)
-        assert log in ("results/tiny/ease/logs/shard-000.log", "results/tiny/ease/logs/shard-001.log")
+        assert rule == "analyse" and re.match(r"SLURM-job '\d+' failed, SLURM status is: 'FAILED'", message)
+        assert log == "results/tiny/ease/logs/analyse.log"
         assert f"NetCDF: Unknown file format: '{damaged}'" in (cluster / log).read_text()  # why, in the rule's log
     assert "At least one job did not complete successfully" in out
-    assert not (cluster / "results/tiny/ease/shards").exists() and not (cluster / "results/tiny/verdict.txt").exists()
+    assert not (cluster / "results/tiny/ease/sobol.nc").exists() and not (cluster / "results/tiny/verdict.txt").exists()
     snakemake(local, "-c2", "results/tiny/erosion/separation.nc")
-    for name in (*NC_FILES, "shards/000.nc", "shards/001.nc"):
+    for name in (*NC_FILES, "design/000.nc", "design/001.nc", "shards/000.nc", "shards/001.nc"):
         same_variables(cluster / "results/tiny/erosion" / name, local / "results/tiny/erosion" / name)
-    damaged.unlink()  # the cause removed, the same command would redo ease and the verdict only
+    damaged.unlink()  # the cause removed, the same command would redo ease's gather and analyse, and the verdict
     dry = snakemake(cluster, "-n", "--quiet", "rules")
     plan = dry.stdout + dry.stderr
     counts = dict(line.split() for line in plan.splitlines() if len(line.split()) == 2 and line.split()[1].isdigit())
-    assert counts == {"sample": "1", "evaluate_shard": "2", "gather": "1", "analyse": "1", "verdict": "1", "all": "1",
-                      "total": "7"}, plan  # fmt: skip
+    assert counts == {"gather": "1", "analyse": "1", "verdict": "1", "all": "1", "total": "4"}, plan

@@ -135,11 +135,12 @@ def test_wrong_config_fails_before_any_job(tmp_path, change, key):
 
 @pytest.mark.parametrize(
     ("shards", "rules", "absent"),
-    [(2, ("sample", "evaluate_shard", "gather", "analyse", "verdict"), ("scene",)),
+    [(2, ("evaluate_shard", "gather", "analyse", "verdict"), ("scene", "sample")),
      (1, ("scene", "verdict"), ("sample", "evaluate_shard", "gather", "analyse"))],
 )  # fmt: skip
 def test_dry_run_lists_the_study(tmp_path, shards, rules, absent):
-    """Sharded, a scene is sample, the shards, gather and analyse; with one shard it is one job."""
+    """Sharded, a scene is the shards (each builds its rows of the design), gather and analyse; with one
+    shard it is one job."""
     proc = run(tmp_path, {**TINY, "shards": shards}, "-n", "--quiet", "rules")
     assert proc.returncode == 0
     out = proc.stdout + proc.stderr

@@ -1,4 +1,4 @@
-# The study (issue 3): config -> samples -> shards -> ensemble -> Sobol' indices and the separation
+# The study (issue 3): config -> samples (in shards) -> ensemble -> Sobol' indices and the separation
 # check -> figures and the verdict. Each rule's script is one call of granular.steps.
 
 # A scene is one job unless the model runs are sharded: every job pays ~1 s of imports, against a
@@ -126,28 +126,12 @@ elif STUDY.sobol.target is not None:
 
 else:
 
-    rule sample:
-        output:
-            f"{RESULTS}/{{scene}}/samples.nc",
-        log:
-            f"{RESULTS}/{{scene}}/logs/sample.log",
-        benchmark:
-            f"{RESULTS}/{{scene}}/benchmarks/sample.tsv"
-        conda:
-            "../envs/granular.yaml"
-        resources:
-            mem_mb=1500,
-            runtime=10,
-        params:
-            depends_on=depends_on("sample"),
-        script:
-            "../scripts/sample.py"
-
+    # Each shard builds its own rows of the design (design/NNN.nc) and runs the model on them
+    # (shards/NNN.nc); gather joins both by copying chunks: no job writes or reads the whole design first.
     rule evaluate_shard:
-        input:
-            f"{RESULTS}/{{scene}}/samples.nc",
         output:
-            f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
+            design=f"{RESULTS}/{{scene}}/design/{{shard}}.nc",
+            ensemble=f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
         log:
             f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
         benchmark:
@@ -164,10 +148,11 @@ else:
 
     rule gather:
         input:
-            samples=f"{RESULTS}/{{scene}}/samples.nc",
+            design=expand(f"{RESULTS}/{{{{scene}}}}/design/{{shard}}.nc", shard=SHARDS),
             shards=expand(f"{RESULTS}/{{{{scene}}}}/shards/{{shard}}.nc", shard=SHARDS),
         output:
-            f"{RESULTS}/{{scene}}/ensemble.nc",
+            samples=f"{RESULTS}/{{scene}}/samples.nc",
+            ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
         log:
             f"{RESULTS}/{{scene}}/logs/gather.log",
         benchmark:

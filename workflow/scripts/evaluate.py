@@ -1,4 +1,5 @@
-"""Rule evaluate_shard (sharded studies): the model over one shard of the samples (samples.nc -> shards/NNN.nc)."""
+"""Rule evaluate_shard (sharded studies): one shard's rows of the design and the model over them
+(config -> design/NNN.nc, shards/NNN.nc)."""
 
 from granular import io, steps, study
 
@@ -6,4 +7,5 @@ if "snakemake" in globals():
     sm = snakemake  # noqa: F821
     with io.rule_log(sm) as log:
         cfg = study.resolve_config(sm.config)
-        steps.evaluate_shard(cfg, sm.wildcards.scene, int(sm.wildcards.shard), sm.input[0], sm.output[0], log=log)
+        shard = int(sm.wildcards.shard)
+        steps.evaluate_shard(cfg, sm.wildcards.scene, shard, sm.output.design, sm.output.ensemble, log=log)

@@ -1,4 +1,5 @@
-"""Rule gather (sharded studies): the shards of one scene into one ensemble (shards/*.nc -> ensemble.nc)."""
+"""Rule gather (sharded studies): the shards of one scene into its design and its ensemble
+(design/*.nc -> samples.nc, shards/*.nc -> ensemble.nc)."""
 
 from granular import io, steps, study
 
@@ -6,4 +7,7 @@ if "snakemake" in globals():
     sm = snakemake  # noqa: F821
     with io.rule_log(sm) as log:
         cfg = study.resolve_config(sm.config)
-        steps.gather(cfg, sm.wildcards.scene, sm.input.samples, list(sm.input.shards), sm.output[0], log=log)
+        out = sm.output
+        steps.gather(
+            cfg, sm.wildcards.scene, list(sm.input.design), list(sm.input.shards), out.samples, out.ensemble, log=log
+        )
