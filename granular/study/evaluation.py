@@ -173,9 +173,15 @@ def check_cover(shards: list[xr.Dataset], n_samples: int) -> None:
     """ValueError unless the shards' ``sample`` coordinates cover 0..n_samples-1 once, in order."""
     if not shards:
         raise ValueError("gather: no shards")
-    got = np.concatenate([sh["sample"].values for sh in shards])
-    if got.size != n_samples or not np.array_equal(got, np.arange(n_samples)):
-        raise ValueError(f"gather: the shards cover {got.size} samples, not 0..{n_samples - 1} exactly once in order")
+    start = 0
+    for sh in shards:  # one shard's coordinate at a time: at 2^20 x 14 rows all of them are 117 MB
+        got = sh["sample"].values
+        if start + got.size > n_samples or not np.array_equal(got, np.arange(start, start + got.size)):
+            break
+        start += got.size
+    if start != n_samples:
+        total = sum(sh.sizes["sample"] for sh in shards)
+        raise ValueError(f"gather: the shards cover {total} samples, not 0..{n_samples - 1} exactly once in order")
 
 
 def gathered_attrs(shards: list[xr.Dataset], n_samples: int) -> dict:

@@ -49,3 +49,27 @@ def test_one_job_draws_the_figures_it_is_given(both, drawn_png):
     dpi = inspect.signature(io.write_figure).parameters["dpi"].default
     width, height = plotting.ratio_distribution(io.read_netcdf(one[-1])).get_size_inches() * dpi  # separation.nc
     drawn_png(figures["ratio_distribution"], size=(round(width), round(height)))
+
+
+@pytest.mark.parametrize(
+    ("parts", "ok"),
+    [
+        ([range(0, 5), range(5, 9)], True),
+        ([range(0, 5)], False),  # a shard missing
+        ([range(5, 9), range(0, 5)], False),  # out of order
+        ([range(0, 5), range(4, 9)], False),  # overlapping
+        ([range(0, 5), range(5, 10)], False),  # more rows than the design
+    ],
+)
+def test_gather_refuses_shards_that_do_not_cover_the_design_once_in_order(parts, ok):
+    import numpy as np
+    import xarray as xr
+
+    from granular import study as st
+
+    shards = [xr.Dataset(coords={"sample": np.array(list(r))}) for r in parts]
+    if ok:
+        st.check_cover(shards, 9)
+    else:
+        with pytest.raises(ValueError, match="not 0..8 exactly once in order"):
+            st.check_cover(shards, 9)
