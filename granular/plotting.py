@@ -7,85 +7,26 @@ carries a footer with the design (study, N, scramblings, seed) and the package v
 
 The panels are laid out by hand, in inches (:func:`_panels`): constrained layout was a third of each
 figure's CPU, and the figures were most of a scene job's time at the default N. Each figure is a
-:class:`StudyFigure`, which draws its text unhinted, parses each mathtext label once per process and
-writes PNG at a lower zlib level (measured by ``python -m granular.bench.figures``).
+:class:`~granular.figure_style.StudyFigure`, which draws its text unhinted, its ticks without matplotlib's
+Tick objects, parses each mathtext label once per process and writes PNG at a lower zlib level
+(measured by ``python -m granular.bench.figures``). Ticks with labels are set by
+:func:`~granular.figure_style.fixed_ticks` (``set_xticks`` makes a Tick per location while building).
 """
 
 from __future__ import annotations
 
-import contextlib
-from os import PathLike
-from pathlib import Path
-
-import matplotlib as mpl
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
-from matplotlib.mathtext import MathTextParser
 
 from . import __version__
+from .figure_style import StudyFigure, fixed_ticks
 from .notation import SYMBOLS, UNITS, axis_label, label, power, scene_text, sci  # noqa: F401 (the notation here too)
 from .study.attrs import dropped_text
 
 _INDEX_COLORS = {"S1": "C0", "ST": "C1"}
 _THRESHOLD = "C3"
 _GID = "threshold"  # tests find the threshold's mark in every ratio panel by this
-# FreeType's hinter was a sixth of the drawing (glyphs are hinted for layout and again for rendering);
-# unhinted text looks the same at 130 dpi and does not change with FreeType's version.
-_RC = {"text.hinting": "no_hinting"}
-# zlib level 3 writes PNGs as small as the default 6 in half the time
-_PNG = {"compress_level": 3}
-# Agg gives each renderer, hence each figure, its own mathtext parser, whose cache then misses on the
-# labels every figure shares; one parser per renderer type parses each (label, size) once per process.
-_PARSERS: dict = {}
-
-
-class StudyFigure(Figure):
-    """A Figure drawn with the study's settings (unhinted text, one mathtext parser for every figure, tick
-    locations cut to the view while drawing) and saved as PNG at zlib level 3; otherwise a Figure."""
-
-    def draw(self, renderer):
-        if isinstance(getattr(renderer, "mathtext_parser", None), MathTextParser):
-            renderer.mathtext_parser = _PARSERS.setdefault(type(renderer), renderer.mathtext_parser)
-        with mpl.rc_context(_RC), _ticks_in_view(self):
-            super().draw(renderer)
-
-    def savefig(self, fname, **kwargs):
-        fmt = kwargs.get("format") or (Path(fname).suffix[1:] if isinstance(fname, str | PathLike) else "")
-        if (fmt or mpl.rcParams["savefig.format"]).lower() == "png":
-            kwargs["pil_kwargs"] = {**_PNG, **(kwargs.get("pil_kwargs") or {})}
-        return super().savefig(fname, **kwargs)
-
-
-def _in_view(axis, locs):
-    """The locations among ``locs`` that ``axis`` shows (as matplotlib picks the ticks it draws)."""
-    t, locs = axis.get_transform(), np.asarray(locs, float)
-    lo, hi = np.sort(t.transform(np.asarray(axis.get_view_interval(), float)))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        at, tol = t.transform(locs), 1e-10 * (hi - lo)
-    return locs[np.isfinite(at) & (at >= lo - tol) & (at <= hi + tol)]
-
-
-@contextlib.contextmanager
-def _ticks_in_view(fig: Figure):
-    """Each axis's tick locations cut to its view while the figure draws, then its own locators back:
-    matplotlib makes a Tick (five artists) for every location a locator returns, drawn or not."""
-    from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
-
-    saved = []
-    for axis in (a for ax in fig.axes if ax.get_visible() for a in (ax.xaxis, ax.yaxis)):
-        for ticker in (axis.major, axis.minor):  # shared axes share these
-            loc = ticker.locator
-            if isinstance(loc, FixedLocator | NullLocator) or isinstance(ticker.formatter, FixedFormatter):
-                continue
-            saved.append((ticker, loc))
-            ticker.locator = FixedLocator(_in_view(axis, loc()))
-            ticker.locator.set_axis(axis)
-    try:
-        yield
-    finally:
-        for ticker, loc in reversed(saved):
-            ticker.locator = loc
 
 
 def _variants(ds: xr.Dataset):
@@ -249,7 +190,8 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
         ax.set_axisbelow(True)
         ax.set_xlim(-0.6, len(params) - 0.4)
         # the inputs at 8 pt, as every other figure names them: each (symbol, size) is one mathtext parse
-        ax.set_xticks(np.arange(len(params)), [label(p) for p in params], fontsize=8)
+        fixed_ticks(ax.xaxis, np.arange(len(params)), [label(p) for p in params])
+        ax.tick_params(axis="x", labelsize=8)
         ax.tick_params(axis="y", labelsize=7.5)
         _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
         if col == 0:
@@ -303,9 +245,9 @@ def second_order(sobol: xr.Dataset) -> Figure:
             shade = ("w" if strong else "k") if above[i, j] else "0.45"
             text = f"{val[i, j]:.2f}".replace("-0.00", "0.00")
             ax.text(j, i, text, ha="center", va="center", fontsize=size, color=shade)
-        ax.set_xticks(range(D - 1), names[1:], fontsize=8)
-        ax.set_yticks(range(D - 1), names[:-1], fontsize=8)
-        ax.tick_params(length=0)
+        fixed_ticks(ax.xaxis, range(D - 1), names[1:])
+        fixed_ticks(ax.yaxis, range(D - 1), names[:-1])
+        ax.tick_params(length=0, labelsize=8)
         _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
     _hide_unused(axes, used)
     bar = fig.add_axes((1 - 0.8 / fig.get_figwidth(), 0.25, 0.12 / fig.get_figwidth(), 0.5))
@@ -352,7 +294,7 @@ def convergence(sobol: xr.Dataset) -> Figure:
         s1 = ds["S1_convergence"].sel(sel).values
         _convergence_lines(ax, n, st, ci, s1, colors)
         ax.set_xscale("log", base=2)
-        ax.set_xticks(n, [power(2, int(round(np.log2(v)))) for v in n])
+        fixed_ticks(ax.xaxis, n, [power(2, int(round(np.log2(v)))) for v in n])
         ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlim(n[0] / 1.25, n[-1] * 1.25)
         ax.tick_params(labelsize=7.5)
@@ -586,7 +528,7 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
     ax.set_ylim(-0.6, len(variants) - 0.4 + 0.35)
     names = [lab.replace(" wave speed", "") or scene_text(f"{separation.attrs.get('scene', '')}").split(" (")[0]
              for lab, _ in variants]  # fmt: skip
-    ax.set_yticks(range(len(variants)), names, fontsize=8)
+    fixed_ticks(ax.yaxis, range(len(variants)), names)
     if variants[0][0]:
         ax.set_ylabel("wave speed", fontsize=8)
     ax.set_xlabel(_ratio_label(separation), fontsize=9)

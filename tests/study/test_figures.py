@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from granular import io, notation, plotting, study  # noqa: E402
+from granular import figure_style, io, notation, plotting, study  # noqa: E402
 
 # The paper's symbols, written here as the paper prints them (not read from granular.plotting).
 PAPER = {"c_hat": r"$\hat c$", "xi": r"$\xi$", "S": r"$S$", "Z": r"$Z$", "e": r"$e$", "phi1": r"$\phi_1$"}
@@ -204,26 +204,58 @@ def _pixels(fig, tmp_path, name):
     return matplotlib.image.imread(io.write_figure(fig, tmp_path / f"{name}.png", dpi=130))
 
 
-def test_cutting_the_ticks_to_the_view_draws_the_same_pixels_and_gives_the_locators_back(chain, ease, tmp_path):
-    """The draw-time cut (a FixedLocator of the in-view locations) changes no pixel, restores each axis's
-    own locator, and makes fewer Tick objects than the uncut locators would (the point of it)."""
+def _plain_pixels(fig, tmp_path, name):
+    """The figure drawn by matplotlib's own Figure.draw (every Tick made), its text unhinted as the study's."""
     from matplotlib.figure import Figure
 
-    figs = every_figure(chain, ease)
-    for name, fig in figs.items():
-        locators = [(a.get_major_locator(), a.get_minor_locator()) for ax in fig.axes for a in (ax.xaxis, ax.yaxis)]
-        cut = _pixels(fig, tmp_path, f"{name}-cut")
-        assert locators == [
-            (a.get_major_locator(), a.get_minor_locator()) for ax in fig.axes for a in (ax.xaxis, ax.yaxis)
+    fig.draw = Figure.draw.__get__(fig)
+    try:
+        with figure_style.mpl.rc_context(figure_style._RC):
+            return _pixels(fig, tmp_path, name)
+    finally:
+        del fig.draw
+
+
+def _n_ticks(axes):
+    """Tick objects made so far (matplotlib makes an axis's first Tick of each kind when first asked)."""
+    return sum(len(a.__dict__.get(k, [])) for a in axes for k in ("majorTicks", "minorTicks"))
+
+
+def test_light_ticks_draw_the_same_pixels_as_matplotlibs_ticks_without_making_them(chain, ease, tmp_path):
+    """The light drawing (one line of marks, one of grid lines and a Text per label) changes no pixel
+    against matplotlib's Tick objects, makes no Tick beyond an axis's first, and leaves every axis's
+    locators, formatters and drawing as they were."""
+    n_first = n_plain = 0
+    for name, fig in every_figure(chain, ease).items():
+        axes = [a for ax in fig.axes for a in (ax.xaxis, ax.yaxis)]
+        before = [(a.get_major_locator(), a.get_minor_locator(), a.get_major_formatter()) for a in axes]
+        light = _pixels(fig, tmp_path, f"{name}-light")
+        assert [(a.get_major_locator(), a.get_minor_locator(), a.get_major_formatter()) for a in axes] == before
+        assert all("draw" not in a.__dict__ for a in axes)
+        # an offset text ("×10⁻⁴") leaves the axis to matplotlib, as does a colorbar's right side
+        covered = [
+            a for a in axes if a.axes.get_visible() and figure_style.is_light(a) and not a.get_offset_text().get_text()
         ]
-        n_cut = sum(len(a.majorTicks) + len(a.minorTicks) for ax in fig.axes for a in (ax.xaxis, ax.yaxis))
-        fig.draw = Figure.draw.__get__(fig)  # the plain Figure's drawing, text unhinted as the study's
-        with plotting.mpl.rc_context(plotting._RC):
-            plain = _pixels(fig, tmp_path, f"{name}-plain")
-        n_plain = sum(len(a.majorTicks) + len(a.minorTicks) for ax in fig.axes for a in (ax.xaxis, ax.yaxis))
-        assert cut.shape == plain.shape and np.array_equal(cut, plain), name
-        assert n_plain >= n_cut
-    assert n_plain > n_cut  # the last figure (a log ratio axis) had ticks out of view
+        assert covered and _n_ticks(covered) <= 2 * len(covered), name  # no Tick per location
+        plain = _plain_pixels(fig, tmp_path, f"{name}-plain")
+        assert light.shape == plain.shape and np.array_equal(light, plain), name
+        n_first, n_plain = n_first + 2 * len(covered), n_plain + _n_ticks(covered)
+    assert n_plain > 2 * n_first  # where matplotlib's own drawing makes a Tick per location
+
+
+def test_an_axis_the_light_drawing_does_not_cover_keeps_matplotlibs_ticks(tmp_path):
+    """Ticks on the right (a colorbar's) and an offset text ("×10⁻⁴") are drawn by matplotlib, the
+    same pixels as a plain Figure's."""
+    fig = figure_style.StudyFigure(figsize=(3, 2))
+    ax, right = fig.subplots(1, 2)
+    ax.plot([0, 1], [1e-4, 3e-4])
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3), useMathText=True)
+    ax.set_ylabel("ratio")
+    right.yaxis.tick_right()
+    assert figure_style.is_light(ax.yaxis) and not figure_style.is_light(right.yaxis)
+    light = _pixels(fig, tmp_path, "light")
+    assert ax.yaxis.get_offset_text().get_text()  # the offset was drawn
+    assert np.array_equal(light, _plain_pixels(fig, tmp_path, "plain"))
 
 
 def test_the_figures_share_one_mathtext_parser_and_write_png_at_a_low_zlib_level(chain, tmp_path, monkeypatch):
