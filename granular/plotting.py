@@ -471,7 +471,7 @@ def _angle_panel(ax, ds: xr.Dataset, a: str, ok, r, idx) -> None:
         lo, hi = float(ds["exceed_min"].sel(parameter=a)), float(ds["exceed_max"].sel(parameter=a))
         if np.isfinite(lo):
             ax.axvspan(lo, hi, color=_THRESHOLD, alpha=0.12, lw=0, label=f"exceeds: [{lo:.3g}, {hi:.3g}]°")
-    ax.set_xlabel(axis_label(a, ds[a].attrs), fontsize=9)
+    ax.set_xlabel(axis_label(a, ds[a].attrs), fontsize=8)  # as worst_ratio's: one mathtext parse
 
 
 def ratio_against_angle(separation: xr.Dataset) -> Figure:
