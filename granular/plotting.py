@@ -145,21 +145,29 @@ def _index_floor(sobol: xr.Dataset) -> float:
 
 
 def _draw_indices(ax, ds: xr.Dataset, out: str, floor: float) -> None:
-    """S1 and ST of one output: markers with their interval, open where not distinguishable from zero."""
-    x = np.arange(ds.sizes["parameter"])
-    for name, shift in (("S1", -0.17), ("ST", 0.17)):
-        c = _INDEX_COLORS[name]
-        val = ds[name].sel(output=out).values
-        err = ds[f"{name}_conf"].sel(output=out).values
-        above = ds[f"{name}_above_noise"].sel(output=out).values.astype(bool)
-        lo, hi = np.maximum(val - err, floor), np.maximum(val + err, floor)
-        ax.vlines(x + shift, lo, hi, color=c, lw=1.0, alpha=np.where(above, 1.0, 0.55))
-        marker = "o" if name == "S1" else "s"
+    """S1 and ST of one output: markers with their interval, open where not distinguishable from zero.
+    The intervals of both are one collection, under the markers, and a marker kind no point uses is not
+    drawn: each artist (and each xarray selection) was a share of the figure's CPU."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import to_rgba
+
+    x, one = np.arange(ds.sizes["parameter"]), ds.sel(output=out)
+    kinds = [(name, shift, *(one[k].values for k in (name, f"{name}_conf", f"{name}_above_noise")))
+             for name, shift in (("S1", -0.17), ("ST", 0.17))]  # fmt: skip
+    segments = [((xi, a), (xi, b)) for _, shift, val, err, _ in kinds
+                for xi, a, b in zip(x + shift, np.maximum(val - err, floor), np.maximum(val + err, floor), strict=True)]  # fmt: skip
+    colors = [to_rgba(_INDEX_COLORS[name], 1.0 if ok else 0.55) for name, *_, above in kinds for ok in above]
+    ax.add_collection(LineCollection(segments, colors=colors, lw=1.0))
+    for name, shift, val, _, above in kinds:
+        c, marker, above = _INDEX_COLORS[name], "o" if name == "S1" else "s", above.astype(bool)
         on = above | (val > floor)
         for where, mfc in ((on & above, c), (on & ~above, "white")):
-            ax.plot(x[where] + shift, val[where], marker, color=c, mfc=mfc, ms=4.5, ls="none")
+            if where.any():
+                ax.plot(x[where] + shift, val[where], marker, color=c, mfc=mfc, ms=4.5, ls="none")
         off = ~on
-        ax.plot(x[off] + shift, np.full(off.sum(), floor), "v", color=c, mfc="white", ms=4.5, ls="none", clip_on=False)
+        if off.any():
+            ax.plot(x[off] + shift, np.full(off.sum(), floor), "v", color=c, mfc="white", ms=4.5, ls="none",
+                    clip_on=False)  # fmt: skip
 
 
 def sobol_indices(sobol: xr.Dataset) -> Figure:
