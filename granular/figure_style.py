@@ -12,6 +12,8 @@ scene's figures cheap to draw and save (measured by ``python -m granular.bench.f
   not cover (ticks on the top or right, as a colorbar's; an offset text) keep matplotlib's drawing with
   their locations cut to the view.
 - PNG at zlib level 3: as small as the default 6 in half the time.
+- :func:`young_garbage_only` while a job draws: the garbage collector's full passes over the heap of
+  a job (numba, xarray, pandas: about a million objects) were ~9 % of a scene's figures.
 """
 
 from __future__ import annotations
@@ -45,6 +47,22 @@ class StudyFigure(Figure):
         if (fmt or mpl.rcParams["savefig.format"]).lower() == "png":
             kwargs["pil_kwargs"] = {**_PNG, **(kwargs.get("pil_kwargs") or {})}
         return super().savefig(fname, **kwargs)
+
+
+@contextlib.contextmanager
+def young_garbage_only():
+    """The objects alive on entry frozen (``gc.freeze``: the collector's passes skip them) until exit:
+    the figures' own cyclic garbage (a Figure and its Axes refer to each other) is still collected."""
+    import gc
+
+    if gc.get_freeze_count():  # the caller froze its own: leave that to it
+        yield
+        return
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def in_view(axis, locs):

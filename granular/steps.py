@@ -199,6 +199,7 @@ def write_ensemble(study: Study, scene: str, ds: xr.Dataset, path: str, log: Log
 def _figures(files: SceneFiles, log: Log) -> None:
     """The scene's figures, drawn from its files as a reader would open them."""
     from . import plotting  # matplotlib only in the jobs that draw
+    from .figure_style import young_garbage_only
 
     samples, sobol, sep = (io.read_netcdf(p) for p in (files.samples, files.sobol, files.separation))
     draw = {
@@ -209,6 +210,7 @@ def _figures(files: SceneFiles, log: Log) -> None:
         "worst_ratio": lambda: plotting.worst_ratio(sep, samples),
         "ratio_angle": lambda: plotting.ratio_against_angle(sep),
     }
-    for name, path in files.figures.items():  # the rule names the figures it wants (second_order only with S2)
-        io.write_figure(draw[name](), path)
-        log(f"{name} -> {path}")
+    with young_garbage_only():
+        for name, path in files.figures.items():  # the rule names the figures it wants (second_order only with S2)
+            io.write_figure(draw[name](), path)
+            log(f"{name} -> {path}")

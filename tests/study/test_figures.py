@@ -296,3 +296,29 @@ def test_the_figure_benchmark_draws_a_scene_in_a_fresh_process_with_the_checkout
     assert sorted(p.stem for p in (tmp_path / "out").glob("*.png")) == sorted(names)
     with pytest.raises(SystemExit, match="no granular/plotting.py"):
         bench.main(["--old", str(tmp_path), str(scene)])
+
+
+def test_drawing_freezes_the_objects_alive_before_it_and_still_collects_its_own_garbage():
+    import gc
+    import weakref
+
+    class Node:
+        pass
+
+    assert gc.get_freeze_count() == 0
+    with figure_style.young_garbage_only():
+        assert gc.get_freeze_count() > 0  # the heap the job had: the collector's passes skip it
+        a, b = Node(), Node()
+        a.other, b.other = b, a  # a cycle, as a Figure and its Axes
+        gone = weakref.ref(a)
+        del a, b
+        gc.collect()
+        assert gone() is None
+    assert gc.get_freeze_count() == 0
+    gc.freeze()
+    try:
+        with figure_style.young_garbage_only():
+            pass
+        assert gc.get_freeze_count() > 0  # a caller's own freeze is left as it was
+    finally:
+        gc.unfreeze()
