@@ -172,7 +172,8 @@ def _draw_light(axis, renderer) -> None:
     major, minor = _locations(axis)
     major_labels = axis.major.formatter.format_ticks(major)
     if axis.major.formatter.get_offset():  # an offset text ("×10⁻⁴"): matplotlib places it
-        type(axis).draw(axis, renderer)
+        with _cut_to_view([axis]):
+            type(axis).draw(axis, renderer)
         return
     minor_labels = axis.minor.formatter.format_ticks(minor)
     renderer.open_group("axis", gid=axis.get_gid())
@@ -198,17 +199,13 @@ def _draw_light(axis, renderer) -> None:
 
 
 @contextlib.contextmanager
-def light_ticks(fig: Figure):
-    """While ``fig`` draws, each axis the light drawing covers draws light ticks (:func:`_draw_light`),
-    every other one matplotlib's ticks at the locations in view; afterwards each axis is as it was."""
+def _cut_to_view(axes):
+    """Each axis's tick locators replaced by its in-view locations, then given back: matplotlib makes a
+    Tick for every location a locator returns, drawn or not."""
     from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
 
-    light, saved = [], []
-    for axis in (a for ax in fig.axes if ax.get_visible() for a in (ax.xaxis, ax.yaxis)):
-        if is_light(axis):
-            axis.draw = _draw_light.__get__(axis)  # this axis's draw only, not the class's
-            light.append(axis)
-            continue
+    saved = []
+    for axis in axes:
         for ticker in (axis.major, axis.minor):  # shared axes share these
             loc = ticker.locator
             if isinstance(loc, FixedLocator | NullLocator) or isinstance(ticker.formatter, FixedFormatter):
@@ -219,7 +216,21 @@ def light_ticks(fig: Figure):
     try:
         yield
     finally:
-        for axis in light:
-            del axis.draw
         for ticker, loc in reversed(saved):
             ticker.locator = loc
+
+
+@contextlib.contextmanager
+def light_ticks(fig: Figure):
+    """While ``fig`` draws, each axis the light drawing covers draws light ticks (:func:`_draw_light`),
+    every other one matplotlib's ticks at the locations in view; afterwards each axis is as it was."""
+    axes = [a for ax in fig.axes if ax.get_visible() for a in (ax.xaxis, ax.yaxis)]
+    light = [a for a in axes if is_light(a)]
+    for axis in light:
+        axis.draw = _draw_light.__get__(axis)  # this axis's draw only, not the class's
+    try:
+        with _cut_to_view([a for a in axes if a not in light]):
+            yield
+    finally:
+        for axis in light:
+            del axis.draw
