@@ -34,7 +34,7 @@ import sys
 import tempfile
 import traceback
 import zlib
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from importlib import metadata
 from pathlib import Path
 
@@ -351,12 +351,14 @@ def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None) -
         return index_labels(ds.load())
 
 
-def open_netcdf(path) -> xr.Dataset:
+def open_netcdf(path, drop: Sequence[str] = ()) -> xr.Dataset:
     """Open a netCDF file lazily (values read on access); use as a context manager, ``with open_netcdf(p) as ds``.
 
-    For a job that combines large files (the gather of shards) without holding each one twice.
+    For a job that combines large files (the gather of shards) without holding each one twice. ``drop``:
+    variables not to open at all, e.g. the ``sample`` coordinate, which xarray would read in full at
+    opening to index it.
     """
-    ds = _open(path, cache=False)
+    ds = _open(path, cache=False, drop_variables=list(drop) or None)
     out = index_labels(ds)
     if out is not ds:
         out.set_close(ds.close)  # the new dataset closes the file at the end of the with block

@@ -106,7 +106,8 @@ def analyse(
     ``indices``: that run's last look's Sobol' indices, computed on this ensemble already."""
     t0 = time.perf_counter()
     for_sobol = st.sobol_variables(study, scene)
-    with io.open_netcdf(files.ensemble) as lazy:
+    # the ensemble's sample coordinate is not used: the design's (read with the inputs) labels the rows
+    with io.open_netcdf(files.ensemble, drop=["sample"]) as lazy:
         wanted = st.separation_variables(study, scene, lazy.data_vars)
         # one read of what both stages use (t_wave, t_flow, valid, status): each variable decompressed once
         ens = lazy[list(dict.fromkeys([*for_sobol, *wanted]))].load()
@@ -121,7 +122,8 @@ def analyse(
     ens = ens[wanted]  # the Sobol'-only outputs go before the design's inputs come in
     io.write_netcdf(ds, files.sobol, provenance=st.provenance(study, scene))
     log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
-    inputs = io.read_netcdf(files.samples, variables=[*study.inputs(scene), "block", "replicate"])
+    # block and replicate follow from the row index (separation_check.design_layout): not read
+    inputs = io.read_netcdf(files.samples, variables=list(study.inputs(scene)))
     sep = st.separation(study, scene, inputs, ens)
     if record is not None:
         sep.attrs["verdict"] += "; " + st.accuracy_text(record, study.sobol.target)

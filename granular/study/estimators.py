@@ -190,7 +190,13 @@ def _fast_indices(Y, D, second_order, R, conf, rng, chunk_elements: int = 2**21)
 
 
 def replicate_indices(
-    Y: np.ndarray, D: int, second_order: bool, replicates: int, conf: float, keep: np.ndarray | None = None
+    Y: np.ndarray,
+    D: int,
+    second_order: bool,
+    replicates: int,
+    conf: float,
+    keep: np.ndarray | None = None,
+    moments: tuple[float, float] | None = None,
 ) -> dict:
     """Sobol' indices from R independent scramblings (randomized QMC) with a Student-t interval.
 
@@ -207,7 +213,8 @@ def replicate_indices(
 
     Returns ``S1, S1_conf, ST, ST_conf`` (D,), ``S2, S2_conf`` (D, D; NaN on and below the diagonal),
     the per-replicate indices ``S1_replicate, ST_replicate`` (R, D) and ``S2_replicate`` (R, D, D),
-    ``variance_replicate`` (R,) and ``constant``.
+    ``variance_replicate`` (R,) and ``constant``. ``moments``: the mean and variance of the kept
+    rows, ``Y.reshape(N, step)[keep]`` as ``.mean()`` and ``.var()`` give them, when the caller has them.
     """
     step = 2 * D + 2 if second_order else D + 2
     R = replicates
@@ -224,22 +231,18 @@ def replicate_indices(
     # the indices are invariant to the output's scale; centring on the pooled mean keeps S1's
     # numerator free of round-off (SALib normalises the same way)
     sel = Yb.reshape(-1, step) if kept.all() else Yb[kept]  # the same rows; no copy when no block is dropped
-    mu, sd = sel.mean(), sel.std()
+    # np.std is the square root of np.var: the same number whether computed here or by the caller
+    mu, sd = (sel.mean(), sel.std()) if moments is None else (moments[0], np.sqrt(np.float64(moments[1])))
     constant = is_constant(sel)
+    del sel
     js, ks = np.triu_indices(D, 1) if second_order else (np.zeros(0, int), np.zeros(0, int))
     num = {"S1": np.zeros((R, D)), "ST": np.zeros((R, D)), "S2": np.zeros((R, len(js)))}
     den = np.zeros(R)
     if not constant:
         for r in range(R):
-            y = ((Yb[r] if kept[r].all() else Yb[r][kept[r]]) - mu) / sd
-            A, B, AB = y[:, 0], y[:, -1], y[:, 1 : D + 1]
-            den[r] = np.var(np.r_[A, B])
-            num["S1"][r] = first_order_numerator(A[:, None], AB, B[:, None])
-            num["ST"][r] = total_order_numerator(A[:, None], AB)
-            if second_order:
-                BA_j, AB_k = y.T[D + 1 + js], y.T[1 + ks]  # (pairs, rows), C-contiguous: each pair a 1-D mean
-                closed = closed_second_order_numerator(A, AB_k, BA_j, B, _last_mean)
-                num["S2"][r] = interaction_effect(closed, num["S1"][r, js], num["S1"][r, ks])
+            y = np.subtract(Yb[r] if kept[r].all() else Yb[r][kept[r]], mu)
+            y /= sd  # in place: the same quotients as (Y - mu) / sd, one temporary fewer
+            den[r], num["S1"][r], num["ST"][r], num["S2"][r] = _numerators(y, D, js, ks, second_order)
     t = t_quantile(0.5 + conf / 2, R - 1) if R > 1 else np.nan
     dbar = den.mean()
     out = {"constant": constant, "variance_replicate": den * sd**2}
@@ -259,3 +262,21 @@ def replicate_indices(
             est, half, per = full, fullc, fullr
         out[k], out[f"{k}_conf"], out[f"{k}_replicate"] = est, half, per
     return out
+
+
+def _numerators(y: np.ndarray, D: int, js, ks, second_order: bool):
+    """The denominator and the S1, ST and S2 numerators of one replicate's normalised rows ``y`` (rows, step)."""
+    A, B, AB = y[:, 0], y[:, -1], y[:, 1 : D + 1]
+    den = np.var(np.r_[A, B])
+    s1 = first_order_numerator(A[:, None], AB, B[:, None])
+    st = total_order_numerator(A[:, None], AB)
+    if not second_order:
+        return den, s1, st, np.zeros(0)
+    # each pair's closed effect from contiguous columns, a 1-D mean each (the numbers numpy gives for a row
+    # of a (pairs, rows) array): the rows transposed once instead of gathered twice per pair
+    cols = np.ascontiguousarray(y.T)
+    closed = [
+        closed_second_order_numerator(cols[0], cols[1 + k], cols[D + 1 + j], cols[-1], np.mean)
+        for j, k in zip(js, ks, strict=True)
+    ]
+    return den, s1, st, interaction_effect(np.array(closed), s1[js], s1[ks])

@@ -14,25 +14,33 @@ from .attrs import PER_PARAMETER as _PER_PARAMETER
 from .outputs import Output, per_wave_speed
 from .spec import Study
 
-#: What the check reads of the ensemble beside the wave time: the ratio's denominator, validity, and
-#: the audit's evidence where the full model could run (absent at fidelity reduced or closed_form).
-ENSEMBLE_VARIABLES = (
-    "t_flow",
-    "valid",
-    "status",
-    "fidelity_used",
-    "t_flow_reduced",
-    "full_reason",
-    "t_bed",
-    "bed_lags",
-)
+#: What the check reads of the ensemble beside the wave time: the ratio's denominator and validity;
+ENSEMBLE_VARIABLES = ("t_flow", "valid", "status")
+#: and the audit's evidence where the full model could run (``full_reason`` absent at fidelity reduced
+#: or closed_form: then no audit, and none of these is read).
+AUDIT_VARIABLES = ("fidelity_used", "t_flow_reduced", "full_reason", "t_bed", "bed_lags")
 
 
 def separation_variables(study: Study, scene_name: str, available) -> list[str]:
     """The ensemble variables :func:`separation` reads, of those ``available`` in the ensemble."""
     scene = study.scene(scene_name).scene
-    wanted = (scene.wave_time, *ENSEMBLE_VARIABLES)
-    return [name for name in wanted if name in set(available)]
+    available = set(available)
+    audit = AUDIT_VARIABLES if "full_reason" in available else ()
+    return [name for name in (scene.wave_time, *ENSEMBLE_VARIABLES, *audit) if name in available]
+
+
+def design_layout(samples: xr.Dataset) -> tuple[int, int] | None:
+    """(block size, replicates) of a whole design in its row order, from the attributes
+    :func:`granular.study.design.sample` writes (``N``, ``block_size``, ``replicates``) when it has N x
+    block size rows: then row i is in block i // block size and replicate i // (N / R x block size),
+    what its ``block`` and ``replicate`` variables hold, which therefore need not be read. None otherwise."""
+    attrs = samples.attrs
+    if not {"N", "block_size", "replicates"} <= set(attrs):
+        return None
+    N, step, R = int(attrs["N"]), int(attrs["block_size"]), int(attrs["replicates"])
+    if R < 1 or N % R or samples.sizes.get("sample") != N * step:
+        return None
+    return step, R
 
 
 def separation(study: Study, scene_name: str, samples: xr.Dataset, ensemble: xr.Dataset) -> xr.Dataset:
@@ -162,15 +170,70 @@ def equal_count_bins(samples: xr.Dataset, names: list[str], valid: np.ndarray, r
     hi = np.empty((len(names), nb))
     mx = np.full((len(names), nb), -np.inf)  # an empty bin's maximum
     every = bool(valid.all())  # then the inputs themselves, not a copy of each (7.3 M rows at 2^19 with S2)
+    layout = design_layout(samples) if every else None
+    levels = np.linspace(0, 1, nb + 1)
     for i, n in enumerate(names):
         x = samples[n].values if every else samples[n].values[valid]
-        edges = np.quantile(x, np.linspace(0, 1, nb + 1))
-        which = np.searchsorted(edges, x, side="right")
+        halves = _block_halves(x, layout[0]) if layout else None
+        if halves is None:
+            edges = np.quantile(x, levels)
+            which = np.searchsorted(edges, x, side="right")
+        else:
+            # each block's rows hold its A and B values (D + 1 times each, the Saltelli design with S2):
+            # the quantiles and the bin of each row from those 2 N values alone
+            ends, is_first = halves
+            edges = quantiles_of_repeated(ends.ravel(), x.size // ends.size, levels)
+            bins = np.searchsorted(edges, ends, side="right")
+            which = np.where(is_first, bins[:, :1], bins[:, 1:]).ravel()
         which -= 1
         np.clip(which, 0, nb - 1, out=which)
         lo[i], hi[i] = edges[:-1], edges[1:]
         np.maximum.at(mx[i], which, r)  # one pass, not one per bin
     return lo, hi, mx
+
+
+def _block_halves(x: np.ndarray, step: int):
+    """``(ends, is_first)`` when every block of ``step`` rows of ``x`` holds its first row's value in half its
+    rows and its last row's value in the other half (an input's column of a Saltelli design with S2, whose
+    D + 1 rows A, AB_j (j != i), BA_i take A's value and the rest B's): ``ends`` (blocks, 2) the first and
+    last values, ``is_first`` (blocks, step) the rows holding the first. None for any other ``x``."""
+    if step % 2 or x.size % step or x.size == 0:
+        return None
+    X = x.reshape(-1, step)
+    ends = X[:, [0, -1]]
+    is_first = X == ends[:, :1]
+    # NaN equals nothing, so a NaN fails here (np.quantile would give NaN)
+    if not np.all(is_first | (X == ends[:, 1:])):
+        return None
+    if not np.all((np.count_nonzero(is_first, axis=1) == step // 2) | (ends[:, 0] == ends[:, 1])):
+        return None
+    return ends, is_first
+
+
+def quantiles_of_repeated(u: np.ndarray, copies: int, levels: np.ndarray) -> np.ndarray:
+    """``np.quantile(x, levels)`` (method linear) of an array ``x`` holding each value of ``u`` exactly
+    ``copies`` times, bit for bit, from ``u`` alone: order statistic k of ``x`` is order statistic
+    k // copies of ``u``, so ``u`` is partitioned instead of ``x``; the interpolation is numpy's
+    (``numpy.lib._function_base_impl._quantile`` and ``_lerp``, numpy 2), step for step."""
+    n = u.size * copies
+    virtual = (n - 1) * np.asarray(levels, dtype=float)
+    prev = np.floor(virtual)
+    nxt = prev + 1
+    top = virtual >= n - 1  # numpy takes the largest value there, as index -1
+    prev[top] = -1
+    nxt[top] = -1
+    prev, nxt = prev.astype(np.intp), nxt.astype(np.intp)
+    gamma = virtual - prev
+
+    def in_u(k):
+        return np.where(k >= 0, k // copies, -1)
+
+    part = np.partition(u, np.unique(np.concatenate(([0, -1], in_u(prev), in_u(nxt)))))
+    a, b = part[in_u(prev)], part[in_u(nxt)]
+    diff = b - a
+    out = np.add(a, diff * gamma)
+    np.subtract(b, diff * (1 - gamma), out=out, where=gamma >= 0.5)
+    return out
 
 
 def _add_shares(ds, study, ratio, valid, samples, label) -> None:
@@ -238,25 +301,36 @@ def fraction_above(ratio, valid, threshold: float, samples: xr.Dataset, confiden
     Sobol' design is uniform on the box, so each replicate's fraction is unbiased and the R fractions
     are i.i.d.; the estimate pools them (above / valid over all rows), its interval is the replicate
     spread of the linearised ratio, as for the indices (:func:`granular.study.replicate_indices`)."""
-    above = (valid & (ratio > threshold)).astype(float)  # NaN > threshold is False
-    est = float(above.sum() / valid.sum())
-    rep = samples["replicate"].values if "replicate" in samples else np.zeros(valid.size, dtype=int)
-    R = int(rep.max()) + 1
+    above = valid & (ratio > threshold)  # NaN > threshold is False
+    est = float(np.count_nonzero(above) / np.count_nonzero(valid))
+    a, v = _per_replicate(samples, above), _per_replicate(samples, valid)
+    R = a.size
     if R < 2:
         return est, float("nan")
-    a = np.bincount(rep, weights=above, minlength=R)
-    v = np.bincount(rep, weights=valid.astype(float), minlength=R)
     resid = (a - est * v) / v.mean()
     t = t_quantile(0.5 + confidence_level / 2, R - 1)
     return est, float(t * resid.std(ddof=1) / np.sqrt(R))
 
 
+def _per_replicate(samples: xr.Dataset, flags: np.ndarray) -> np.ndarray:
+    """The count of true ``flags`` in each replicate (float; one replicate without ``replicate`` or a layout)."""
+    layout = design_layout(samples)
+    if "replicate" in samples:
+        rep = samples["replicate"].values
+        return np.bincount(rep, weights=flags.astype(float), minlength=int(rep.max()) + 1)
+    if layout is not None:  # replicates are contiguous runs of equal length
+        return np.count_nonzero(flags.reshape(layout[1], -1), axis=1).astype(float)
+    return np.array([float(np.count_nonzero(flags))])
+
+
 def dropped_blocks(valid: np.ndarray, samples: xr.Dataset) -> int:
     """Sobol' blocks with a sample that is not valid (what ``invalid_samples: drop`` drops from the indices)."""
-    if "block" not in samples:
-        return 0
-    bad = np.bincount(samples["block"].values, weights=(~valid).astype(float))
-    return int(np.count_nonzero(bad))
+    layout = design_layout(samples)
+    if "block" in samples:
+        return int(np.unique(samples["block"].values[~valid]).size)
+    if layout is not None:
+        return int(np.count_nonzero(~valid.reshape(-1, layout[0]).all(axis=1)))
+    return 0
 
 
 def exceedance_region(samples: xr.Dataset, names: list[str], above: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

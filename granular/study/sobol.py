@@ -37,11 +37,14 @@ def sobol_variables(study: Study, scene_name: str) -> list[str]:
     return list(dict.fromkeys([*parts, "status", "valid"]))
 
 
-def kept_blocks(ensemble_1d: xr.Dataset, outputs: list[Output], N: int, step: int) -> np.ndarray:
-    """Boolean (N,): blocks whose every row is a valid sample with finite outputs."""
-    ok = ensemble_1d["valid"].values.astype(bool).copy()
+def kept_blocks(
+    ensemble_1d: xr.Dataset, outputs: list[Output], N: int, step: int, values: Mapping[str, np.ndarray] | None = None
+) -> np.ndarray:
+    """Boolean (N,): blocks whose every row is a valid sample with finite outputs (``values``: the
+    outputs' values by name, if computed already)."""
+    ok = ensemble_1d["valid"].values.astype(bool)  # a copy: astype copies
     for o in outputs:
-        ok &= np.isfinite(o.values(ensemble_1d).values)
+        ok &= np.isfinite(o.values(ensemble_1d).values if values is None else values[o.name])
     return ok.reshape(N, step).all(axis=1)
 
 
@@ -92,7 +95,8 @@ def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
     names = list(study.design_names(scene_name))  # its uncertain angles are inputs of the design too
     N, step = study.N, study.block_size(scene_name)
     outputs = scene_outputs(scene, study.fidelity, study.sobol.transform, study.sobol.outputs)
-    keep = kept_blocks(ens, outputs, N, step)
+    raw = {o.name: o.values(ens).values for o in outputs}  # a ratio computed once, not again for its values
+    keep = kept_blocks(ens, outputs, N, step, raw)
     dropped = int(N - keep.sum())
     if dropped and study.invalid_samples == "refuse":
         bad = ~ens["valid"].values.astype(bool)
@@ -107,7 +111,7 @@ def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
         )
     values = {}
     for o in outputs:
-        y = o.values(ens).values
+        y = raw.pop(o.name)
         if study.sobol.transform == "log10":
             with np.errstate(divide="ignore", invalid="ignore"):
                 y = np.log10(y)
@@ -257,10 +261,11 @@ class IndexDesign:
     def step(self) -> int:
         return 2 * self.D + 2 if self.second_order else self.D + 2
 
-    def indices(self, y: np.ndarray, keep: np.ndarray, second_order: bool) -> dict:
-        """The indices of the rows ``y`` (rows, block) with blocks ``keep``, by the design's interval."""
+    def indices(self, y: np.ndarray, keep: np.ndarray, second_order: bool, moments=None) -> dict:
+        """The indices of the rows ``y`` (rows, block) with blocks ``keep``, by the design's interval
+        (``moments``: the mean and variance of ``y[keep]``, if known)."""
         if self.interval == "replicates":
-            return replicate_indices(y.ravel(), self.D, second_order, self.R, self.confidence_level, keep)
+            return replicate_indices(y.ravel(), self.D, second_order, self.R, self.confidence_level, keep, moments)
         return salib_indices(
             y[keep].ravel(), list(self.names), second_order, self.bootstrap, self.confidence_level, self.seed
         )
@@ -284,18 +289,20 @@ def _analyse_output(name: str, values, design: IndexDesign) -> OutputIndices:
     if y.shape != (N * step,):
         raise ValueError(f"output {name} has shape {y.shape}, expected ({N * step},) = N x block size")
     y = y.reshape(N, step)
-    kept = y[keep]
+    kept = y if keep.all() else y[keep]  # y itself when no block is dropped (the same numbers, no copy)
     if not np.all(np.isfinite(kept)):
         raise ValueError(f"output {name} is not finite in a kept block")
+    moments = (float(kept.mean()), float(kept.var()))  # also the full design's normalisation
+    del kept
     # S1 and ST use only the rows A, AB_j and B of each block: the convergence record drops BA_j
     first = y[:, list(range(D + 1)) + [step - 1]] if design.second_order else y
     conv = []
     for n, rows in design.prefix_rows.items():
         if keep[rows].sum() < 4:
             raise ValueError(f"only {int(keep[rows].sum())} valid blocks in the prefix of {n}; raise N")
-        conv.append(design.indices(first[rows], keep[rows], False))
-    full = design.indices(y, keep, design.second_order)
-    return OutputIndices(name, full, tuple(conv), float(kept.mean()), float(kept.var()))
+        conv.append(design.indices(first if n == N else first[rows], keep[rows], False))  # prefix N: every row
+    full = design.indices(y, keep, design.second_order, moments)
+    return OutputIndices(name, full, tuple(conv), *moments)
 
 
 def _index_variables(ds, results: list[OutputIndices], design: IndexDesign) -> xr.Dataset:
