@@ -336,14 +336,16 @@ def _open(path, **kwargs) -> xr.Dataset:
     return xr.open_dataset(path, engine="netcdf4", **kwargs)
 
 
-def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None) -> xr.Dataset:
+def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None, *, index: bool = True) -> xr.Dataset:
     """Open a netCDF file written by :func:`write_netcdf` fully into memory (the file is closed on return).
 
     ``variables`` (optional): load only these data variables (and the coordinates), so a job that
     needs a few outputs of a large ensemble holds only those. ``rows`` (optional, dim -> slice): load
     only these rows (a shard of the design reads its own, decompressing only the chunks they lie in).
+    ``index=False``: the dimension coordinates without a pandas index (xarray copies a coordinate to
+    build one: 7.3 M rows at 2^19 with S2), for a reader that takes their values and selects nothing by label.
     """
-    with _open(path) as ds:
+    with _open(path, create_default_indexes=index) as ds:
         if variables is not None:
             ds = ds[list(variables)]
         if rows:

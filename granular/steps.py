@@ -123,7 +123,7 @@ def analyse(
     io.write_netcdf(ds, files.sobol, provenance=st.provenance(study, scene))
     log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
     # block and replicate follow from the row index (separation_check.design_layout): not read
-    inputs = io.read_netcdf(files.samples, variables=list(study.inputs(scene)))
+    inputs = io.read_netcdf(files.samples, variables=list(study.inputs(scene)), index=False)
     sep = st.separation(study, scene, inputs, ens)
     if record is not None:
         sep.attrs["verdict"] += "; " + st.accuracy_text(record, study.sobol.target)

@@ -71,8 +71,9 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     wave = scene.wave_time
     ratio = Output.ratio(wave, "t_flow").values(ens).values.astype(float, copy=False)
     valid = ens["valid"].values.astype(bool) & np.isfinite(ratio)
-    ratio = np.where(valid, ratio, np.nan)
-    r = ratio[valid]
+    every = bool(valid.all())
+    ratio = ratio if every else np.where(valid, ratio, np.nan)
+    r = ratio if every else ratio[valid]  # (read only below: the same array serves when every sample is valid)
     names = list(study.inputs(scene_name))
     if r.size == 0:
         raise RuntimeError(f"{scene.label()}: no valid sample; nothing to check")
@@ -107,7 +108,7 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     holds = bool(r.max() < thr)
     ds["claim_holds"] = ((), holds, {"long_name": f"{label} < threshold in every valid sample", "units": "1"})
     k = min(sep.n_worst, r.size)
-    order = worst_rows(np.where(valid, ratio, -np.inf), k)
+    order = worst_rows(ratio if every else np.where(valid, ratio, -np.inf), k)
     ds = ds.assign_coords(
         worst=("worst", np.arange(k), {"long_name": "rank of the worst case (0 = largest ratio)", "units": "1"})
     )
@@ -177,19 +178,24 @@ def equal_count_bins(samples: xr.Dataset, names: list[str], valid: np.ndarray, r
         halves = _block_halves(x, layout[0]) if layout else None
         if halves is None:
             edges = np.quantile(x, levels)
-            which = np.searchsorted(edges, x, side="right")
+            which = _bin_of(edges, x)
         else:
             # each block's rows hold its A and B values (D + 1 times each, the Saltelli design with S2):
             # the quantiles and the bin of each row from those 2 N values alone
             ends, is_first = halves
             edges = quantiles_of_repeated(ends.ravel(), x.size // ends.size, levels)
-            bins = np.searchsorted(edges, ends, side="right")
+            bins = _bin_of(edges, ends)
             which = np.where(is_first, bins[:, :1], bins[:, 1:]).ravel()
-        which -= 1
-        np.clip(which, 0, nb - 1, out=which)
         lo[i], hi[i] = edges[:-1], edges[1:]
         np.maximum.at(mx[i], which, r)  # one pass, not one per bin
     return lo, hi, mx
+
+
+def _bin_of(edges: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The bin of each value of ``x`` between ``edges``: the last bin takes the upper edge."""
+    which = np.searchsorted(edges, x, side="right")
+    which -= 1
+    return np.clip(which, 0, edges.size - 2, out=which)
 
 
 def _block_halves(x: np.ndarray, step: int):
@@ -200,6 +206,8 @@ def _block_halves(x: np.ndarray, step: int):
     if step % 2 or x.size % step or x.size == 0:
         return None
     X = x.reshape(-1, step)
+    if X[0, 0] != X[0, -1] and np.count_nonzero(X[0] == X[0, 0]) != step // 2:
+        return None  # e.g. a design without S2 (A in D rows of a block, B in 2): known from its first block
     ends = X[:, [0, -1]]
     is_first = X == ends[:, :1]
     # NaN equals nothing, so a NaN fails here (np.quantile would give NaN)
