@@ -210,8 +210,9 @@ def _block_halves(x: np.ndarray, step: int):
         return None  # e.g. a design without S2 (A in D rows of a block, B in 2): known from its first block
     ends = X[:, [0, -1]]
     is_first = X == ends[:, :1]
-    # NaN equals nothing, so a NaN fails here (np.quantile would give NaN)
-    if not np.all(is_first | (X == ends[:, 1:])):
+    # NaN equals nothing, so a NaN fails here (np.quantile would give NaN); -0.0 and 0.0 tie in a
+    # partition but differ in bits, so which of them np.quantile returns is its own: a zero fails too
+    if not np.all(is_first | (X == ends[:, 1:])) or np.any(ends == 0):
         return None
     if not np.all((np.count_nonzero(is_first, axis=1) == step // 2) | (ends[:, 0] == ends[:, 1])):
         return None
@@ -220,7 +221,7 @@ def _block_halves(x: np.ndarray, step: int):
 
 def quantiles_of_repeated(u: np.ndarray, copies: int, levels: np.ndarray) -> np.ndarray:
     """``np.quantile(x, levels)`` (method linear) of an array ``x`` holding each value of ``u`` exactly
-    ``copies`` times, bit for bit, from ``u`` alone: order statistic k of ``x`` is order statistic
+    ``copies`` times, bit for bit when ``u`` holds no zero, from ``u`` alone: order statistic k of ``x`` is order statistic
     k // copies of ``u``, so ``u`` is partitioned instead of ``x``; the interpolation is numpy's
     (``numpy.lib._function_base_impl._quantile`` and ``_lerp``, numpy 2), step for step."""
     n = u.size * copies

@@ -1,0 +1,152 @@
+"""The analyse stage's shortcuts give the numbers of the plain computations they replace, bit for bit:
+quantiles from a column's distinct values, bins from its block ends, blocks and replicates from the
+row index, the Sobol' normalisation passed in, S2's pair columns from one transpose."""
+
+import numpy as np
+import pytest
+
+from granular import study
+from granular.study import separation_check as sc
+from granular.study.estimators import replicate_indices
+from granular.study.separation_check import design_layout, equal_count_bins, quantiles_of_repeated
+
+
+def same_bits(a, b) -> bool:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+@pytest.fixture(scope="module")
+def s2_design():
+    cfg = study.resolve_config({**study.default_study().config(), "N": 256, "second_order": True})
+    return cfg, study.sample(cfg, "erosion")
+
+
+@pytest.mark.parametrize("copies", [1, 2, 3, 7])
+def test_quantiles_of_repeated_values_are_numpys(copies):
+    rng = np.random.default_rng(copies)
+    for _ in range(40):
+        m = int(rng.integers(1, 400))
+        # ties (rounded values), negative values and a spread of magnitudes; no zero (see below)
+        u = np.round(rng.standard_normal(m) * 10.0 ** rng.integers(-3, 4), int(rng.integers(0, 3)))
+        u[u == 0] = 0.5
+        x = rng.permutation(np.repeat(u, copies))
+        for levels in (np.linspace(0, 1, int(rng.integers(1, 14)) + 1), np.array([0.5, 0.9, 0.99, 0.999])):
+            assert same_bits(quantiles_of_repeated(u, copies, levels), np.quantile(x, levels))
+
+
+def test_an_s2_design_column_holds_its_block_ends_half_each(s2_design):
+    cfg, samples = s2_design
+    step = cfg.block_size("erosion")
+    for name in cfg.inputs("erosion"):
+        ends, is_first = sc._block_halves(samples[name].values, step)
+        assert np.all(is_first.sum(axis=1) == step // 2)
+    # a design without S2 puts A in D rows of a block and B in two: not halves
+    first_only = study.sample(cfg.replace(second_order=False), "erosion")
+    assert sc._block_halves(first_only["c_hat"].values, cfg.replace(second_order=False).block_size("erosion")) is None
+    x = samples["c_hat"].values.copy()
+    x[5] = np.nan  # a value that equals neither end
+    assert sc._block_halves(x, step) is None
+    # -0.0 and 0.0 compare equal, so a partition orders them as it likes: np.quantile's pick is its own
+    x = samples["c_hat"].values.copy()
+    x[x == x[0]] = -0.0
+    assert sc._block_halves(x, step) is None
+
+
+def plain_bins(samples, names, valid, r, nb):
+    """The per-bin maxima by their definition: np.quantile edges, a bin per value, a max per bin."""
+    lo, hi, mx = (np.empty((len(names), nb)) for _ in range(3))
+    for i, n in enumerate(names):
+        x = samples[n].values[valid]
+        edges = np.quantile(x, np.linspace(0, 1, nb + 1))
+        which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, nb - 1)
+        lo[i], hi[i] = edges[:-1], edges[1:]
+        mx[i] = [r[which == b].max() if np.any(which == b) else -np.inf for b in range(nb)]
+    return lo, hi, mx
+
+
+@pytest.mark.parametrize("n_invalid", [0, 37])
+def test_equal_count_bins_are_the_plain_ones(s2_design, n_invalid):
+    cfg, samples = s2_design
+    rng = np.random.default_rng(n_invalid)
+    n = samples.sizes["sample"]
+    valid = np.ones(n, dtype=bool)
+    valid[rng.choice(n, n_invalid, replace=False)] = False
+    names = list(cfg.inputs("erosion"))
+    r = rng.random(int(valid.sum()))
+    got, want = equal_count_bins(samples, names, valid, r, 10), plain_bins(samples, names, valid, r, 10)
+    for g, w in zip(got, want, strict=True):
+        assert same_bits(g, w)
+
+
+def test_the_layout_is_the_designs_block_and_replicate(s2_design):
+    cfg, samples = s2_design
+    step, R = design_layout(samples)
+    rows = np.arange(samples.sizes["sample"])
+    assert (step, R) == (cfg.block_size("erosion"), cfg.sobol.R) and R > 1
+    assert np.array_equal(samples["block"].values, rows // step)
+    assert np.array_equal(samples["replicate"].values, rows // step // (cfg.N // R))
+    assert design_layout(samples.isel(sample=slice(0, step * 4))) is None  # rows of a design, not all of it
+    assert design_layout(samples.drop_attrs()) is None
+
+
+def test_drops_and_the_fraction_from_the_layout_equal_those_from_the_variables(s2_design):
+    cfg, samples = s2_design
+    rng = np.random.default_rng(5)
+    n = samples.sizes["sample"]
+    valid = rng.random(n) > 0.01
+    ratio = np.where(valid, rng.random(n) * 2, np.nan)
+    bare = samples.drop_vars(["block", "replicate"])
+    assert sc.dropped_blocks(valid, bare) == sc.dropped_blocks(valid, samples) > 0
+    # by definition: the blocks holding an invalid row
+    assert sc.dropped_blocks(valid, bare) == len(set(samples["block"].values[~valid]))
+    got, want = sc.fraction_above(ratio, valid, 1.0, bare, 0.95), sc.fraction_above(ratio, valid, 1.0, samples, 0.95)
+    assert same_bits(got, want) and np.isfinite(got[1])
+    assert got[0] == np.sum(valid & (ratio > 1.0)) / np.sum(valid)
+
+
+def test_audit_variables_are_read_only_with_an_audit(s2_design):
+    cfg, _ = s2_design
+    reduced = ["t_e", "t_flow", "valid", "status", "fidelity_used", "tau_lin"]
+    assert study.separation_variables(cfg, "erosion", reduced) == ["t_e", "t_flow", "valid", "status"]
+    adaptive = [*reduced, "t_flow_reduced", "full_reason", "t_bed", "bed_lags"]
+    assert study.separation_variables(cfg, "erosion", adaptive) == [
+        "t_e",
+        "t_flow",
+        "valid",
+        "status",
+        "fidelity_used",
+        "t_flow_reduced",
+        "full_reason",
+        "t_bed",
+        "bed_lags",
+    ]
+
+
+def gathered_s2_numerators(y, D):
+    """The closed S2 effects as the estimator wrote them before: both pair columns gathered, one mean per row."""
+    js, ks = np.triu_indices(D, 1)
+    A, B = y[:, 0], y[:, -1]
+    return np.mean(y.T[D + 1 + js] * y.T[1 + ks], axis=-1) - np.mean(A * B)
+
+
+@pytest.mark.parametrize("dropped", [0, 9])
+def test_replicate_indices_with_the_callers_moments_and_one_transpose(dropped):
+    D, N, R = 4, 512, 4
+    step = 2 * D + 2
+    rng = np.random.default_rng(dropped)
+    Y = rng.standard_normal(N * step) + 3.0
+    keep = np.ones(N, dtype=bool)
+    keep[rng.choice(N, dropped, replace=False)] = False
+    kept = Y.reshape(N, step)[keep]
+    plain = replicate_indices(Y, D, True, R, 0.95, keep)
+    passed = replicate_indices(Y, D, True, R, 0.95, keep, moments=(float(kept.mean()), float(kept.var())))
+    assert plain.keys() == passed.keys()
+    assert all(same_bits(plain[k], passed[k]) for k in plain if k != "constant")
+    # replicate 0's S2 from the gathered formula, normalised as the estimator normalises
+    y = (Y.reshape(R, N // R, step)[0][keep.reshape(R, -1)[0]] - kept.mean()) / kept.std()
+    js, ks = np.triu_indices(D, 1)
+    s1 = np.mean(y[:, -1:] * (y[:, 1 : D + 1] - y[:, :1]), axis=0)
+    s2 = gathered_s2_numerators(y, D) - s1[js] - s1[ks]
+    den = np.var(np.r_[y[:, 0], y[:, -1]])
+    assert same_bits(plain["S2_replicate"][0][js, ks], s2 / den)
