@@ -184,7 +184,7 @@ def equal_count_bins(samples: xr.Dataset, names: list[str], valid: np.ndarray, r
             # the quantiles and the bin of each row from those 2 N values alone
             ends, is_first = halves
             edges = quantiles_of_repeated(ends.ravel(), x.size // ends.size, levels)
-            bins = _bin_of(edges, ends)
+            bins = _bin_of(edges, ends).astype(np.min_scalar_type(nb))  # a byte per row, not eight
             which = np.where(is_first, bins[:, :1], bins[:, 1:]).ravel()
         lo[i], hi[i] = edges[:-1], edges[1:]
         np.maximum.at(mx[i], which, r)  # one pass, not one per bin
