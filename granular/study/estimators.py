@@ -267,7 +267,7 @@ def replicate_indices(
 def _numerators(y: np.ndarray, D: int, js, ks, second_order: bool):
     """The denominator and the S1, ST and S2 numerators of one replicate's normalised rows ``y`` (rows, step)."""
     A, B, AB = y[:, 0], y[:, -1], y[:, 1 : D + 1]
-    den = np.var(np.r_[A, B])
+    den = np.var(np.concatenate((A, B)))
     s1 = first_order_numerator(A[:, None], AB, B[:, None])
     st = total_order_numerator(A[:, None], AB)
     if not second_order:

@@ -285,7 +285,7 @@ class OutputIndices:
 def _analyse_output(name: str, values, design: IndexDesign) -> OutputIndices:
     """The indices of one output on the whole design and on the nested prefixes."""
     N, D, step, keep = design.N, design.D, design.step, design.keep
-    y = np.asarray(values, dtype=float)
+    y = np.ascontiguousarray(values, dtype=float)  # the reductions below sum in memory order
     if y.shape != (N * step,):
         raise ValueError(f"output {name} has shape {y.shape}, expected ({N * step},) = N x block size")
     y = y.reshape(N, step)
@@ -295,7 +295,7 @@ def _analyse_output(name: str, values, design: IndexDesign) -> OutputIndices:
     moments = (float(kept.mean()), float(kept.var()))  # also the full design's normalisation
     del kept
     # S1 and ST use only the rows A, AB_j and B of each block: the convergence record drops BA_j
-    first = y[:, list(range(D + 1)) + [step - 1]] if design.second_order else y
+    first = np.take(y, [*range(D + 1), step - 1], axis=1) if design.second_order else y  # take: 3 x a fancy index
     conv = []
     for n, rows in design.prefix_rows.items():
         if keep[rows].sum() < 4:

@@ -150,3 +150,17 @@ def test_replicate_indices_with_the_callers_moments_and_one_transpose(dropped):
     s2 = gathered_s2_numerators(y, D) - s1[js] - s1[ks]
     den = np.var(np.r_[y[:, 0], y[:, -1]])
     assert same_bits(plain["S2_replicate"][0][js, ks], s2 / den)
+
+
+def test_indices_of_a_strided_output_are_those_of_its_copy():
+    names, N = ["a", "b", "c", study.DUMMY], 256
+    X = study.unit_design(names, N, second_order=True, seed=3, replicates=4)
+    Y = np.stack([np.sin(6 * X[:, 0]) + X[:, 1] * X[:, 2], X[:, 0]], axis=1)  # column 0 is a strided view
+    kw = dict(second_order=True, interval="replicates", replicates=4)
+    strided = study.indices_dataset({"y": Y[:, 0]}, names, N, **kw)
+    copied = study.indices_dataset({"y": Y[:, 0].copy()}, names, N, **kw)
+    for name, var in copied.data_vars.items():
+        if var.dtype.kind == "f":
+            assert same_bits(strided[name].values, var.values), name
+        else:
+            assert np.array_equal(strided[name].values, var.values), name
