@@ -323,21 +323,19 @@ def fraction_above(ratio, valid, threshold: float, samples: xr.Dataset, confiden
 
 def _per_replicate(samples: xr.Dataset, flags: np.ndarray) -> np.ndarray:
     """The count of true ``flags`` in each replicate (float; one replicate without ``replicate`` or a layout)."""
-    layout = design_layout(samples)
     if "replicate" in samples:
         rep = samples["replicate"].values
         return np.bincount(rep, weights=flags.astype(float), minlength=int(rep.max()) + 1)
-    if layout is not None:  # replicates are contiguous runs of equal length
+    if (layout := design_layout(samples)) is not None:  # replicates are contiguous runs of equal length
         return np.count_nonzero(flags.reshape(layout[1], -1), axis=1).astype(float)
     return np.array([float(np.count_nonzero(flags))])
 
 
 def dropped_blocks(valid: np.ndarray, samples: xr.Dataset) -> int:
     """Sobol' blocks with a sample that is not valid (what ``invalid_samples: drop`` drops from the indices)."""
-    layout = design_layout(samples)
     if "block" in samples:
         return int(np.unique(samples["block"].values[~valid]).size)
-    if layout is not None:
+    if (layout := design_layout(samples)) is not None:
         return int(np.count_nonzero(~valid.reshape(-1, layout[0]).all(axis=1)))
     return 0
 
