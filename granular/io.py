@@ -34,7 +34,7 @@ import sys
 import tempfile
 import traceback
 import zlib
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from importlib import metadata
 from pathlib import Path
 
@@ -336,14 +336,16 @@ def _open(path, **kwargs) -> xr.Dataset:
     return xr.open_dataset(path, engine="netcdf4", **kwargs)
 
 
-def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None) -> xr.Dataset:
+def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None, *, index: bool = True) -> xr.Dataset:
     """Open a netCDF file written by :func:`write_netcdf` fully into memory (the file is closed on return).
 
     ``variables`` (optional): load only these data variables (and the coordinates), so a job that
     needs a few outputs of a large ensemble holds only those. ``rows`` (optional, dim -> slice): load
     only these rows (a shard of the design reads its own, decompressing only the chunks they lie in).
+    ``index=False``: the dimension coordinates without a pandas index (xarray copies a coordinate to
+    build one: 7.3 M rows at 2^19 with S2), for a reader that takes their values and selects nothing by label.
     """
-    with _open(path) as ds:
+    with _open(path, create_default_indexes=index) as ds:
         if variables is not None:
             ds = ds[list(variables)]
         if rows:
@@ -351,12 +353,14 @@ def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None) -
         return index_labels(ds.load())
 
 
-def open_netcdf(path) -> xr.Dataset:
+def open_netcdf(path, drop: Sequence[str] = ()) -> xr.Dataset:
     """Open a netCDF file lazily (values read on access); use as a context manager, ``with open_netcdf(p) as ds``.
 
-    For a job that combines large files (the gather of shards) without holding each one twice.
+    For a job that combines large files (the gather of shards) without holding each one twice. ``drop``:
+    variables not to open at all, e.g. the ``sample`` coordinate, which xarray would read in full at
+    opening to index it.
     """
-    ds = _open(path, cache=False)
+    ds = _open(path, cache=False, drop_variables=list(drop) or None)
     out = index_labels(ds)
     if out is not ds:
         out.set_close(ds.close)  # the new dataset closes the file at the end of the with block
