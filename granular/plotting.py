@@ -409,7 +409,7 @@ def _bottom_legend(fig: Figure, handles, labels, ncol=None) -> None:
                ncol=ncol or len(labels), fontsize=8, frameon=False, handlelength=1.8)  # fmt: skip
 
 
-def _ratio_legend(fig: Figure, axes) -> None:
+def _ratio_legend(fig: Figure, axes, ncol=None) -> None:
     """The legend of the ratio panels: each label once, a scatter shown by a marker one can see."""
     from matplotlib.collections import PathCollection
     from matplotlib.lines import Line2D
@@ -421,7 +421,7 @@ def _ratio_legend(fig: Figure, axes) -> None:
                 dot = Line2D([], [], ls="none", marker="o", ms=3, color="0.6")
                 handles.append(dot if isinstance(h, PathCollection) else h)
                 labels.append(t)
-    _bottom_legend(fig, handles, labels)
+    _bottom_legend(fig, handles, labels, ncol)
 
 
 def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
@@ -515,7 +515,8 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
     """For a scene whose slopes are fixed: the ratio's spread at that slope (samples, median, 99 % and the
     largest value), the threshold (on the axis, or an arrow towards it) and the margin, threshold / largest."""
     variants = _variants(separation)
-    fig, axes = _panels(1, 1, (5.2, 0.55 + 0.5 * len(variants)), (1.3, 0.25, 0.55, 0.85))
+    # the legend in two rows: its five entries in one were wider than the figure
+    fig, axes = _panels(1, 1, (5.2, 0.55 + 0.5 * len(variants)), (1.3, 0.25, 0.55, 1.05))
     ax = axes[0, 0]
     thr = float(separation["threshold"].values.ravel()[0])
     rng = np.random.default_rng(0)  # only thins and jitters the strip for drawing
@@ -541,7 +542,7 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
         ax.set_ylabel("wave speed", fontsize=8)
     ax.set_xlabel(_ratio_label(separation), fontsize=9)
     ax.tick_params(labelsize=7.5)
-    _ratio_legend(fig, [ax])
+    _ratio_legend(fig, [ax], ncol=3)
     fixed = ", ".join(
         f"{label(a)} = {float(np.nanmean(separation[a].values)):g}°" for a in ("phi0", "phi1") if a in separation
     )
