@@ -87,27 +87,42 @@ def gather(
     """
     provenance = st.provenance(study, scene)
     n_samples = study.N * study.block_size(scene)
-    with contextlib.ExitStack() as stack:
-        designs = [stack.enter_context(io.open_netcdf(p)) for p in design_paths]
-        st.check_cover(designs, n_samples)
-        if io.concat_netcdf(design_paths, samples_path, dict(designs[0].attrs), provenance) is None:
-            design = xr.concat(designs, "sample", data_vars="all", coords="minimal", compat="override", join="override")
-            design.attrs = io.whole_attrs(designs[0].attrs)
-            write_samples(study, scene, design.load(), samples_path)
-        shards = [stack.enter_context(io.open_netcdf(p)) for p in shard_paths]
-        attrs = st.gathered_attrs(shards, n_samples)
-        attrs.pop("shard", None)
-        if io.concat_netcdf(shard_paths, ensemble_path, attrs, provenance) is None:
-            # opened lazily: the concatenation reads each variable once, so the job holds the ensemble
-            # once rather than the shards and their concatenation
-            ensemble = st.gather(shards, n_samples).load()
-            ensemble.attrs = io.whole_attrs(ensemble.attrs)
-            write_ensemble(study, scene, ensemble, ensemble_path, log)
-            return
+    # one join after the other, each with only its own files open: the peak is the larger join's
+    _join_design(study, scene, design_paths, samples_path, n_samples, provenance)
+    if not _join_ensemble(study, scene, shard_paths, ensemble_path, n_samples, provenance, log):
+        return
     n_bad = int((~io.read_netcdf(ensemble_path, variables=["valid"])["valid"].values).sum())
     log(
         f"{scene}: gathered {len(shard_paths)} shards, {n_samples} samples, {n_bad} invalid -> {samples_path}, {ensemble_path}"
     )
+
+
+def _join_design(study: Study, scene: str, paths: list[str], out_path: str, n_samples: int, provenance) -> None:
+    """The shards' rows of the design into samples.nc: chunks copied, else concatenated in memory."""
+    with contextlib.ExitStack() as stack:
+        designs = [stack.enter_context(io.open_netcdf(p)) for p in paths]
+        st.check_cover(designs, n_samples)
+        if io.concat_netcdf(paths, out_path, dict(designs[0].attrs), provenance) is None:
+            design = xr.concat(designs, "sample", data_vars="all", coords="minimal", compat="override", join="override")
+            design.attrs = io.whole_attrs(designs[0].attrs)
+            write_samples(study, scene, design.load(), out_path)
+
+
+def _join_ensemble(study, scene, paths, out_path, n_samples: int, provenance, log: Log) -> bool:
+    """The shards' model runs into ensemble.nc; True when their chunks were copied (else the in-memory
+    concatenation was written, and logged)."""
+    with contextlib.ExitStack() as stack:
+        shards = [stack.enter_context(io.open_netcdf(p)) for p in paths]
+        attrs = st.gathered_attrs(shards, n_samples)
+        attrs.pop("shard", None)
+        if io.concat_netcdf(paths, out_path, attrs, provenance) is not None:
+            return True
+        # opened lazily: the concatenation reads each variable once, so the job holds the ensemble
+        # once rather than the shards and their concatenation
+        ensemble = st.gather(shards, n_samples).load()
+        ensemble.attrs = io.whole_attrs(ensemble.attrs)
+        write_ensemble(study, scene, ensemble, out_path, log)
+        return False
 
 
 def analyse(
