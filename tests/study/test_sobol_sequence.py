@@ -85,3 +85,21 @@ def test_sampling_the_default_study_does_not_import_scipy_stats():
         text=True,
     )
     assert done.returncode == 0, done.stderr
+
+
+def test_a_scipy_without_the_direction_numbers_file_falls_back_to_its_own_generator(monkeypatch):
+    """If SciPy moves its private file, the design comes from qmc.Sobol itself: the same numbers."""
+    import warnings
+
+    from scipy.stats import qmc
+
+    from granular.study import sobol_sequence
+
+    def missing():
+        raise FileNotFoundError("_sobol_direction_numbers.npz")
+
+    monkeypatch.setattr(sobol_sequence, "_direction_numbers_file", missing)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = sobol_sequence.scrambled_sobol(6, 64, 7)
+    np.testing.assert_array_equal(got, qmc.Sobol(d=6, scramble=True, seed=7).random(64))
