@@ -491,7 +491,8 @@ def ratio_against_angle(separation: xr.Dataset) -> Figure:
     if not angles:
         return ratio_at_fixed_slope(separation)
     variants = _variants(separation)
-    fig, axes = _panels(len(variants), len(angles), (4.2, 2.4), (0.8, 0.2, 0.55, 0.8), (0.3, 0.7), sharey="row")
+    # 0.9 in below: at 0.8 the slope's label touched the legend under it (ease, at report size)
+    fig, axes = _panels(len(variants), len(angles), (4.2, 2.4), (0.8, 0.2, 0.55, 0.9), (0.3, 0.7), sharey="row")
     thr = float(separation["threshold"].values.ravel()[0])
     rng = np.random.default_rng(0)  # only thins the scatter for drawing
     for row, (lab, ds) in enumerate(variants):
