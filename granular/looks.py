@@ -76,9 +76,10 @@ def sample(
 
 
 def evaluate_shard(
-    study: Study, scene: str, look: int, shard: int, todo_path: str, samples_path: str, out_path: str, log: Log = print
+    study: Study, scene: str, look: int, shard: int, todo_path: str, out_path: str, log: Log = print
 ) -> None:
-    """The model on shard ``shard`` of a look's rows to run (whole blocks, in order)."""
+    """The model on shard ``shard`` of a look's rows to run (whole blocks, in order); adaptive fidelity's
+    audit rows built from the config (the look's design is ``design.sample`` at its N), not read back."""
     at = st.look_study(study, look)
     step = at.block_size(scene)
     with io.open_netcdf(todo_path) as lazy:
@@ -86,7 +87,7 @@ def evaluate_shard(
     edges = np.linspace(0, n_blocks, study.shards + 1).round().astype(int) * step
     rows = slice(int(edges[shard]), int(edges[shard + 1]))
     part = io.read_netcdf(todo_path, rows={"sample": rows})
-    audit = steps.audit_rows(samples_path) if at.fidelity == "adaptive" else None
+    audit = st.audit_sample(at, scene) if at.fidelity == "adaptive" else None
     label = f"{scene} look {look} shard {shard + 1}/{study.shards}: "
     ds = st.evaluate(at, scene, part, audit_samples=audit, progress=log, label=label)
     io.write_netcdf(ds, out_path, provenance=st.provenance(at, scene))

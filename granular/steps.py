@@ -15,7 +15,6 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
-import numpy as np
 import xarray as xr
 
 from . import io
@@ -60,13 +59,6 @@ def evaluate_shard(study: Study, scene: str, shard: int, design_path: str, out_p
     ds = _evaluate(study, scene, shard, samples, log, rows=st.shard_slice(study, shard, scene), audit_samples=audit)
     io.write_netcdf(ds, out_path, provenance=st.provenance(study, scene))
     log(f"{scene} shard {shard + 1}/{study.shards} -> {design_path}, {out_path}")
-
-
-def audit_rows(samples_path: str) -> xr.Dataset:
-    """The rows of the whole design that adaptive fidelity's audit runs (every shard decides on them alike)."""
-    with io.open_netcdf(samples_path) as ds:
-        idx = np.flatnonzero(ds["audit"].values)
-        return xr.Dataset({name: (var.dims, var.values[idx], var.attrs) for name, var in ds.data_vars.items()})
 
 
 def gather(

@@ -56,7 +56,6 @@ elif STUDY.sobol.target is not None:
     rule look_shard:
         input:
             todo=f"{RESULTS}/{{scene}}/looks/{{look}}/todo.nc",
-            samples=f"{RESULTS}/{{scene}}/looks/{{look}}/samples.nc",
         output:
             f"{RESULTS}/{{scene}}/looks/{{look}}/shards/{{shard}}.nc",
         log:

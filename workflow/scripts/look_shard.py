@@ -8,6 +8,4 @@ if "snakemake" in globals():
     with io.rule_log(sm) as log:
         cfg = study.resolve_config(sm.config)
         w = sm.wildcards
-        looks.evaluate_shard(
-            cfg, w.scene, int(w.look), int(w.shard), sm.input.todo, sm.input.samples, sm.output[0], log=log
-        )
+        looks.evaluate_shard(cfg, w.scene, int(w.look), int(w.shard), sm.input.todo, sm.output[0], log=log)
