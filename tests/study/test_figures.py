@@ -280,7 +280,7 @@ def test_the_figures_share_one_mathtext_parser_and_write_png_at_a_low_zlib_level
 def test_the_figure_benchmark_draws_a_scene_in_a_fresh_process_with_the_checkout_it_names(chain, tmp_path):
     from pathlib import Path
 
-    from granular.bench import figures as bench
+    from benchmarks import figures as bench
 
     samples, sobol, sep = chain
     scene = tmp_path / "deposition"

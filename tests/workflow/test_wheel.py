@@ -1,4 +1,5 @@
-"""An installed (not editable) package has what it needs outside the checkout: the default study."""
+"""An installed (not editable) package has what it needs outside the checkout (the default study) and
+nothing the checkout keeps beside it (the benchmarks)."""
 
 import subprocess
 import sys
@@ -19,7 +20,11 @@ def test_the_default_study_loads_from_a_built_wheel(tmp_path):
     (wheel,) = (tmp_path / "dist").glob("granular-*.whl")
     site = tmp_path / "site"
     with zipfile.ZipFile(wheel) as zf:
-        assert "granular/study/default_study.yaml" in zf.namelist()
+        names = zf.namelist()
+        assert "granular/study/default_study.yaml" in names
+        benchmarks = [n for n in names if n.startswith(("benchmarks/", "granular/bench/"))]
+        assert not benchmarks, f"the wheel ships benchmarks: {benchmarks}"
+        assert "granular/benchmark.py" in names  # python -m granular.benchmark, the accuracy target's CLI
         zf.extractall(site)
     code = "import granular, granular.study as s; print(granular.__file__); print(s.default_study().name)"
     proc = subprocess.run(

@@ -1,6 +1,6 @@
 """Benchmark: accuracy on demand, granular's sequential Sobol' study beside OpenTURNS' SobolSimulationAlgorithm.
 
-Run ``python -m granular.bench.adaptive`` (needs the ``bench`` extra, ``pip install -e ".[bench]"``).
+Run ``python -m benchmarks.adaptive`` (needs the ``bench`` extra, ``pip install -e ".[bench]"``).
 On the default study's box and scene ``erosion`` at fidelity ``reduced`` (the slow-manifold model:
 2.7 us a run here, as cheap as the closed form, so no reason to take the coarser one), outputs
 t_e / t_flow and t_flow, both tools are asked for the same 95 % half-width on S1 and ST of every
@@ -96,8 +96,8 @@ def experiment_size(target: float) -> int:
 def box(study=None, scene_name: str = "erosion", outputs=None) -> Box:
     """The default study's (or ``study``'s) scene as a :class:`Box` at fidelity ``reduced``; ``outputs``
     by default its wave time over t_flow, and t_flow."""
-    from .. import study as st
-    from ..study.sequential import scene_function
+    from granular import study as st
+    from granular.study.sequential import scene_function
 
     study = (study or st.default_study()).replace(fidelity="reduced")
     names, evaluate = scene_function(study, scene_name)
@@ -129,7 +129,7 @@ def reference(bx: Box, N: int = REFERENCE_N, seeds=REFERENCE_SEEDS) -> dict:
     Returns ``S1``, ``ST`` (output, real parameter) averaged over the ``seeds``, ``error``: the largest
     |a - b| between two of them (the error of one design, about; the mean's is ~half of it), and
     ``seconds``."""
-    from ..study import replicate_indices, unit_design
+    from granular.study import replicate_indices, unit_design
 
     t0 = time.perf_counter()
     D, P = len(bx.names), len(bx.specs)
@@ -148,8 +148,8 @@ def granular_run(
 ) -> Run:
     """granular's sequential study asked for ``target`` on S1 and ST of every output (``correction``: its
     two-look rule against optional stopping; without it, the method is named ``granular_uncorrected``)."""
-    from ..study import Target
-    from ..study.sequential import sequential_indices
+    from granular.study import Target
+    from granular.study.sequential import sequential_indices
 
     t0 = time.perf_counter()
     res = sequential_indices(

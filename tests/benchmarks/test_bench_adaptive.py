@@ -1,4 +1,4 @@
-"""The accuracy-on-demand benchmark (granular.bench.adaptive) at tiny sizes: its pieces against exact Sobol'
+"""The accuracy-on-demand benchmark (benchmarks/adaptive.py) at tiny sizes: its pieces against exact Sobol'
 indices of functions whose indices are known, its reference reproduced by independent seeds, and a whole
 run's records and files. No timings asserted."""
 
@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 
+from benchmarks import adaptive
 from granular import study as st
-from granular.bench import adaptive
 from granular.study.distributions import transform
 
 pytest.importorskip("openturns")  # the bench extra, which the test extra pulls in

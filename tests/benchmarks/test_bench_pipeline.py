@@ -1,12 +1,12 @@
-"""The pipeline benchmark (granular.bench.pipeline) at a tiny N: it measures every stage and the files it
+"""The pipeline benchmark (benchmarks/pipeline.py) at a tiny N: it measures every stage and the files it
 times are the pipeline's own (the gathered ensemble is the one a single job computes). No timings asserted."""
 
 import numpy as np
 import pytest
 
+from benchmarks import pipeline
 from granular import io
 from granular import study as st
-from granular.bench import pipeline
 
 
 @pytest.fixture(scope="module")

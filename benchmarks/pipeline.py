@@ -1,6 +1,6 @@
 """Benchmark: the sharded pipeline's own cost beside the model's, stage by stage, as N grows.
 
-Run ``python -m granular.bench.pipeline --exponents 17 18 19``. For each N = 2^k and each scene it
+Run ``python -m benchmarks.pipeline --exponents 17 18 19``. For each N = 2^k and each scene it
 runs the rules' functions of :mod:`granular.steps` in order, each in a fresh process as Snakemake
 runs a job: one :func:`~granular.steps.evaluate_shard` per shard (its rows of the design, then the
 model on them), :func:`~granular.steps.gather` and :func:`~granular.steps.analyse`, on the default study with
@@ -39,7 +39,7 @@ SERIAL = ("gather", "analyse")
 
 def study_for(N: int, *, shards: int = 4, fidelity: str = "reduced", second_order: bool = True, scenes=None):
     """The default study at ``N`` with the paper's two steps (or ``scenes``), S2 and ``shards`` shards."""
-    from .. import study as st
+    from granular import study as st
 
     default = st.default_study().config()
     scenes = scenes or ("erosion", "deposition")
@@ -69,8 +69,8 @@ def _files(out: Path, study) -> dict:
 def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
     """One stage in this process: CPU of the call, of the model and of its compiled kernels within it,
     and the process's peak memory."""
-    from .. import full, reduced
-    from .. import study as st
+    from granular import full, reduced
+    from granular import study as st
 
     files = _files(Path(out), study)
     timers = {"model_cpu": [0.0], "kernel_cpu": [0.0]}
@@ -104,7 +104,7 @@ def _timed(fn, total: list):
 
 
 def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None:
-    from .. import steps
+    from granular import steps
 
     quiet = lambda line: None  # noqa: E731
     if stage == "shard":
@@ -120,7 +120,7 @@ def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None
 
 def _warm_model(study, scene: str) -> None:
     """Load the model's compiled kernels (a few samples of the scene), so the shard's CPU is the work."""
-    from .. import study as st
+    from granular import study as st
 
     small = study.replace(N=32, shards=1)
     st.evaluate(small, scene, st.sample(small, scene))
@@ -132,7 +132,7 @@ def _maxrss_mb() -> float:
 
 
 def _child(conn, config, scene, stage, out, shard):
-    from .. import study as st
+    from granular import study as st
 
     try:
         conn.send(_stage(st.resolve_config(config), scene, stage, out, shard))

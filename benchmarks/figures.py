@@ -1,6 +1,6 @@
 """Benchmark: the CPU of one scene's figures, this package's code against another checkout's, side by side.
 
-Run ``python -m granular.bench.figures --old /tmp/granular-main results/default/ease results/default/erosion``
+Run ``python -m benchmarks.figures --old /tmp/granular-main results/default/ease results/default/erosion``
 (``--old``: a directory holding another version's ``granular`` package, e.g. ``git archive main granular |
 tar -x -C /tmp/granular-main``). Each scene directory holds ``samples.nc``, ``sobol.nc`` and
 ``separation.nc`` as the workflow writes them. For each round and scene the old and the new code run in
@@ -115,7 +115,7 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("scenes", nargs="+", type=Path, help="scene directories (samples.nc, sobol.nc, separation.nc)")
     p.add_argument("--old", type=Path, required=True, help="a directory holding the other granular package")
-    p.add_argument("--new", type=Path, default=Path(__file__).resolve().parents[2], help="default: this checkout")
+    p.add_argument("--new", type=Path, default=Path(__file__).resolve().parents[1], help="default: this checkout")
     p.add_argument("--rounds", type=int, default=5)
     p.add_argument("--keep", type=Path, default=None, help="write the figures here (old/, new/) to look at them")
     p.add_argument("--json", type=Path, default=None, help="also write the runs here")
