@@ -78,11 +78,20 @@ def tiny_config():
     return make
 
 
+#: The tiers (registered in pyproject.toml): a test under tests/workflow runs Snakemake end to end or
+#: builds, installs or lints the package, so it must say which, or it would join the quick loop.
+OUT_OF_THE_QUICK_LOOP = {"slow", "packaging"}
+
+
 def pytest_collection_modifyitems(config, items):
-    """Everything under tests/workflow runs Snakemake end to end: marked ``slow`` (``-m "not slow"`` skips it)."""
-    for item in items:
-        if "workflow" in item.path.parts[-2:-1]:
-            item.add_marker(pytest.mark.slow)
+    """A test of tests/workflow without ``slow`` or ``packaging`` is an error, not a quick test."""
+    unmarked = [
+        item.nodeid
+        for item in items
+        if item.path.parent.name == "workflow" and not OUT_OF_THE_QUICK_LOOP & {m.name for m in item.iter_markers()}
+    ]
+    if unmarked:
+        raise pytest.UsageError(f"tests/workflow tests marked neither slow nor packaging: {unmarked}")
 
 
 def assert_same_variables(path_a, path_b) -> int:

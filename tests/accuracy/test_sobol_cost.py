@@ -45,6 +45,7 @@ def width_ratio(d):
     return d.mean_half_width / (stats.norm.ppf(0.975) * d.rms_error)
 
 
+@pytest.mark.statistical
 def test_layout_and_reference(ladder):
     assert ladder["rms_error"].dims == ("interval", "N", "output", "kind", "parameter")
     assert list(ladder.interval.values) == ["bootstrap (50)", "replicates R = 4"]
@@ -59,6 +60,7 @@ def test_layout_and_reference(ladder):
         assert float(ref.sel(output=o, kind="ST", parameter=big)) == float(ref.sel(output=o, kind="ST").max())
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("output", ["t_e_over_t_flow", "t_flow"])
 def test_bootstrap_overstates_the_error_and_replicates_track_it(ladder, output):
     d = largest_st(ladder, output).isel(N=-1)
@@ -66,6 +68,7 @@ def test_bootstrap_overstates_the_error_and_replicates_track_it(ladder, output):
     assert 0.6 <= float(width_ratio(d.sel(interval="replicates R = 4"))) <= 2.0
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("output", ["t_e_over_t_flow", "t_flow"])
 def test_real_error_of_one_design_falls_with_n(ladder, output):
     err = largest_st(ladder, output).sel(interval="bootstrap (50)").rms_error.values
@@ -73,6 +76,7 @@ def test_real_error_of_one_design_falls_with_n(ladder, output):
     assert err[-1] < err[0] / math.sqrt(2 ** (EXPONENTS[-1] - EXPONENTS[0]))  # at least the Monte Carlo rate
 
 
+@pytest.mark.statistical
 def test_coverage_is_a_fraction_and_what_the_model_ignores_has_no_error(ladder):
     cov = ladder.coverage.values
     assert np.all((cov >= 0) & (cov <= 1))
@@ -116,6 +120,7 @@ def test_n_needed_of_an_exact_power_law(target, how):
     assert N == (Ns[0] if how == 2 else pytest.approx((2.0 / target) ** 2, rel=1e-12))  # 2 N^-1/2 = target
 
 
+@pytest.mark.statistical
 def test_n_needed_is_where_the_values_stay_below_the_target(ladder):
     target, z = ladder.attrs["target_half_width"], stats.norm.ppf(0.975)
     Ns = [int(n) for n in ladder.N.values]
@@ -135,6 +140,7 @@ def test_n_needed_is_where_the_values_stay_below_the_target(ladder):
     assert np.all(boot.N_needed.values > boot.N_needed_error.values)
 
 
+@pytest.mark.statistical
 def test_cpu_per_estimate_is_a_measured_time(ladder):
     """A positive, finite CPU time per estimate, per method and N; no ordering asserted (CPU times on a shared
     machine are not ordered reliably)."""
@@ -153,6 +159,7 @@ def test_power_of_two_at_least():
     assert cal.power_of_two_at_least(float("nan")) is None and cal.power_of_two_at_least(-1.0) is None
 
 
+@pytest.mark.statistical
 def test_figure_plots_the_real_error_and_the_half_width(ladder):
     fig = plots.sobol_figure(ladder)
     axes = fig.axes
@@ -175,6 +182,7 @@ def test_figure_plots_the_real_error_and_the_half_width(ladder):
     plt.close(fig)
 
 
+@pytest.mark.statistical
 def test_table_lists_every_n_method_and_n_needed(ladder):
     lines = report.sobol_table("erosion", ladder)
     text = "\n".join(lines)

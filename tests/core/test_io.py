@@ -196,6 +196,7 @@ def test_other_errors_are_not_called_a_write_fault(tmp_path, monkeypatch):
     assert not isinstance(err.value, io.WriteError) and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.root
 def test_a_really_full_disk(tmp_path):
     """The same on a real 256 kB file system (tmpfs; skipped where this process may not mount one)."""
     import shutil

@@ -5,6 +5,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from granular import kernels
 
 REDUCED_CALL = (
@@ -17,6 +19,7 @@ def _run(code, cache_dir):
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
 
 
+@pytest.mark.slow
 def test_first_reduced_call_announces_once_and_compiles_only_the_reduced_kernels(tmp_path):
     first = _run(REDUCED_CALL, tmp_path)
     assert first.returncode == 0, first.stderr
@@ -70,6 +73,7 @@ def test_the_warm_up_sits_above_the_kernels():
             assert "precompile" not in {name.rsplit(".", 1)[-1] for name, _ in _imports(path)}, path
 
 
+@pytest.mark.slow
 def test_precompile_builds_a_family_silently(tmp_path):
     built = _run("from granular import precompile; precompile.build('reduced')", tmp_path)
     assert built.returncode == 0, built.stderr

@@ -43,6 +43,7 @@ def check(result):
     return p
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("N", [2**10, 2**13])
 def test_ishigami_intervals_are_calibrated(N):
     check(
@@ -50,11 +51,13 @@ def test_ishigami_intervals_are_calibrated(N):
     )
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("N", [2**10, 2**13])
 def test_sobol_g_intervals_are_calibrated(N):
     check(cal.interval_calibration(cal.sobol_g, G, N, {"y": cal.sobol_g_indices(7)}, seeds=SEEDS, replicates=R))
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("N", [2**10, 2**13])
 def test_physics_intervals_are_calibrated(physics, N):
     model, names, ref = physics

@@ -76,6 +76,7 @@ def test_the_fraction_above_has_an_interval_from_the_replicates():
     assert f"{100 * float(frac):.2f} ± {100 * float(half):.2f} %" in study.verdict(sep)
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("N", [256, 2048])
 def test_the_fraction_interval_covers_the_truth_as_often_as_it_says(N):
     """The interval is a claim: over 100 seeds, P(x1 + x2 > 1.2) = 0.32 for uniform x1, x2 (and a third

@@ -196,6 +196,7 @@ def coverage(f, names, truth, target, N0):
     return np.concatenate(hits).mean(), np.nanmedian(ratio), np.mean(Ns)
 
 
+@pytest.mark.statistical
 @pytest.mark.parametrize("problem", ["ishigami", "sobol_g", "default_box"])
 def test_the_final_intervals_cover_the_truth(problem, capsys):
     if problem == "ishigami":

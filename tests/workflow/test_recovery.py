@@ -13,6 +13,8 @@ import pytest
 import xarray as xr
 import yaml
 
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 # one scene whose shards run for seconds: full fidelity at a tight tolerance

@@ -45,7 +45,7 @@ def why_no_slurm() -> str | None:
 
 
 NO_SLURM = why_no_slurm()
-pytestmark = pytest.mark.skipif(NO_SLURM is not None, reason=str(NO_SLURM))
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(NO_SLURM is not None, reason=str(NO_SLURM))]
 
 
 def partition() -> str:

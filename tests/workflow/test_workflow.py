@@ -20,7 +20,7 @@ SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())  # the tiny study of the catalog
 TINY_SCENES = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["scenes"]
 
-pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")]
 
 
 def run(workdir: Path, config: dict, *args, check=True):
@@ -186,9 +186,11 @@ def test_a_study_file_drops_merged_keys_with_null(tmp_path):
     assert rule_counts(proc).get("scene") == str(len(TINY_SCENES)), proc.stdout + proc.stderr
 
 
-def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny):
-    """Only the separation settings change: the evaluation is not rerun; the verdict job fails."""
-    workdir, _ = tiny
+def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny, tmp_path):
+    """Only the separation settings change: the evaluation is not rerun; the verdict job fails. On a
+    copy of the tiny run (times kept), which the other tests read as it was made."""
+    workdir = tmp_path / "tiny"
+    shutil.copytree(tiny[0], workdir, symlinks=True)
     shard = workdir / "results/tiny/erosion/shards/000.nc"
     before = shard.stat().st_mtime_ns
     cfg = {**TINY, "separation": {"threshold": 1e-7, "fail": True}}
@@ -212,15 +214,15 @@ def test_slurm_profile_sets_resources_of_rules_that_exist(tmp_path):
     assert named <= rules, f"the profile names rules the workflow lacks: {sorted(named - rules)}"
 
 
-def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tmp_path, same_variables):
+def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_path, same_variables):
     """The default shape (shards: 1, rule scene) through Snakemake: every file, no shards, and the
-    same variables as the sharded run of the same study (two of the scenes, to keep it short)."""
+    same variables as the sharded run of the same study (the tiny run; two of the scenes, to keep it
+    short: a scene's numbers do not depend on the others)."""
     two_scenes = {**TINY, "scenes": {"deposition": None, "steepen": None}}
-    for shards in (1, 2):
-        (tmp_path / f"shards{shards}").mkdir()
-        run(tmp_path / f"shards{shards}", {**two_scenes, "shards": shards}, "-c2")
+    run(tmp_path, {**two_scenes, "shards": 1}, "-c2")
+    assert TINY["shards"] == 2
     for scene in ("erosion", "ease"):
-        one, two = (tmp_path / f"shards{k}" / "results/tiny" / scene for k in (1, 2))
+        one, two = tmp_path / "results/tiny" / scene, tiny[0] / "results/tiny" / scene
         assert (one / "benchmarks/scene.tsv").exists() and not (one / "shards").exists()
         assert (two / "shards").is_dir()
         assert (one / "figures/ratio_angle.png").stat().st_size > 10_000
@@ -228,21 +230,18 @@ def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tmp_path, sa
             same_variables(one / name, two / name)
 
 
-def test_a_study_run_from_python_equals_the_workflow_run(tmp_path, same_variables):
-    """granular.run_study on the study file Snakemake ran: the same files, variable by variable and
-    attribute by attribute (apart from when and how each was made), and datasets equal to its files.
-    Its own Snakemake run (two of the scenes, sharded as TINY says): other tests rerun parts of the tiny
-    fixture's run with changed settings."""
+def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_variables):
+    """granular.run_study on the study file Snakemake ran (the tiny run): the same files, variable by
+    variable and attribute by attribute (apart from when and how each was made), and datasets equal to
+    its files."""
     import granular
     from granular import io
 
-    workdir = tmp_path / "snakemake"
-    workdir.mkdir()
-    two_scenes = {**TINY, "scenes": {"ease": None, "steepen": None}}
-    run(workdir, two_scenes, "-c2")
-    result = granular.run_study(workdir / "study.yaml", tmp_path / "tiny", log=lambda line: None)
-    assert result.study.name == "tiny" and set(result.scenes) == {"deposition", "erosion"}
-    snakemake_run = workdir / "results" / "tiny"
+    study_file = tmp_path / "study.yaml"
+    study_file.write_text(yaml.safe_dump(TINY))
+    result = granular.run_study(study_file, tmp_path / "tiny", log=lambda line: None)
+    assert result.study.name == "tiny" and set(result.scenes) == set(TINY_SCENES)
+    snakemake_run = tiny[0] / "results" / "tiny"
     compared = 0
     for scene in result.scenes:
         for name in ("samples", "ensemble", "sobol", "separation"):
@@ -258,4 +257,4 @@ def test_a_study_run_from_python_equals_the_workflow_run(tmp_path, same_variable
     assert compared > 100
     assert "\n".join(result.verdict) + "\n" == (snakemake_run / "verdict.txt").read_text()
     with pytest.raises(FileExistsError, match="overwrite=True"):
-        granular.run_study(workdir / "study.yaml", tmp_path / "tiny", log=lambda line: None)
+        granular.run_study(study_file, tmp_path / "tiny", log=lambda line: None)
