@@ -550,3 +550,92 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
     _suptitle(fig, _title(separation, f"Ratio at the scene's fixed slope ({fixed})"))
     _footer(fig, separation)
     return fig
+
+
+def _log_distributed(attrs) -> bool:
+    return any(d in str(attrs.get("distribution", "")) for d in ("loguniform", "lognormal"))
+
+
+def _deciders(ds: xr.Dataset) -> list[str]:
+    """The inputs by the failure indicator's total index, largest first (all of them: ties in order)."""
+    st = np.nan_to_num(ds["failure_ST"].values, nan=-1.0)
+    names = ds["parameter"].values.tolist()
+    return [names[i] for i in sorted(range(len(names)), key=lambda i: (-st[i], i))]
+
+
+def _box_patch(ax, ds: xr.Dataset, i: int, xs: str, ys: str | None, limits, style) -> str:
+    """Box ``i`` drawn over inputs ``xs`` (and ``ys``; else the ratio's whole axis); its legend text."""
+    from matplotlib.patches import Rectangle
+
+    def side(p, k, fallback):
+        v = float(ds[k].isel(box=i).sel(parameter=p))
+        return v if np.isfinite(v) else fallback
+
+    (x0, x1), (y0, y1) = limits
+    xl, xh = side(xs, "box_lower", x0), side(xs, "box_upper", x1)
+    yl, yh = (side(ys, "box_lower", y0), side(ys, "box_upper", y1)) if ys else (y0, y1)
+    ax.add_patch(Rectangle((xl, yl), xh - xl, yh - yl, fill=False, ec="k", lw=1.2, ls=style, zorder=3))
+    shown = {xs, ys}
+    lo, hi = ds["box_lower"].isel(box=i), ds["box_upper"].isel(box=i)
+    hidden = [
+        p
+        for p in ds["parameter"].values.tolist()
+        if p not in shown and (lo.sel(parameter=p).notnull() | hi.sel(parameter=p).notnull())
+    ]
+    cov, dens = float(ds["box_coverage"][i]), float(ds["box_density"][i])
+    text = f"box {i + 1}: holds {100 * cov:.0f} % of the failures; {100 * dens:.0f} % of its samples fail"
+    return text + (f" (also bounds {', '.join(label(p) for p in hidden)})" if hidden else "")
+
+
+def failure_region(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
+    """Where the claim fails: the failing and passing samples over the two inputs that decide the failure
+    most (by the failure indicator's total index; one input: against the ratio), with the PRIM boxes
+    drawn and their coverage and density in the legend."""
+    from matplotlib.lines import Line2D
+
+    variants = _variants(separation)
+    fig, axes = _panels(len(variants), 1, (4.4, 3.0), (0.85, 0.25, 0.55, 1.0), (0.3, 0.75))
+    rng = np.random.default_rng(0)  # only thins the scatter for drawing
+    handles = {}
+    for row, (lab, ds) in enumerate(variants):
+        ax = axes[row, 0]
+        top = _deciders(ds)[:2]
+        xs, ys = top[0], (top[1] if len(top) > 1 else None)
+        ok, r, idx = _scatter_samples(ds, rng, at_most=4000)
+        thr = float(ds["threshold"])
+        x = samples[xs].values
+        y = samples[ys].values if ys else r
+        fails = r[idx] > thr
+        for mask, color, what in ((~fails, "0.65", "passing samples"), (fails, _THRESHOLD, "failing samples")):
+            if not mask.any():
+                continue
+            ax.scatter(x[idx][mask], y[idx][mask], s=2, color=color, lw=0, rasterized=True)
+            handles[what] = Line2D([], [], ls="none", marker="o", ms=3, color=color)
+        limits = (
+            (float(np.nanmin(x[ok])), float(np.nanmax(x[ok]))),
+            (float(np.nanmin(y[ok])), float(np.nanmax(y[ok]))),
+        )
+        for i, style in zip(np.flatnonzero(ds["box_found"].values), ("-", "--", ":"), strict=False):
+            handles[_box_patch(ax, ds, i, xs, ys, limits, style)] = Line2D([], [], color="k", lw=1.2, ls=style)
+        for axis, p in ((ax.xaxis, xs), (ax.yaxis, ys)):
+            if p and _log_distributed(samples[p].attrs):
+                (ax.set_xscale if axis is ax.xaxis else ax.set_yscale)("log")
+                _log_ticks(axis, float(np.nanmax(samples[p].values) / np.nanmin(samples[p].values)))
+        if not ys:
+            ax.set_yscale("log")
+            _mark_threshold(ax, thr, limits[1][0], limits[1][1], "y")
+        ax.set_xlabel(axis_label(xs, samples[xs].attrs), fontsize=8.5)
+        ax.set_ylabel(
+            (axis_label(ys, samples[ys].attrs) if ys else _ratio_label(ds)) + (f"\n{lab}" if lab else ""), fontsize=8.5
+        )
+        ax.tick_params(labelsize=7.5)
+        st = ds["failure_ST"]
+        ranked = ", ".join(f"{label(p)} {float(st.sel(parameter=p)):.2f}" for p in top)
+        frac = float(ds["fraction_above_threshold"])
+        head = f"{100 * frac:.2f} % fail; failure's total index: {ranked}" if frac > 0 else "no sample fails"
+        _panel_title(ax, head, 8.5)
+    _bottom_legend(fig, list(handles.values()), list(handles), ncol=2 if len(handles) > 2 else None)
+    holds = bool(np.all(separation["claim_holds"].values))
+    _suptitle(fig, _title(separation, "The claim holds in every sample" if holds else "Where the claim fails"))
+    _footer(fig, separation)
+    return fig

@@ -24,7 +24,15 @@ from . import study as st
 from .study import ConfigError, Study
 
 #: The figures of a scene, in drawing order; ``second_order`` only in studies with second-order indices.
-FIGURES = ("indices", "convergence", "second_order", "ratio_distribution", "worst_ratio", "ratio_angle")
+FIGURES = (
+    "indices",
+    "convergence",
+    "second_order",
+    "ratio_distribution",
+    "worst_ratio",
+    "ratio_angle",
+    "failure_region",
+)
 #: The netCDF files of a scene, as the workflow names them.
 SCENE_FILES = ("samples", "ensemble", "sobol", "separation")
 

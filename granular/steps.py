@@ -237,6 +237,7 @@ def _figures(files: SceneFiles, log: Log) -> None:
         "ratio_distribution": lambda: plotting.ratio_distribution(sep),
         "worst_ratio": lambda: plotting.worst_ratio(sep, samples),
         "ratio_angle": lambda: plotting.ratio_against_angle(sep),
+        "failure_region": lambda: plotting.failure_region(sep, samples),
     }
     with young_garbage_only():
         for name, path in files.figures.items():  # the rule names the figures it wants (second_order only with S2)

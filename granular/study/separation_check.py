@@ -11,6 +11,7 @@ from .. import cf
 from ..codes import Fidelity, Reason
 from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text, t_quantile
 from .attrs import PER_PARAMETER as _PER_PARAMETER
+from .failure_region import decided_text, failure_region, input_units, region_dataset, region_text
 from .outputs import Output, per_wave_speed
 from .spec import Study
 
@@ -157,8 +158,10 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
             "scale": _PER_PARAMETER,
         },
     )
+    region = failure_region(study, scene_name, samples, above, valid)
+    ds = ds.merge(region_dataset(region))
     tag = f"{scene.label()}" + (f" [{wave_speed}]" if wave_speed else "")
-    ds.attrs["verdict"] = verdict_line(ds, tag, label, names, samples, study.N)
+    ds.attrs["verdict"] = verdict_line(ds, tag, label, names, input_units(study, scene_name), study.N)
     if "full_reason" in ens:
         ds = _audit(scene, samples, ens, ds, names)
     return ds
@@ -278,9 +281,10 @@ def worst_rows(key: np.ndarray, k: int) -> np.ndarray:
     return cand[np.lexsort((cand, -key[cand]))][:k]
 
 
-def verdict_line(ds: xr.Dataset, tag: str, label: str, names: list[str], samples: xr.Dataset, N: int) -> str:
-    """The one-line verdict of a 1-D separation dataset: holds or fails, where it fails and on what share
-    of the samples (with its interval), the largest ratio, the samples it rests on, the worst case."""
+def verdict_line(ds: xr.Dataset, tag: str, label: str, names: list[str], units: list[str], N: int) -> str:
+    """The one-line verdict of a 1-D separation dataset: holds or fails, where it fails (the PRIM boxes)
+    and on what share of the samples (with its interval), which inputs decide the failure, the largest
+    ratio, the samples it rests on, the worst case."""
     holds, frac, half = (
         bool(ds["claim_holds"]),
         float(ds["fraction_above_threshold"]),
@@ -293,8 +297,8 @@ def verdict_line(ds: xr.Dataset, tag: str, label: str, names: list[str], samples
     if not holds and frac == 1.0:
         region = f" fails everywhere (in all {n_valid} valid samples);"
     elif not holds:
-        where = region_text(names, ds["exceed_min"].values, ds["exceed_max"].values, samples)
-        region = f" {where} ({share} of the valid samples);"
+        where = region_text(ds, names, units)
+        region = f" {where}, in {share} of the valid samples; {decided_text(ds, names)};"
     dropped = dropped_text(int(ds["n_blocks_dropped"]), N)
     return (
         f"{tag}: claim {'HOLDS' if holds else 'FAILS'}:{region} max {label} = {float(ds['max_ratio']):.3g}"
@@ -346,23 +350,6 @@ def exceedance_region(samples: xr.Dataset, names: list[str], above: np.ndarray) 
         return np.full(len(names), np.nan), np.full(len(names), np.nan)
     picked = [samples[n].values[above] for n in names]
     return np.array([float(x.min()) for x in picked]), np.array([float(x.max()) for x in picked])
-
-
-def region_text(names, lo, hi, samples) -> str:
-    """``fails for phi1 in [22, 23.6] deg``: the inputs whose exceedance range is narrower than their
-    sampled range (angles first); every input when none is."""
-    narrow = []
-    for i, n in enumerate(names):
-        x = samples[n].values
-        span = float(np.max(x) - np.min(x))
-        if span > 0 and (hi[i] - lo[i]) < 0.9 * span:
-            narrow.append(i)
-    order = sorted(narrow or range(len(names)), key=lambda i: (names[i] not in ("phi0", "phi1"), i))
-    parts = []
-    for i in order:
-        unit = " deg" if names[i] in ("phi0", "phi1") else ""
-        parts.append(f"{names[i]} in [{lo[i]:.4g}, {hi[i]:.4g}]{unit}")
-    return "fails for " + ", ".join(parts)
 
 
 _EXTREMES = ("max_abs_difference_t_flow", "max_rel_difference_t_flow", "min_t_bed_over_t_wave", "max_t_bed_over_t_wave")

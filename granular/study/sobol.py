@@ -120,22 +120,28 @@ def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
                 raise RuntimeError(f"{scene.label()}: log10 of {o.name} is not finite in {int(bad.sum())} samples")
         values[transformed(o.name, study.sobol.transform)] = y
     try:
-        return indices_dataset(
-            values,
-            names,
-            N,
-            second_order=study.second_order,
-            bootstrap=study.sobol.bootstrap,
-            confidence_level=study.sobol.confidence_level,
-            seed=study.seed,
-            keep=keep,
-            interval=study.sobol.interval,
-            replicates=study.sobol.R,
-            progress=progress,
-            output_rtol=study.rtol if study.fidelity in ("full", "adaptive") else None,
-        )
+        return study_indices(study, values, names, keep, progress)
     except ValueError as err:
         raise RuntimeError(f"{scene.label()}: {err}") from err
+
+
+def study_indices(study: Study, values: Mapping[str, np.ndarray], names, keep, progress=None) -> xr.Dataset:
+    """:func:`indices_dataset` of ``values`` (outputs of the study's design, in its row order) with the
+    study's estimator, interval, confidence level, seed and round-off floor."""
+    return indices_dataset(
+        values,
+        list(names),
+        study.N,
+        second_order=study.second_order,
+        bootstrap=study.sobol.bootstrap,
+        confidence_level=study.sobol.confidence_level,
+        seed=study.seed,
+        keep=keep,
+        interval=study.sobol.interval,
+        replicates=study.sobol.R,
+        progress=progress,
+        output_rtol=study.rtol if study.fidelity in ("full", "adaptive") else None,
+    )
 
 
 def indices_dataset(

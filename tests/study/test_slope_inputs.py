@@ -107,10 +107,22 @@ def test_the_exceedance_region_ends_at_the_root_of_the_reduced_model():
     assert lo == phi1.min()
     assert hi < root and not np.any((phi1 > hi) & (phi1 < root))  # the last sample below the root
     assert np.isclose(float(sep["fraction_above_threshold"]), np.mean(phi1 < root))
-    assert f"fails for phi1 in [{lo:.4g}, {hi:.4g}] deg" in sep.attrs["verdict"]
     assert not bool(sep["claim_holds"])
-    # xi does not narrow the region: its exceedance range is (nearly) its whole range
+    # xi does not narrow the failing samples: their range is (nearly) its whole range
     assert float(sep["exceed_max"].sel(parameter="xi") - sep["exceed_min"].sel(parameter="xi")) > 0.9
+    # the region: one box, phi1 below its last failing sample, every failure inside, none passing; xi
+    # (which the deposition time ignores) has an indicator ST of exactly 0 and is not restricted
+    box = sep.isel(box=0)
+    assert bool(box["box_found"]) and not bool(sep["box_found"].isel(box=slice(1, None)).any())
+    assert float(box["box_upper"].sel(parameter="phi1")) == hi and np.isnan(box["box_lower"].sel(parameter="phi1"))
+    assert np.all(np.isnan(box["box_lower"].sel(parameter="xi"))) and np.isnan(box["box_upper"].sel(parameter="xi"))
+    assert float(box["box_coverage"]) == 1.0 and float(box["box_density"]) == 1.0
+    assert float(sep["failure_ST"].sel(parameter="xi")) == 0.0 and float(sep["failure_ST"].sel(parameter="phi1")) > 0.9
+    assert (
+        f"fails where phi1 < {hi:.4g} deg (the box holds 100 % of the failures; 100 % of its samples fail)"
+        in (sep.attrs["verdict"])
+    )
+    assert "failure decided by phi1 (ST " in sep.attrs["verdict"] and "xi (" not in sep.attrs["verdict"]
 
 
 def test_exceedance_is_nan_where_the_claim_holds():

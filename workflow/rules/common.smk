@@ -64,6 +64,7 @@ _FIGURE_CATEGORY = {
     "ratio_distribution": "Separation of time scales",
     "worst_ratio": "Separation of time scales",
     "ratio_angle": "Separation of time scales",
+    "failure_region": "Separation of time scales",
 }
 FIGURES = {name: _FIGURE_CATEGORY[name] for name in figure_names(STUDY)}
 FIGURE_FORMAT = STUDY.figures.format
