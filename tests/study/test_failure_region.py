@@ -217,3 +217,24 @@ def test_the_figure_draws_the_box_over_the_two_deciding_inputs(tmp_path):
     assert "failing samples" in texts and "passing samples" in texts
     path = io.write_figure(fig, tmp_path / "failure_region.png")
     assert path.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("seed", [3, 6])
+def test_a_lognormal_stiffness_is_not_named_where_the_ease_scene_fails(seed):
+    """The issue's case: the ease scene with S lognormal (a thin-tailed prior on an input t_d / t_flow
+    ignores). At these seeds the bounding box of the failing samples spans less than 0.9 of S's samples,
+    which named S in the verdict; S's indicator ST is exactly 0, and the region does not restrict it."""
+    ease = {"kind": "step", "phi0": 28.0, "phi1": {"distribution": "uniform", "lower": 22.0, "upper": 27.5}}
+    parameters = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["parameters"]
+    parameters["S"] = PARAMETERS["S"]
+    cfg = config(scenes={"ease": ease}, parameters=parameters, seed=seed)
+    samples = study.sample(cfg, "ease")
+    ens = study.gather([study.evaluate(cfg, "ease", samples)], samples.sizes["sample"])
+    sep = study.separation(cfg, "ease", samples, ens).isel(wave_speed=0)
+    span = np.ptp(samples["S"].values)
+    assert float(sep["exceed_max"].sel(parameter="S") - sep["exceed_min"].sel(parameter="S")) < 0.9 * span
+    assert float(sep["failure_ST"].sel(parameter="S")) == 0.0
+    (bounds, cov, dens), *_ = boxes(sep)
+    assert restricted(bounds) == {"phi1"} and cov > 0.95 and dens > 0.95
+    verdict = sep.attrs["verdict"]
+    assert "S in" not in verdict and "S <" not in verdict and "S >" not in verdict and "S (" not in verdict
