@@ -20,7 +20,6 @@ from .. import cf, units
 from ..parameters import Parameters
 from .attrs import DUMMY, SAMPLER, VARIABLES
 from .distributions import transform
-from .sobol_sequence import scrambled_sobol
 from .spec import ConfigError, Study
 
 #: Peak memory of a scene's job, measured in one process (the one-job shape, reduced fidelity, the
@@ -109,11 +108,10 @@ def unit_columns(
     SALib's ``SALib.sample.sobol.sample`` on [0, 1] (no groups, no skipped values), bit for bit, in
     array operations: SALib fills its matrix one element at a time in Python (~25 s at N = 2^19 with
     S2, more than a shard of the model). Its base sequence is SciPy's scrambled Sobol' sequence in
-    2 D dimensions seeded with the replicate's seed, A its first D columns and B the rest; block i is
-    A_i, AB_1..AB_D (A_i with column k from B_i), [BA_1..BA_D (B_i with column k from A_i)], B_i; its
-    scaling to the bounds [0, 1] is x * 1 + 0, the same numbers. The sequence is
-    :func:`~.sobol_sequence.scrambled_sobol`, SciPy's ``qmc.Sobol(2 D, scramble=True, seed=s).random``
-    bit for bit without importing scipy.stats (0.8-1.0 s of CPU in every job that samples).
+    2 D dimensions seeded with the replicate's seed (``qmc.Sobol(2 D, scramble=True, seed=s)``, as SALib
+    calls it), A its first D columns and B the rest; block i is A_i, AB_1..AB_D (A_i with column k from
+    B_i), [BA_1..BA_D (B_i with column k from A_i)], B_i; its scaling to the bounds [0, 1] is x * 1 + 0,
+    the same numbers.
     """
     if not isinstance(N, int) or N < 1 or N & (N - 1):
         raise ValueError(f"N = {N!r} is not a power of two (the Sobol' sequence needs one)")
@@ -121,11 +119,13 @@ def unit_columns(
         raise ValueError(f"replicates = {replicates!r} must divide N = {N} into a power of two of base rows each")
     D = len(names)
     seeds = [seed] if replicates == 1 else replicate_seeds(seed, replicates)
+    from scipy.stats import qmc  # here: scipy.stats is a second of a job's start, and only sampling needs it
+
     with warnings.catch_warnings():
         # any warning is a bug here; SciPy's one on balance properties (n not a power of two) cannot
-        # come: N / R is a power of two (checked above) and scrambled_sobol refuses any other n
+        # come: N / R is a power of two (checked above)
         warnings.simplefilter("error")
-        bases = [scrambled_sobol(2 * D, N // replicates, s) for s in seeds]
+        bases = [qmc.Sobol(d=2 * D, scramble=True, seed=s).random(N // replicates) for s in seeds]
     base = np.concatenate(bases)  # (N, 2 D): replicate r's base rows are r N/R .. (r + 1) N/R - 1
     if blocks is not None:
         base = base[blocks]

@@ -173,24 +173,13 @@ def equal_count_bins(samples: xr.Dataset, names: list[str], valid: np.ndarray, r
     lo = np.empty((len(names), nb))
     hi = np.empty((len(names), nb))
     mx = np.full((len(names), nb), -np.inf)  # an empty bin's maximum
-    every = bool(valid.all())  # then the inputs themselves, not a copy of each (7.3 M rows at 2^19 with S2)
-    layout = design_layout(samples) if every else None
+    every = bool(valid.all())  # then the inputs themselves, not a copy of each
     levels = np.linspace(0, 1, nb + 1)
     for i, n in enumerate(names):
         x = samples[n].values if every else samples[n].values[valid]
-        halves = _block_halves(x, layout[0]) if layout else None
-        if halves is None:
-            edges = np.quantile(x, levels)
-            which = _bin_of(edges, x)
-        else:
-            # each block's rows hold its A and B values (D + 1 times each, the Saltelli design with S2):
-            # the quantiles and the bin of each row from those 2 N values alone
-            ends, is_first = halves
-            edges = quantiles_of_repeated(ends.ravel(), x.size // ends.size, levels)
-            bins = _bin_of(edges, ends).astype(np.min_scalar_type(nb))  # a byte per row, not eight
-            which = np.where(is_first, bins[:, :1], bins[:, 1:]).ravel()
+        edges = np.quantile(x, levels)
         lo[i], hi[i] = edges[:-1], edges[1:]
-        np.maximum.at(mx[i], which, r)  # one pass, not one per bin
+        np.maximum.at(mx[i], _bin_of(edges, x), r)  # one pass, not one per bin
     return lo, hi, mx
 
 
@@ -199,53 +188,6 @@ def _bin_of(edges: np.ndarray, x: np.ndarray) -> np.ndarray:
     which = np.searchsorted(edges, x, side="right")
     which -= 1
     return np.clip(which, 0, edges.size - 2, out=which)
-
-
-def _block_halves(x: np.ndarray, step: int):
-    """``(ends, is_first)`` when every block of ``step`` rows of ``x`` holds its first row's value in half its
-    rows and its last row's value in the other half (an input's column of a Saltelli design with S2, whose
-    D + 1 rows A, AB_j (j != i), BA_i take A's value and the rest B's): ``ends`` (blocks, 2) the first and
-    last values, ``is_first`` (blocks, step) the rows holding the first. None for any other ``x``."""
-    if step % 2 or x.size % step or x.size == 0:
-        return None
-    X = x.reshape(-1, step)
-    if X[0, 0] != X[0, -1] and np.count_nonzero(X[0] == X[0, 0]) != step // 2:
-        return None  # e.g. a design without S2 (A in D rows of a block, B in 2): known from its first block
-    ends = X[:, [0, -1]]
-    is_first = X == ends[:, :1]
-    # NaN equals nothing, so a NaN fails here (np.quantile would give NaN); -0.0 and 0.0 tie in a
-    # partition but differ in bits, so which of them np.quantile returns is its own: a zero fails too
-    if not np.all(is_first | (X == ends[:, 1:])) or np.any(ends == 0):
-        return None
-    if not np.all((np.count_nonzero(is_first, axis=1) == step // 2) | (ends[:, 0] == ends[:, 1])):
-        return None
-    return ends, is_first
-
-
-def quantiles_of_repeated(u: np.ndarray, copies: int, levels: np.ndarray) -> np.ndarray:
-    """``np.quantile(x, levels)`` (method linear) of an array ``x`` holding each value of ``u`` exactly
-    ``copies`` times, bit for bit when ``u`` holds no zero, from ``u`` alone: order statistic k of ``x`` is order statistic
-    k // copies of ``u``, so ``u`` is partitioned instead of ``x``; the interpolation is numpy's
-    (``numpy.lib._function_base_impl._quantile`` and ``_lerp``, numpy 2), step for step."""
-    n = u.size * copies
-    virtual = (n - 1) * np.asarray(levels, dtype=float)
-    prev = np.floor(virtual)
-    nxt = prev + 1
-    top = virtual >= n - 1  # numpy takes the largest value there, as index -1
-    prev[top] = -1
-    nxt[top] = -1
-    prev, nxt = prev.astype(np.intp), nxt.astype(np.intp)
-    gamma = virtual - prev
-
-    def in_u(k):
-        return np.where(k >= 0, k // copies, -1)
-
-    part = np.partition(u, np.unique(np.concatenate(([0, -1], in_u(prev), in_u(nxt)))))
-    a, b = part[in_u(prev)], part[in_u(nxt)]
-    diff = b - a
-    out = np.add(a, diff * gamma)
-    np.subtract(b, diff * (1 - gamma), out=out, where=gamma >= 0.5)
-    return out
 
 
 def _add_shares(ds, study, ratio, valid, samples, label) -> None:

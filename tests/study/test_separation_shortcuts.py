@@ -1,6 +1,6 @@
 """The analyse stage's shortcuts give the numbers of the plain computations they replace, bit for bit:
-quantiles from a column's distinct values, bins from its block ends, blocks and replicates from the
-row index, the Sobol' normalisation passed in, S2's pair columns from one transpose."""
+the per-bin maxima in one pass, blocks and replicates from the row index, the Sobol' normalisation
+passed in, S2's pair columns from one transpose."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ import pytest
 from granular import study
 from granular.study import separation_check as sc
 from granular.study.estimators import replicate_indices
-from granular.study.separation_check import design_layout, equal_count_bins, quantiles_of_repeated
+from granular.study.separation_check import design_layout, equal_count_bins
 
 
 def same_bits(a, b) -> bool:
@@ -20,37 +20,6 @@ def same_bits(a, b) -> bool:
 def s2_design():
     cfg = study.resolve_config({**study.default_study().config(), "N": 256, "second_order": True})
     return cfg, study.sample(cfg, "erosion")
-
-
-@pytest.mark.parametrize("copies", [1, 2, 3, 7])
-def test_quantiles_of_repeated_values_are_numpys(copies):
-    rng = np.random.default_rng(copies)
-    for _ in range(40):
-        m = int(rng.integers(1, 400))
-        # ties (rounded values), negative values and a spread of magnitudes; no zero (see below)
-        u = np.round(rng.standard_normal(m) * 10.0 ** rng.integers(-3, 4), int(rng.integers(0, 3)))
-        u[u == 0] = 0.5
-        x = rng.permutation(np.repeat(u, copies))
-        for levels in (np.linspace(0, 1, int(rng.integers(1, 14)) + 1), np.array([0.5, 0.9, 0.99, 0.999])):
-            assert same_bits(quantiles_of_repeated(u, copies, levels), np.quantile(x, levels))
-
-
-def test_an_s2_design_column_holds_its_block_ends_half_each(s2_design):
-    cfg, samples = s2_design
-    step = cfg.block_size("erosion")
-    for name in cfg.inputs("erosion"):
-        ends, is_first = sc._block_halves(samples[name].values, step)
-        assert np.all(is_first.sum(axis=1) == step // 2)
-    # a design without S2 puts A in D rows of a block and B in two: not halves
-    first_only = study.sample(cfg.replace(second_order=False), "erosion")
-    assert sc._block_halves(first_only["c_hat"].values, cfg.replace(second_order=False).block_size("erosion")) is None
-    x = samples["c_hat"].values.copy()
-    x[5] = np.nan  # a value that equals neither end
-    assert sc._block_halves(x, step) is None
-    # -0.0 and 0.0 compare equal, so a partition orders them as it likes: np.quantile's pick is its own
-    x = samples["c_hat"].values.copy()
-    x[x == x[0]] = -0.0
-    assert sc._block_halves(x, step) is None
 
 
 def plain_bins(samples, names, valid, r, nb):
