@@ -9,18 +9,24 @@ that BREAK the rule (a 0-d array for numbers; ``bool(...)`` or ``.any()`` of it 
 rule                        breaks it                   applies to
 ==========================  ==========================  =======================================
 :func:`does_not_arrest`     tan phi1 > alpha            arrest scenes (the flow must stop)
-:func:`no_flow_after`       tan phi1 <= alpha           from_rest (and, in the config, steps)
+:func:`no_flow_after`       tan phi1 <= alpha           from_rest and step scenes
 :func:`no_flow_before`      tan phi0 <= alpha           step and arrest scenes
 :func:`at_or_above_dense_limit`  tan phi >= k(e), Eq. 16  phi1 of every scene, phi0 of step/arrest
 ==========================  ==========================  =======================================
 
-A step whose final slope has tan phi1 <= alpha arrests; the Python API evaluates it (status 1,
-"arrests") while the study config asks for ``kind: arrest`` there.
+A step whose final slope has tan phi1 <= alpha arrests (:func:`no_flow_after`): the study config
+refuses a box where it does and asks for ``kind: arrest``; :func:`granular.timescales` and
+:func:`granular.simulate` refuse such a step where it meets its parameters (alpha is a parameter, so
+``Scene.step`` alone cannot tell) and point to ``Scene.arrest``. A caller that drops invalid samples
+(``refuse_broken_regime=False``, the study under ``invalid_samples: drop``) gets status 1, "arrests".
 """
 
 from __future__ import annotations
 
+import functools
+import inspect
 import numbers
+from collections.abc import Callable, Iterable, Mapping
 
 import numpy as np
 
@@ -97,6 +103,44 @@ def output_times(where: str, times) -> np.ndarray:
             j = int(np.flatnonzero(bad)[0])
             raise ValueError(f"{where}times[{j}] = {float(arr[j])!r} {why}; {allowed}")
     return arr
+
+
+def keyword_options(**choices: Iterable[str]) -> Callable:
+    """A decorator: the function's options (its keyword-only arguments) given by position are a
+    TypeError that names them and the call to write instead.
+
+    ``choices`` maps an option to its allowed values: a positional value among them is named as that
+    option in the message (``fidelity='full'``).
+    """
+
+    def decorate(func: Callable) -> Callable:
+        params = inspect.signature(func).parameters.values()
+        positional = [p.name for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+        options = [p.name for p in params if p.kind is p.KEYWORD_ONLY]
+
+        @functools.wraps(func)
+        def checked(*args, **kwargs):
+            if len(args) > len(positional):
+                raise TypeError(_positional_options(func.__name__, positional, options, args, choices))
+            return func(*args, **kwargs)
+
+        return checked
+
+    return decorate
+
+
+def _positional_options(name: str, positional: list, options: list, args: tuple, choices: Mapping) -> str:
+    """The message of a call that gives options by position."""
+    extra = args[len(positional) :]
+    named = []
+    for value in extra:
+        guess = [o for o, allowed in choices.items() if isinstance(value, str) and value in allowed]
+        named.append(f"{guess[0]}={value!r}" if guess else f"<option>={value!r}")
+    return (
+        f"{name}: takes {' and '.join(positional)} by position and every option by keyword, got"
+        f" {len(args)} positional arguments ({', '.join(repr(v) for v in extra)} after {positional[-1]});"
+        f" write {name}({', '.join([*positional, *named])}); options: {', '.join(options)}"
+    )
 
 
 def _range_text(name, lo, hi, lo_inc, hi_inc) -> str:

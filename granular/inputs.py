@@ -92,7 +92,14 @@ def validity_status(a: dict[str, np.ndarray], scene: Scene) -> np.ndarray:
 
 def refuse_broken_regime(a: dict[str, np.ndarray], scene: Scene, status: np.ndarray, where: str = "") -> None:
     """ValueError when every sample breaks the regime of its scene kind (status 10 or 11): a call that
-    could only return NaN is a mistake in the call, not a result. Names phi1, tan phi1 and alpha."""
+    could only return NaN is a mistake in the call, not a result. Names phi1, tan phi1 and alpha.
+
+    A step is refused when its flow arrests in any sample (rule :func:`granular.checks.no_flow_after`,
+    status 1), as the study config refuses a step whose box arrests anywhere: those samples would
+    come back valid, with numbers, under a kind that says the flow goes on.
+    """
+    if scene.kind == "step" and np.any(status == ARRESTS):
+        raise ValueError(where + _arresting_step(a, status == ARRESTS))
     if not status.size or not (np.all(status == DOES_NOT_ARREST) or np.all(status == NO_FLOW_FROM_REST)):
         return
     tan1, alpha = a["tan1"], a["alpha"]
@@ -108,6 +115,23 @@ def refuse_broken_regime(a: dict[str, np.ndarray], scene: Scene, status: np.ndar
     raise ValueError(
         f"{where}no flow starts from rest: Scene.from_rest needs tan phi1 > alpha, but {values};"
         f" choose phi1 > atan(alpha) = {repose} deg"
+    )
+
+
+def _arresting_step(a: dict[str, np.ndarray], arrests: np.ndarray) -> str:
+    """The refusal of a step whose flow arrests (tan phi1 <= alpha) in the samples ``arrests``."""
+    tan1, alpha = a["tan1"][arrests], a["alpha"][arrests]
+    phi1 = np.rad2deg(np.arctan(tan1))
+    values = f"phi1 = {_span(phi1)} deg, tan phi1 = {_span(tan1, '.4f')}, alpha = {_span(alpha)}"
+    n, size = int(arrests.sum()), arrests.size
+    where = "" if size == 1 else f" in {n} of {size} samples (first at flat index {int(np.flatnonzero(arrests)[0])})"
+    ensemble = "" if size == 1 else "; timescales(..., refuse_broken_regime=False) keeps them as status 1 (arrests)"
+    repose = _span(np.rad2deg(np.arctan(a["alpha"])), ".4g")
+    call = "phi0, phi1" if size > 1 else f"{_span(np.rad2deg(np.arctan(a['tan0'])))}, {_span(phi1)}"
+    return (
+        f"the flow arrests: a step needs tan phi1 > alpha (allowed range phi1 > atan(alpha) = {repose} deg),"
+        f" but {values}{where}; use Scene.arrest({call}) for a flow that stops (kind: arrest in a study"
+        f" config){ensemble}"
     )
 
 

@@ -23,7 +23,7 @@ from . import cf, checks, full, inputs, reduced, units
 from .codes import VALID, Status, meanings
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
-from .scenes import RTOL_RANGE, Scene, check_fidelity, check_wave_speed
+from .scenes import FIDELITIES, RTOL_RANGE, WAVE_SPEEDS, Scene, check_fidelity, check_wave_speed
 
 # the scales of the nondimensional quantities (CF files: units "1", the scale in its own attribute)
 TIME_UNITS = units.TIME_SCALE
@@ -41,12 +41,13 @@ VALID_STATUS = tuple(int(s) for s in VALID)
 DEFINITIONS = cf.DEFINITIONS
 
 
+@checks.keyword_options(fidelity=FIDELITIES, wave_speed=WAVE_SPEEDS)
 def timescales(
     scene: Scene,
     params: Parameters | None = None,
-    wave_speed: str = "isothermal",
-    fidelity: str = "reduced",
     *,
+    fidelity: str = "reduced",
+    wave_speed: str = "isothermal",
     rtol: float = 1e-8,
     quadrature_nodes: int = DEFAULT_QUADRATURE_NODES,
     refuse_broken_regime: bool = True,
@@ -61,17 +62,18 @@ def timescales(
         Paper values by default; array fields evaluate an ensemble in one call. Fields and the
         scene's angles given as ``xarray.DataArray``s broadcast by dim name, and the results carry
         those dims and coordinates (``t_flow(S, e)``); numpy arrays give ``sample`` or ``sample_i``.
-    wave_speed : {"isothermal", "isentropic"}
-        Flow sound speed of the deposition wave (only deposition scenes use it).
     fidelity : {"closed_form", "reduced", "full"}
         ``closed_form``: Eqs. (28)/(32) and tau_lin (t_flow = tau_lin). ``reduced``: Eq. (33) on
-        the slow manifold by quadrature. ``full``: the switching bed-flow system.
+        the slow manifold by quadrature. ``full``: the switching bed-flow system. This and every
+        option below are keyword-only (a positional one is a TypeError naming the call to write).
+    wave_speed : {"isothermal", "isentropic"}
+        Flow sound speed of the deposition wave (only deposition scenes use it).
     rtol : float
         Relative tolerance of the full-model integrator (1e-14 to 1e-2).
     quadrature_nodes : int
         Gauss-Legendre nodes of the reduced-model quadrature (2 to 1000).
     refuse_broken_regime : bool
-        True (default): ValueError when every sample breaks its scene kind's regime (below). False:
+        True (default): ValueError when the samples break their scene kind's regime (below). False:
         those samples get their status all the same, for a caller that drops invalid samples (the
         study evaluates any subset of a design, e.g. its audit rows, with ``invalid_samples: drop``).
 
@@ -90,7 +92,9 @@ def timescales(
         An argument of the wrong type or out of range (the message names it, its value and the
         allowed range); ValueError also when every sample breaks its scene kind's regime (an arrest
         scene whose flow does not arrest, tan phi1 > alpha, or a start from rest with
-        tan phi1 <= alpha). Where only some samples break it they get status 10 or 11 (NaN outputs).
+        tan phi1 <= alpha; where only some samples break it they get status 10 or 11, NaN outputs),
+        and when a step's flow arrests (tan phi1 <= alpha) in any sample: that is ``Scene.arrest``,
+        as the study config says (``kind: arrest``). TypeError for an option given by position.
     """
     params = checked_scene_and_parameters("", scene, params)
     params, scene, labels = inputs.unlabelled(params, scene)

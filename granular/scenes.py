@@ -31,7 +31,9 @@ class Scene:
 
     Build one with :meth:`step`, :meth:`from_rest` or :meth:`arrest`. A step is an erosion scene
     when the slope steepens (phi1 > phi0) and a deposition scene when it eases. Whether the flow
-    arrests (tan phi1 <= alpha) depends on alpha and is decided per sample.
+    arrests (tan phi1 <= alpha, :func:`granular.checks.no_flow_after`) depends on alpha, a parameter:
+    :func:`granular.timescales` and :func:`granular.simulate` refuse a step whose flow arrests in any
+    sample and point to :meth:`arrest`, as the study config refuses it and points to ``kind: arrest``.
 
     An angle is a number or an array of numbers (an ensemble of slopes): arrays broadcast with the
     fields of ``Parameters`` (and with each other), so one call evaluates every slope. A scene keeps

@@ -10,7 +10,7 @@ from . import closures as cl
 from .model import FLUX_UNITS, LENGTH_UNITS, STATUS, TIME_UNITS, checked_scene_and_parameters
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
-from .scenes import RTOL_RANGE, Scene, check_fidelity, check_wave_speed
+from .scenes import FIDELITIES, RTOL_RANGE, WAVE_SPEEDS, Scene, check_fidelity, check_wave_speed
 
 MODE_NAMES = full.MODE_NAMES
 #: Allowed output point counts (default times) and integrator step limits (an int64 in the kernel).
@@ -18,13 +18,14 @@ N_OUT_RANGE = (2, 100_000_000)
 MAX_STEPS_RANGE = (1, 2**63 - 1)
 
 
+@checks.keyword_options(fidelity=FIDELITIES, wave_speed=WAVE_SPEEDS)
 def simulate(
     scene: Scene,
     params: Parameters | None = None,
+    *,
     fidelity: str = "full",
     wave_speed: str = "isothermal",
     t_end: float = 300.0,
-    *,
     times=None,
     n_out: int = 601,
     rtol: float = 1e-8,
@@ -34,17 +35,46 @@ def simulate(
 
     ``fidelity="full"`` integrates the switching bed-flow system (Eq. 23 with 19/20);
     ``"reduced"`` integrates Eq. (33) with the bed on the slow manifold, jumping there at t = 0+.
-    Output at ``times`` (default ``n_out`` points on [0, t_end]). Variables: ``q`` flux,
-    ``H`` depth h - b, ``b`` bed position (b = 0 before the step, free surface fixed at h = H0),
-    ``mu_b`` basal stress ratio Eq. (14), and ``mode`` (full: -1 deposition, 0 sliding on
-    mu_b = alpha, 1 erosion). mu_b is undefined (NaN) only where H = 0 (t = 0 from rest).
     At ``reduced`` fidelity the bed sits on the manifold from t = 0+, so the output at t = 0 is the
     state just after that jump (b(0) = H0 - H*(q0), not 0); the full model starts from b = 0.
 
-    Arguments are checked: a wrong type or a value out of range (t_end > 0 finite, 1e-14 <= rtol <=
-    1e-2, integer n_out >= 2 and max_steps >= 1, times finite, non-negative and non-decreasing) is a
-    TypeError or ValueError naming the argument, its value and the allowed range; so is a parameter
-    set outside the model (e.g. an arrest scene whose flow does not arrest, tan phi1 > alpha).
+    Parameters
+    ----------
+    scene : Scene
+        ``Scene.step(phi0, phi1)``, ``Scene.from_rest(phi1)`` or ``Scene.arrest(phi0, phi1)``, one slope.
+    params : Parameters, optional
+        One parameter set (paper values by default).
+    fidelity : {"full", "reduced"}
+        The model integrated. This and every option below are keyword-only (a positional one is a
+        TypeError naming the call to write).
+    wave_speed : {"isothermal", "isentropic"}
+        Flow sound speed of the deposition wave (only deposition scenes use it).
+    t_end : float
+        End of the default output times, in (d/g)^(1/2) (0 < t_end, finite).
+    times : array_like, optional
+        Output times in (d/g)^(1/2): finite, non-negative, non-decreasing; replaces ``t_end``/``n_out``.
+    n_out : int
+        Number of default output times on [0, t_end] (2 to 1e8).
+    rtol : float
+        Relative tolerance of the integrator (1e-14 to 1e-2).
+    max_steps : int
+        Largest number of integrator steps (at least 1).
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``time``: ``q`` flux in d (g d)^(1/2), ``H`` depth h - b and ``b`` bed position in d
+        (b = 0 before the step, free surface fixed at h = H0), ``mu_b`` basal stress ratio Eq. (14)
+        (NaN only where H = 0, t = 0 from rest) and ``mode`` (full: -1 deposition, 0 sliding on
+        mu_b = alpha, 1 erosion); ``t_flow``, ``q0``, ``q_inf``, ``H0``, ``H_inf`` and solver counts
+        as attributes (``t_bed`` at full fidelity, ``t_arrest`` where the flow stops).
+
+    Raises
+    ------
+    TypeError, ValueError
+        An argument of the wrong type or out of range (the message names it, its value and the
+        allowed range); a parameter set outside the model (e.g. an arrest scene whose flow does not
+        arrest, tan phi1 > alpha, or a step whose flow arrests, tan phi1 <= alpha: ``Scene.arrest``).
     """
     params, t_out, rtol, max_steps = _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out, max_steps)
     a = inputs.flatten(params, scene)

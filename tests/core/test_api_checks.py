@@ -227,8 +227,8 @@ def test_a_start_from_rest_onto_a_slope_that_cannot_flow():
     assert np.isnan(ds.t_e.values[0]) and np.isfinite(ds.t_e.values[1])
 
 
-def test_a_step_that_arrests_stays_valid():
-    ds = granular.timescales(Scene.step(28, np.array([20.0, 25.0])))
+def test_a_step_that_arrests_stays_valid_where_the_caller_drops_broken_samples():
+    ds = granular.timescales(Scene.step(28, np.array([20.0, 25.0])), refuse_broken_regime=False)
     assert ds.status.values.tolist() == [1, 0] and ds.valid.values.all()
 
 

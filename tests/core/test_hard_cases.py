@@ -50,7 +50,7 @@ def test_final_slope_towards_alpha_from_above():
 @pytest.mark.parametrize("fidelity", ("reduced", "full"))
 def test_final_slope_at_and_below_alpha_arrests(fidelity):
     for phi1 in (angle(0.4), angle(0.4 - 1e-9), 21.0, 10.0):
-        r = granular.timescales(Scene.step(28.0, phi1), fidelity=fidelity)
+        r = granular.timescales(Scene.arrest(28.0, phi1), fidelity=fidelity)  # a step there is refused
         assert r.valid.item() and granular.STATUS[r.status.item()] == "arrests"
         assert 0 < r.t_flow.item() < r.t_arrest.item() < np.inf
         assert r.q_inf.item() == 0.0 and r.H_inf.item() == 0.0
