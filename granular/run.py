@@ -10,11 +10,13 @@ Snakemake run of the same study, bit for bit.
 from __future__ import annotations
 
 import copy
+import difflib
 import os
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 import xarray as xr
 import yaml
@@ -88,11 +90,34 @@ class SceneResult:
     separation: xr.Dataset
     figures: Mapping[str, Path] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        return f"SceneResult({', '.join(SCENE_FILES)}: {self.summary()})"
 
-@dataclass(frozen=True)
-class StudyResult:
-    """A study run in this process: the study, each scene's datasets (``result["erosion"].sobol``), the
-    verdict lines (verdict.txt) and whether the separation claim holds in every scene."""
+    def summary(self) -> str:
+        """One line: the samples, the outputs with Sobol' indices, the claim's verdict, the figures."""
+        n_out, n_par = self.sobol.sizes.get("output", 0), self.sobol.sizes.get("parameter", 0)
+        verdict = "claim HOLDS" if st.claim_holds(self.separation) else "claim FAILS"
+        drawn = f", {len(self.figures)} figures" if self.figures else ""
+        return (
+            f"{self.samples.sizes.get('sample', 0)} samples, Sobol' indices of {n_out} outputs x {n_par} inputs,"
+            f" {verdict}{drawn}"
+        )
+
+
+class UnknownScene(KeyError):
+    """A scene name the study does not have; its message lists the study's scenes and the nearest one."""
+
+    def __str__(self) -> str:
+        # KeyError's own str() quotes its argument as a repr: the sentence is the message here
+        return str(self.args[0])
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class StudyResult(Mapping):
+    """A study run in this process: a read-only mapping of scene name -> :class:`SceneResult`
+    (``result["erosion"].sobol``, ``"erosion" in result``, ``list(result)``), with the study, the
+    verdict lines (verdict.txt), whether the separation claim holds in every scene, and the directory
+    the files were kept in (None when they went to a temporary directory, removed on return)."""
 
     study: Study
     scenes: Mapping[str, SceneResult]
@@ -100,8 +125,41 @@ class StudyResult:
     holds: bool
     directory: Path | None
 
+    def __post_init__(self):
+        object.__setattr__(self, "scenes", MappingProxyType(dict(self.scenes)))
+
     def __getitem__(self, scene: str) -> SceneResult:
-        return self.scenes[scene]
+        try:
+            return self.scenes[scene]
+        except (KeyError, TypeError):
+            raise UnknownScene(_unknown_scene(scene, list(self.scenes))) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.scenes)
+
+    def __len__(self) -> int:
+        return len(self.scenes)
+
+    def __repr__(self) -> str:
+        kept = f"files in {self.directory}" if self.directory is not None else "files not kept"
+        n = len(self)
+        head = (
+            f"StudyResult of study {self.study.name!r} (N = {self.study.N}, {kept}): {n} scene{'s' * (n != 1)},"
+            f" each a SceneResult of {', '.join(SCENE_FILES)}"
+        )
+        rows = [f"  {name!r}: {_scene_label(self.study, name)}, {sc.summary()}" for name, sc in self.scenes.items()]
+        return "\n".join([head, *rows, *self.verdict[-1:]])
+
+
+def _unknown_scene(scene, names: list[str]) -> str:
+    near = difflib.get_close_matches(scene, names, n=1) if isinstance(scene, str) else []
+    hint = f"; did you mean {near[0]!r}?" if near else ""
+    return f"run_study result: no scene {scene!r}; the study's scenes are {', '.join(names)}{hint}"
+
+
+def _scene_label(study: Study, name: str) -> str:
+    scene = study.scenes.get(name)
+    return scene.scene.label() if scene is not None else name
 
 
 def run_study(
@@ -127,7 +185,10 @@ def run_study(
     st.check_memory(study, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     if out is None:
         with tempfile.TemporaryDirectory(prefix=f"granular-{study.name}-") as tmp:
-            return _run(study, Path(tmp), figures, log, keep=False)
+            log(
+                f"{study.name}: files go to a temporary directory, removed on return (out= keeps them): names relative to it"
+            )
+            return _run(study, Path(tmp), figures, _relative_to(tmp, log), keep=False)
     directory = Path(out)
     existing = [p for p in _targets(study, directory) if p.exists()]
     if existing and not overwrite:
@@ -136,6 +197,16 @@ def run_study(
             " pass overwrite=True to replace them, or another out"
         )
     return _run(study, directory, figures, log, keep=True)
+
+
+def _relative_to(directory: str, log: Callable[[str], None]) -> Callable[[str], None]:
+    """``log`` with the paths under ``directory`` written relative to it (the directory is removed on return)."""
+    prefix = os.path.join(directory, "")
+
+    def relative(line: str) -> None:
+        log(line.replace(prefix, "").replace(directory, "."))
+
+    return relative
 
 
 def _targets(study: Study, directory: Path) -> list[Path]:
