@@ -110,6 +110,20 @@ def timescales(
         inputs.refuse_broken_regime(a, scene, status)
     good = np.flatnonzero(np.isin(status, VALID_STATUS))
     sub = inputs.subset(a, good)
+    values = _model_values(sub, scene, fidelity, wave_speed, rtol, quadrature_nodes, status, good)
+    # what the bed gains (deposition, the whole layer on arrest) or loses (erosion) by the end
+    if scene.regime == "erosion":
+        values["eroded_depth"] = values["H_inf"] - values["H0"]
+    else:
+        values["deposit"] = values["H0"] - values["H_inf"]
+    ds = _ensemble_dataset(values, status, good, inputs.ensemble_shape(params, scene), labels)
+    ds.attrs.update(_run_attrs(scene, wave_speed, fidelity, rtol, quadrature_nodes))
+    return ds
+
+
+def _model_values(sub, scene, fidelity, wave_speed, rtol, quadrature_nodes, status, good) -> dict:
+    """The outputs of the valid samples ``sub`` (rows ``good`` of the ensemble) at ``fidelity``;
+    ``status`` gets the codes of rows the reduced or the full model could not finish (in place)."""
     values = inputs.wave_scales(sub, scene, wave_speed)
     if fidelity == "closed_form":
         values.update(inputs.steady_states(sub))
@@ -130,14 +144,7 @@ def timescales(
             failed = code != Status.FLOWING
             status[good[failed]] = code[failed]
             values.update(measured)
-    # what the bed gains (deposition, the whole layer on arrest) or loses (erosion) by the end
-    if scene.regime == "erosion":
-        values["eroded_depth"] = values["H_inf"] - values["H0"]
-    else:
-        values["deposit"] = values["H0"] - values["H_inf"]
-    ds = _ensemble_dataset(values, status, good, inputs.ensemble_shape(params, scene), labels)
-    ds.attrs.update(_run_attrs(scene, wave_speed, fidelity, rtol, quadrature_nodes))
-    return ds
+    return values
 
 
 def _run_attrs(scene: Scene, wave_speed: str, fidelity: str, rtol: float, quadrature_nodes: int) -> dict:

@@ -83,6 +83,14 @@ def simulate(
     code = int(status[0])
     if code > 1:
         raise ValueError(f"simulate: this parameter set lies outside the model: {STATUS[code]}")
+    red, problem, run = _integrate(a, scene, fidelity, wave_speed, t_out, rtol, max_steps)
+    ds = _dataset(run, float(red["H0"]), _basal_stress_ratio(a, run.q, run.H))
+    ds.attrs.update(_run_attrs(scene, fidelity, wave_speed, rtol, red, run, problem.arrests))
+    return ds
+
+
+def _integrate(a: dict, scene: Scene, fidelity: str, wave_speed: str, t_out, rtol: float, max_steps: int):
+    """(reduced-model states, problem, run) of one parameter set integrated at ``fidelity`` to ``t_out``."""
     red = {k: v[0] for k, v in reduced.evaluate(a, DEFAULT_QUADRATURE_NODES).items()}
     P = full.parameter_matrix(a, wave_speed)[0]
     if fidelity == "full":
@@ -101,27 +109,28 @@ def simulate(
         raise RuntimeError(f"simulate: the integrator stopped at t = {run.t_final:.6g}: {STATUS[run.status]}")
     if red["H0"] <= 0.0 and t_out[0] == 0.0:
         run.q[0], run.H[0] = 0.0, 0.0
-    ds = _dataset(run, float(red["H0"]), _basal_stress_ratio(a, run.q, run.H))
-    ds.attrs.update(
-        scene=scene.label(),
-        fidelity=fidelity,
-        effects=", ".join(scene.effects(fidelity, wave_speed)),
-        rtol=float(rtol),
-        t_flow=run.t_flow,
-        q0=float(red["q0"]),
-        q_inf=float(red["q_inf"]),
-        H0=float(red["H0"]),
-        H_inf=float(red["H_inf"]),
-        n_steps=run.n_steps,
-        n_switch=run.n_switch,
-    )
+    return red, problem, run
+
+
+def _run_attrs(scene: Scene, fidelity: str, wave_speed: str, rtol: float, red: dict, run, arrests: bool) -> dict:
+    """The global attributes of a :func:`simulate` trajectory: what was run, and what it measured."""
+    attrs = {
+        "scene": scene.label(),
+        "fidelity": fidelity,
+        "effects": ", ".join(scene.effects(fidelity, wave_speed)),
+        "rtol": float(rtol),
+        "t_flow": run.t_flow,
+        **{k: float(red[k]) for k in ("q0", "q_inf", "H0", "H_inf")},
+        "n_steps": run.n_steps,
+        "n_switch": run.n_switch,
+    }
     if scene.regime == "deposition":
-        ds.attrs["wave_speed"] = wave_speed
+        attrs["wave_speed"] = wave_speed
     if fidelity == "full":
-        ds.attrs["t_bed"] = run.t_bed
-    if problem.arrests:
-        ds.attrs["t_arrest"] = run.t_arrest
-    return ds
+        attrs["t_bed"] = run.t_bed
+    if arrests:
+        attrs["t_arrest"] = run.t_arrest
+    return attrs
 
 
 def _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out, max_steps):
