@@ -10,7 +10,7 @@ from . import closures as cl
 from .model import FLUX_UNITS, LENGTH_UNITS, STATUS, TIME_UNITS, checked_scene_and_parameters
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
-from .scenes import RTOL_RANGE, Scene, check_fidelity, check_wave_speed
+from .scenes import FIDELITIES, RTOL_RANGE, WAVE_SPEEDS, Scene, check_fidelity, check_wave_speed
 
 MODE_NAMES = full.MODE_NAMES
 #: Allowed output point counts (default times) and integrator step limits (an int64 in the kernel).
@@ -18,13 +18,14 @@ N_OUT_RANGE = (2, 100_000_000)
 MAX_STEPS_RANGE = (1, 2**63 - 1)
 
 
+@checks.keyword_options(fidelity=FIDELITIES, wave_speed=WAVE_SPEEDS)
 def simulate(
     scene: Scene,
     params: Parameters | None = None,
+    *,
     fidelity: str = "full",
     wave_speed: str = "isothermal",
     t_end: float = 300.0,
-    *,
     times=None,
     n_out: int = 601,
     rtol: float = 1e-8,
@@ -34,17 +35,46 @@ def simulate(
 
     ``fidelity="full"`` integrates the switching bed-flow system (Eq. 23 with 19/20);
     ``"reduced"`` integrates Eq. (33) with the bed on the slow manifold, jumping there at t = 0+.
-    Output at ``times`` (default ``n_out`` points on [0, t_end]). Variables: ``q`` flux,
-    ``H`` depth h - b, ``b`` bed position (b = 0 before the step, free surface fixed at h = H0),
-    ``mu_b`` basal stress ratio Eq. (14), and ``mode`` (full: -1 deposition, 0 sliding on
-    mu_b = alpha, 1 erosion). mu_b is undefined (NaN) only where H = 0 (t = 0 from rest).
     At ``reduced`` fidelity the bed sits on the manifold from t = 0+, so the output at t = 0 is the
     state just after that jump (b(0) = H0 - H*(q0), not 0); the full model starts from b = 0.
 
-    Arguments are checked: a wrong type or a value out of range (t_end > 0 finite, 1e-14 <= rtol <=
-    1e-2, integer n_out >= 2 and max_steps >= 1, times finite, non-negative and non-decreasing) is a
-    TypeError or ValueError naming the argument, its value and the allowed range; so is a parameter
-    set outside the model (e.g. an arrest scene whose flow does not arrest, tan phi1 > alpha).
+    Parameters
+    ----------
+    scene : Scene
+        ``Scene.step(phi0, phi1)``, ``Scene.from_rest(phi1)`` or ``Scene.arrest(phi0, phi1)``, one slope.
+    params : Parameters, optional
+        One parameter set (paper values by default).
+    fidelity : {"full", "reduced"}
+        The model integrated. This and every option below are keyword-only (a positional one is a
+        TypeError naming the call to write).
+    wave_speed : {"isothermal", "isentropic"}
+        Flow sound speed of the deposition wave (only deposition scenes use it).
+    t_end : float
+        End of the default output times, in (d/g)^(1/2) (0 < t_end, finite).
+    times : array_like, optional
+        Output times in (d/g)^(1/2): finite, non-negative, non-decreasing; replaces ``t_end``/``n_out``.
+    n_out : int
+        Number of default output times on [0, t_end] (2 to 1e8).
+    rtol : float
+        Relative tolerance of the integrator (1e-14 to 1e-2).
+    max_steps : int
+        Largest number of integrator steps (at least 1).
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``time``: ``q`` flux in d (g d)^(1/2), ``H`` depth h - b and ``b`` bed position in d
+        (b = 0 before the step, free surface fixed at h = H0), ``mu_b`` basal stress ratio Eq. (14)
+        (NaN only where H = 0, t = 0 from rest) and ``mode`` (full: -1 deposition, 0 sliding on
+        mu_b = alpha, 1 erosion); ``t_flow``, ``q0``, ``q_inf``, ``H0``, ``H_inf`` and solver counts
+        as attributes (``t_bed`` at full fidelity, ``t_arrest`` where the flow stops).
+
+    Raises
+    ------
+    TypeError, ValueError
+        An argument of the wrong type or out of range (the message names it, its value and the
+        allowed range); a parameter set outside the model (e.g. an arrest scene whose flow does not
+        arrest, tan phi1 > alpha, or a step whose flow arrests, tan phi1 <= alpha: ``Scene.arrest``).
     """
     params, t_out, rtol, max_steps = _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out, max_steps)
     a = inputs.flatten(params, scene)
@@ -53,6 +83,14 @@ def simulate(
     code = int(status[0])
     if code > 1:
         raise ValueError(f"simulate: this parameter set lies outside the model: {STATUS[code]}")
+    red, problem, run = _integrate(a, scene, fidelity, wave_speed, t_out, rtol, max_steps)
+    ds = _dataset(run, float(red["H0"]), _basal_stress_ratio(a, run.q, run.H))
+    ds.attrs.update(_run_attrs(scene, fidelity, wave_speed, rtol, red, run, problem.arrests))
+    return ds
+
+
+def _integrate(a: dict, scene: Scene, fidelity: str, wave_speed: str, t_out, rtol: float, max_steps: int):
+    """(reduced-model states, problem, run) of one parameter set integrated at ``fidelity`` to ``t_out``."""
     red = {k: v[0] for k, v in reduced.evaluate(a, DEFAULT_QUADRATURE_NODES).items()}
     P = full.parameter_matrix(a, wave_speed)[0]
     if fidelity == "full":
@@ -71,27 +109,28 @@ def simulate(
         raise RuntimeError(f"simulate: the integrator stopped at t = {run.t_final:.6g}: {STATUS[run.status]}")
     if red["H0"] <= 0.0 and t_out[0] == 0.0:
         run.q[0], run.H[0] = 0.0, 0.0
-    ds = _dataset(run, float(red["H0"]), _basal_stress_ratio(a, run.q, run.H))
-    ds.attrs.update(
-        scene=scene.label(),
-        fidelity=fidelity,
-        effects=", ".join(scene.effects(fidelity, wave_speed)),
-        rtol=float(rtol),
-        t_flow=run.t_flow,
-        q0=float(red["q0"]),
-        q_inf=float(red["q_inf"]),
-        H0=float(red["H0"]),
-        H_inf=float(red["H_inf"]),
-        n_steps=run.n_steps,
-        n_switch=run.n_switch,
-    )
+    return red, problem, run
+
+
+def _run_attrs(scene: Scene, fidelity: str, wave_speed: str, rtol: float, red: dict, run, arrests: bool) -> dict:
+    """The global attributes of a :func:`simulate` trajectory: what was run, and what it measured."""
+    attrs = {
+        "scene": scene.label(),
+        "fidelity": fidelity,
+        "effects": ", ".join(scene.effects(fidelity, wave_speed)),
+        "rtol": float(rtol),
+        "t_flow": run.t_flow,
+        **{k: float(red[k]) for k in ("q0", "q_inf", "H0", "H_inf")},
+        "n_steps": run.n_steps,
+        "n_switch": run.n_switch,
+    }
     if scene.regime == "deposition":
-        ds.attrs["wave_speed"] = wave_speed
+        attrs["wave_speed"] = wave_speed
     if fidelity == "full":
-        ds.attrs["t_bed"] = run.t_bed
-    if problem.arrests:
-        ds.attrs["t_arrest"] = run.t_arrest
-    return ds
+        attrs["t_bed"] = run.t_bed
+    if arrests:
+        attrs["t_arrest"] = run.t_arrest
+    return attrs
 
 
 def _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out, max_steps):
