@@ -6,6 +6,7 @@
 study: default
 seed: 20160524            # scrambled Sobol' sequence, bootstrap and audit subsample; same seed => same numbers
 N: 1024                   # base sample size (a power of two): N (D + 2) = 8192 model runs per scene
+N_base: null              # N under a name --config takes (not N=): --config study=wide N_base=2048
 second_order: false       # S2 doubles the model runs to N (2 D + 2)
 fidelity: adaptive        # closed_form | reduced | full | adaptive (reduced everywhere, full where it matters)
 rtol: 1.0e-8              # relative tolerance of the full model's integrator (full and adaptive)

@@ -22,10 +22,12 @@ from ..parameters import Parameters
 from ..scenes import FIDELITIES, KINDS, RTOL_RANGE, WAVE_SPEEDS, Scene
 from .distributions import (
     ANGLE_DISTRIBUTIONS,
+    DISTRIBUTION_KEYS,
     check_angle_distribution,
     check_distribution,
+    did_you_mean,
 )
-from .options import NAME_RULE, Option, is_safe_name
+from .options import NAME_RULE, NULL_TEXT, Option, from_text, is_safe_name
 from .outputs import OUTPUT_CHOICES, check_outputs
 from .spec import (
     PARAMETER_ORDER,
@@ -75,6 +77,15 @@ OPTIONS: tuple[Option, ...] = (
         "integer",
         "base sample size, a power of two; N (D + 2) model runs per scene, N (2 D + 2) with second_order",
         minimum=4,
+    ),
+    Option(
+        "N_base",
+        None,
+        "integer",
+        "N under a name that Snakemake's --config takes (it refuses one-character keys):"
+        " `--config study=wide N_base=2048`; when set, it replaces N",
+        minimum=4,
+        nullable=True,
     ),
     Option("second_order", False, "boolean", "also second-order indices S2 (doubles the model runs)"),
     Option(
@@ -261,7 +272,12 @@ def resolve_config(config: Mapping | Study) -> Study:
 def resolved_config(config: Mapping) -> dict:
     """The checked config as a plain dict in canonical order (what :meth:`Study.config` returns)."""
     cfg = _merge(DEFAULTS, config, "")
+    base_N = OPTION["N_base"].check(cfg.pop("N_base"))
+    if base_N is not None:  # the command line's spelling of N: not kept, so both spellings give one study
+        cfg["N"] = base_N
     for o in OPTIONS:
+        if o.key == "N_base":
+            continue
         *sections, name = o.key.split(".")
         node = cfg
         for s in sections:
@@ -285,7 +301,8 @@ def resolved_config(config: Mapping) -> dict:
     for section in ("scenes", "parameters"):
         if not isinstance(cfg[section], Mapping):
             raise ConfigError(f"{section} must be a mapping of names to entries, got {cfg[section]!r}")
-        cfg[section] = {k: _without_null_keys(v) for k, v in cfg[section].items() if v is not None}
+        entries = {k: _entry(v, f"{section}.{k}") for k, v in cfg[section].items()}
+        cfg[section] = {k: v for k, v in entries.items() if v is not None}
     if not cfg["scenes"]:
         raise ConfigError("scenes: the study needs at least one scene")
     for name, sc in cfg["scenes"].items():
@@ -372,14 +389,28 @@ def unnamed_study_name(user_config: Mapping, files: list[str]) -> str | None:
     return name
 
 
-def _without_null_keys(entry):
+#: The keys of scene and parameter entries that hold a number (a scene's angle: or a distribution).
+NUMBER_KEYS = frozenset({"phi0", "phi1"}.union(*DISTRIBUTION_KEYS.values()))
+
+
+def _entry(entry, where: str):
     """A scene or parameter entry without its keys set to null (and an angle's distribution without
-    its null keys): a study file is merged onto the default study key by key (Snakemake's
-    ``--configfile``), so ``null`` is how it drops a key of the default's entry, e.g. the ``lower``
-    and ``upper`` of a uniform parameter it makes constant."""
+    its null keys), its numbers written as text read as numbers (:func:`~granular.study.options.from_text`,
+    as for every option); None for an entry set to null. A study file is merged onto the default
+    study key by key (Snakemake's ``--configfile``), so ``null`` is how it drops a key of the default's
+    entry, e.g. the ``lower`` and ``upper`` of a uniform parameter it makes constant."""
+    if entry is None or (isinstance(entry, str) and entry.strip() in NULL_TEXT):
+        return None
     if not isinstance(entry, Mapping):
         return entry
-    return {k: _without_null_keys(v) for k, v in entry.items() if v is not None}
+    out = {}
+    for key, value in entry.items():
+        if key in NUMBER_KEYS:
+            value = _entry(value, f"{where}.{key}") if isinstance(value, Mapping) else value
+            value = from_text(f"{where}.{key}", value, "number", nullable=True)
+        if value is not None:
+            out[key] = value
+    return out
 
 
 def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
@@ -388,7 +419,7 @@ def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
     unknown = set(given) - set(defaults)
     if unknown:
         key = sorted(unknown)[0]
-        raise ConfigError(f"unknown config key {where}{key!r}; known keys here: {', '.join(defaults)}")
+        raise ConfigError(unknown_key(f"{where}{key!r}", key, defaults))
     out = copy.deepcopy(dict(defaults))
     for key, value in given.items():
         if isinstance(defaults[key], dict) and defaults[key] and value is not None:
@@ -398,6 +429,21 @@ def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
         else:
             out[key] = copy.deepcopy(value)
     return out
+
+
+#: How close (difflib's ratio) an unknown key must be to a known one to be suggested: 'seeed' -> seed, 'alfa' -> alpha.
+KEY_CUTOFF = 0.6
+
+
+def unknown_key(where: str, key, known) -> str:
+    """The refusal of an unknown key: the key first, the nearest known one if there is one, then the known keys."""
+    return f"unknown config key {where}{_nearest(key, known)}keys here: {', '.join(known)}"
+
+
+def _nearest(key, known) -> str:
+    """``"; did you mean seed? Known "`` for a key close to a known one, ``"; known "`` otherwise."""
+    hint = did_you_mean(key, list(known), cutoff=KEY_CUTOFF)
+    return f"{hint} Known " if hint else "; known "
 
 
 def make_scene(name: str, spec: Mapping, samples=None) -> Scene:
@@ -413,7 +459,8 @@ def make_scene(name: str, spec: Mapping, samples=None) -> Scene:
         raise ConfigError(f"{where} must be a mapping with kind, phi0, phi1; got {spec!r}")
     unknown = set(spec) - set(SCENE_KEYS)
     if unknown:
-        raise ConfigError(f"unknown config key {where}.{sorted(unknown)[0]!r}; known: kind, phi0, phi1")
+        key = sorted(unknown)[0]
+        raise ConfigError(unknown_key(f"{where}.{key!r}", key, SCENE_KEYS))
     if not is_safe_name(name):
         raise ConfigError(f"scenes: {name!r} is not a valid scene name: {NAME_RULE}")
     kind = spec.get("kind", "step")
@@ -503,7 +550,7 @@ def check_parameter(name: str, spec) -> None:
     """Check ``parameters.<name>``: a known parameter, a known distribution with its keys, finite bounds inside the model."""
     where = f"parameters.{name}"
     if name not in Parameters.names():
-        raise ConfigError(f"unknown parameter {where}; known: {', '.join(Parameters.names())}")
+        raise ConfigError(f"unknown parameter {where}{_nearest(name, Parameters.names())}parameters: {', '.join(Parameters.names())}")
     bounds = check_distribution(spec, where)
     for key, v in bounds.items():
         try:

@@ -43,6 +43,8 @@ def check_keys(spec: Mapping, dist: str, where: str, unit: str = "") -> None:
     if keys != set(DISTRIBUTION_KEYS[dist]):
         extra, missing = sorted(keys - set(DISTRIBUTION_KEYS[dist])), sorted(set(DISTRIBUTION_KEYS[dist]) - keys)
         what = f"unknown key {where}.{extra[0]!r}" if extra else f"missing key {where}.{missing[0]!r}"
+        hint = did_you_mean(extra[0], DISTRIBUTION_KEYS[dist]) if extra else ""
+        what += f" ({hint.removeprefix('; ')})" if hint else ""
         hint = f" (if merged from the default study, which a study file extends key by key, set {', '.join(extra)} to null)"
         raise ConfigError(
             f"{what}: a {dist} distribution takes {', '.join(sorted(DISTRIBUTION_KEYS[dist]))}"
@@ -54,15 +56,15 @@ def check_keys(spec: Mapping, dist: str, where: str, unit: str = "") -> None:
             raise ConfigError(f"{where}.{key} = {v!r} must be a finite number{unit}")
 
 
-def did_you_mean(dist, allowed) -> str:
-    """A hint for a distribution name the study does not know: ``" (did you mean truncnormal ...?)"``."""
+def did_you_mean(dist, allowed, cutoff: float = 0.75) -> str:
+    """A hint for a distribution name (or a key) the study does not know: ``"; did you mean truncnormal ...?"``."""
     if not isinstance(dist, str):
         return ""
     key = dist.strip().lower()
     hint = DISTRIBUTION_HINTS.get(key)
     if hint is not None and hint.split()[0] in allowed:
         return f"; did you mean {hint}?"
-    close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.75)
+    close = difflib.get_close_matches(key, allowed, n=1, cutoff=cutoff)
     return f"; did you mean {close[0]}?" if close else ""
 
 

@@ -14,6 +14,14 @@ from .spec import ConfigError
 NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
 NAME_RULE = "letters, digits, '_', '-' and '.' only, not starting with '.'"
 
+#: Numbers, booleans and null as YAML 1.2 writes them. PyYAML and Snakemake read YAML 1.1, which
+#: takes ``1e-10`` (no dot) for text, and ``--config`` hands nested values over as text; where the
+#: config expects one of these and gets text, :func:`from_text` reads the text as YAML 1.2 would.
+INTEGER_TEXT = r"^[-+]?[0-9]+$"
+NUMBER_TEXT = r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$"
+BOOLEAN_TEXT = {"true": True, "True": True, "TRUE": True, "false": False, "False": False, "FALSE": False}
+NULL_TEXT = ("null", "Null", "NULL", "~")
+
 
 @dataclass(frozen=True)
 class Option:
@@ -38,8 +46,10 @@ class Option:
     nullable: bool = False
 
     def check(self, value) -> object:
-        """``value`` if it obeys the rule (a list for ``choices``); ConfigError naming the key otherwise."""
-        k, v = self.key, value
+        """``value`` if it obeys the rule (a list for ``choices``; a number, boolean or null written as
+        text read as one, :func:`from_text`); ConfigError naming the key otherwise."""
+        k = self.key
+        v = value = from_text(k, value, self.kind, self.nullable)
         if v is None and self.nullable:
             return None
         if self.kind == "integer":
@@ -69,7 +79,8 @@ class Option:
             lo, hi = self.minimum, self.maximum
             if not isinstance(v, list) or not v:
                 raise ConfigError(f"{k} must be a non-empty list of numbers in [{lo:g}, {hi:g}]")
-            for i, q in enumerate(v):
+            value = [from_text(f"{k}[{i}]", q, "number") for i, q in enumerate(v)]
+            for i, q in enumerate(value):
                 if not _is_number(q) or not lo <= q <= hi:
                     raise ConfigError(f"{k}[{i}] = {q!r} is outside the allowed range {lo:g} <= q <= {hi:g}")
         return value
@@ -89,6 +100,27 @@ class Option:
 def is_safe_name(name) -> bool:
     """True for a study or scene name that stays inside results/ and is literal in a wildcard."""
     return isinstance(name, str) and re.fullmatch(NAME_PATTERN, name) is not None
+
+
+def from_text(key: str, value, kind: str, nullable: bool = False):
+    """``value``, or, if it is text where the config expects a ``kind`` (``integer``, ``number``,
+    ``boolean``; ``nullable``: or null), what a YAML 1.2 reader takes the text for: ``'1e-10'`` ->
+    1e-10, ``'2048'`` -> 2048, ``'true'`` -> True, ``'null'`` -> None. Other text is refused as text,
+    naming ``key``; a value of any other kind is returned as it is (its rule judges it)."""
+    if not isinstance(value, str) or kind not in ("integer", "number", "boolean"):
+        return value
+    text = value.strip()
+    if nullable and text in NULL_TEXT:
+        return None
+    if kind == "boolean":
+        if text in BOOLEAN_TEXT:
+            return BOOLEAN_TEXT[text]
+        raise ConfigError(f"{key} = {value!r} is text, not true or false")
+    if re.fullmatch(INTEGER_TEXT, text):
+        return int(text)
+    if re.fullmatch(NUMBER_TEXT, text):
+        return float(text)
+    raise ConfigError(f"{key} = {value!r} is text, not a number")
 
 
 def _is_number(v) -> bool:

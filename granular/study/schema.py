@@ -12,7 +12,7 @@ from ..parameters import Parameters
 from ..scenes import KINDS
 from .config import DEFAULT_STUDY_FILE, OPTIONS
 from .distributions import ANGLE_DISTRIBUTIONS, DISTRIBUTION_KEYS
-from .options import NAME_PATTERN, NAME_RULE, Option
+from .options import BOOLEAN_TEXT, INTEGER_TEXT, NAME_PATTERN, NAME_RULE, NULL_TEXT, NUMBER_TEXT, Option
 
 SCHEMA_PATH = Path("workflow") / "schemas" / "config.schema.yaml"
 REFERENCE_PATH = Path("config") / "README.md"
@@ -21,18 +21,32 @@ DEFAULT_STUDY_PATH = Path("config") / "config.yaml"
 PACKAGED_STUDY_PATH = Path("granular") / "study" / DEFAULT_STUDY_FILE
 
 
+#: A number, a boolean or null written as text (YAML 1.1 reads ``1e-10`` as text; ``--config`` gives
+#: nested values as text): accepted as granular.study.options.from_text reads them. A schema cannot
+#: read the text, so the range of a number given as text is checked by resolve_config alone.
+NUMBER_AS_TEXT = {"type": "string", "pattern": NUMBER_TEXT}
+NULL = {"anyOf": [{"type": "null"}, {"enum": list(NULL_TEXT)}]}
+
+
+def _number(**bounds) -> dict:
+    """A number within ``bounds`` (JSON schema keywords), or written as text."""
+    return {"anyOf": [{"type": "number", **bounds}, NUMBER_AS_TEXT]}
+
+
 def _option_schema(o: Option) -> dict:
     out: dict = {"description": o.description, "default": o.default}
     if o.kind in ("integer", "number"):
-        out["type"] = o.kind
-        for bound, is_open, plain, strict in (
+        plain: dict = {"type": o.kind}
+        for bound, is_open, inclusive, strict in (
             (o.minimum, o.open_min, "minimum", "exclusiveMinimum"),
             (o.maximum, o.open_max, "maximum", "exclusiveMaximum"),
         ):
             if bound is not None:
-                out[strict if is_open else plain] = bound
+                plain[strict if is_open else inclusive] = bound
+        text = {"type": "string", "pattern": INTEGER_TEXT} if o.kind == "integer" else NUMBER_AS_TEXT
+        out["anyOf"] = [plain, text]
     elif o.kind == "boolean":
-        out["type"] = "boolean"
+        out["anyOf"] = [{"type": "boolean"}, {"enum": list(BOOLEAN_TEXT)}]
     elif o.kind == "choice":
         out["enum"] = list(o.choices)
     elif o.kind == "name":
@@ -44,9 +58,9 @@ def _option_schema(o: Option) -> dict:
             {"type": "array", "minItems": 1, "uniqueItems": True, "items": {"enum": choices}},
         ]
     elif o.kind == "levels":
-        out.update(type="array", minItems=1, items={"type": "number", "minimum": o.minimum, "maximum": o.maximum})
+        out.update(type="array", minItems=1, items=_number(minimum=o.minimum, maximum=o.maximum))
     if o.nullable:
-        out["type"] = [out["type"], "null"]
+        out["anyOf"] = [*out["anyOf"], *NULL["anyOf"]]
     return out
 
 
@@ -54,19 +68,19 @@ def _null_keys(keys) -> dict:
     """The other distributions' keys, each allowed as null: a study file merged onto the default
     study drops the keys of the default's entry that way (e.g. lower and upper of a parameter it fixes)."""
     every = {k for ks in DISTRIBUTION_KEYS.values() for k in ks}
-    return {k: {"type": "null"} for k in sorted(every - set(keys))}
+    return {k: NULL for k in sorted(every - set(keys))}
 
 
 def _parameter_schema() -> dict:
-    variants = [{"type": "null"}]
+    variants = [NULL]
     for dists in (("uniform", "loguniform"), ("truncnormal",), ("lognormal",), ("constant",)):
         keys = DISTRIBUTION_KEYS[dists[0]]
         props: dict = {"distribution": {"enum": list(dists)} if len(dists) > 1 else {"const": dists[0]}}
         props.update(_null_keys(keys))
-        props.update({k: {"type": "number"} for k in keys})
+        props.update({k: _number() for k in keys})
         for positive in ("sd", "median", "sigma"):
             if positive in keys:
-                props[positive] = {"type": "number", "exclusiveMinimum": 0}
+                props[positive] = _number(exclusiveMinimum=0)
         variants.append(
             {"type": "object", "additionalProperties": False, "required": ["distribution", *keys], "properties": props}
         )
@@ -79,22 +93,22 @@ def _parameter_schema() -> dict:
 
 
 def _scene_schema() -> dict:
-    number = {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 90}
+    number = _number(exclusiveMinimum=0, exclusiveMaximum=90)
     variants = [number]
     for dist in ANGLE_DISTRIBUTIONS:
         keys = DISTRIBUTION_KEYS[dist]
         props: dict = {"distribution": {"const": dist}}
         props.update(_null_keys(keys))
-        props.update({k: dict(number) for k in keys})
+        props.update({k: number for k in keys})
         if "sd" in keys:
-            props["sd"] = {"type": "number", "exclusiveMinimum": 0}
+            props["sd"] = _number(exclusiveMinimum=0)
         variants.append(
             {"type": "object", "additionalProperties": False, "required": ["distribution", *keys], "properties": props}
         )
     angle = {
         "description": "an angle in degrees, or its distribution (an uncertain input); null drops one merged from"
         " the default study",
-        "oneOf": [*variants, {"type": "null"}],
+        "oneOf": [*variants, NULL],
     }
     scene = {
         "type": "object",
@@ -108,7 +122,7 @@ def _scene_schema() -> dict:
         " or a distribution)",
         "minProperties": 1,
         "propertyNames": {"pattern": NAME_PATTERN},
-        "additionalProperties": {"oneOf": [{"type": "null"}, scene]},
+        "additionalProperties": {"oneOf": [NULL, scene]},
     }
 
 
@@ -128,7 +142,8 @@ def json_schema() -> dict:
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "description": "A granular study config. Generated from granular.study.config.OPTIONS by"
         " `python -m granular.study.schema`; do not edit by hand. The rules a schema cannot express"
-        " (N a power of two, lower < upper, the validity box of each scene) are checked by"
+        " (N a power of two, lower < upper, the validity box of each scene, the range of a number"
+        " written as text such as 1e-10, which YAML 1.1 reads as text) are checked by"
         " granular.study.resolve_config.",
         "type": "object",
         "additionalProperties": False,
@@ -176,6 +191,11 @@ def reference_markdown() -> str:
         "e.g. `xi: {distribution: constant, value: 0.0, lower: null, upper: null}` fixes a uniform parameter.",
         "Every key is checked when the workflow is parsed, before any job runs: a wrong key or value",
         "stops the run with a message that names the key, the value and the allowed range.",
+        "A number may be written as `1e-10`: YAML 1.1 (PyYAML, Snakemake) reads it as text, and the study",
+        "takes text where a number, `true`/`false` or `null` is expected for the value it writes (so do",
+        "nested values given with `--config`, which Snakemake passes as text); other text there is refused.",
+        "On the command line: `snakemake -c2 --config study=wide N_base=2048 'sobol={target: {halfwidth: 1e-2}}'`",
+        "(Snakemake refuses one-character keys such as `N`; `N_base` is its name there).",
         "",
         "| key | default | allowed | meaning |",
         "|---|---|---|---|",

@@ -2,7 +2,8 @@
 $schema: https://json-schema.org/draft/2020-12/schema
 description: A granular study config. Generated from granular.study.config.OPTIONS by `python -m granular.study.schema`;
   do not edit by hand. The rules a schema cannot express (N a power of two, lower < upper, the validity
-  box of each scene) are checked by granular.study.resolve_config.
+  box of each scene, the range of a number written as text such as 1e-10, which YAML 1.1 reads as text)
+  are checked by granular.study.resolve_config.
 type: object
 additionalProperties: false
 properties:
@@ -16,17 +17,46 @@ properties:
     description: 'seeds the Sobol'' scrambling, the bootstrap and the audit subsample: same config and
       seed, same numbers'
     default: 20160524
-    type: integer
-    minimum: 0
+    anyOf:
+    - type: integer
+      minimum: 0
+    - type: string
+      pattern: ^[-+]?[0-9]+$
   N:
     description: base sample size, a power of two; N (D + 2) model runs per scene, N (2 D + 2) with second_order
     default: 1024
-    type: integer
-    minimum: 4
+    anyOf:
+    - type: integer
+      minimum: 4
+    - type: string
+      pattern: ^[-+]?[0-9]+$
+  N_base:
+    description: 'N under a name that Snakemake''s --config takes (it refuses one-character keys): `--config
+      study=wide N_base=2048`; when set, it replaces N'
+    default: null
+    anyOf:
+    - type: integer
+      minimum: 4
+    - type: string
+      pattern: ^[-+]?[0-9]+$
+    - type: 'null'
+    - enum:
+      - 'null'
+      - 'Null'
+      - 'NULL'
+      - '~'
   second_order:
     description: also second-order indices S2 (doubles the model runs)
     default: false
-    type: boolean
+    anyOf:
+    - type: boolean
+    - enum:
+      - 'true'
+      - 'True'
+      - 'TRUE'
+      - 'false'
+      - 'False'
+      - 'FALSE'
   fidelity:
     description: closed_form, reduced, full, or adaptive (reduced everywhere, full where it matters; docs/study.md)
     default: adaptive
@@ -38,9 +68,12 @@ properties:
   rtol:
     description: relative tolerance of the full model's integrator (fidelity full and adaptive)
     default: 1.0e-08
-    type: number
-    minimum: 1.0e-14
-    maximum: 0.01
+    anyOf:
+    - type: number
+      minimum: 1.0e-14
+      maximum: 0.01
+    - type: string
+      pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
   wave_speed:
     description: 'flow wave speed of deposition scenes: isothermal, isentropic or a list of both (kept
       apart along the wave_speed dim)'
@@ -61,8 +94,11 @@ properties:
       model runs, analysis, figures); more: a sample job, that many evaluation jobs, a gather and an analysis
       job. Raise it on a cluster or for large N (locally each job pays ~1 s of imports)'
     default: 1
-    type: integer
-    minimum: 1
+    anyOf:
+    - type: integer
+      minimum: 1
+    - type: string
+      pattern: ^[-+]?[0-9]+$
   invalid_samples:
     description: refuse a parameter box that crosses a validity limit, or drop the whole Sobol' blocks
       that hold an invalid or failed sample (counted in sobol.nc, stated in the figures)
@@ -73,12 +109,23 @@ properties:
   dummy_parameter:
     description: add a parameter the model ignores; its index is the noise floor
     default: true
-    type: boolean
+    anyOf:
+    - type: boolean
+    - enum:
+      - 'true'
+      - 'True'
+      - 'TRUE'
+      - 'false'
+      - 'False'
+      - 'FALSE'
   progress_seconds:
     description: a shard logs its progress this often once it has run for a second
     default: 10.0
-    type: number
-    exclusiveMinimum: 0.0
+    anyOf:
+    - type: number
+      exclusiveMinimum: 0.0
+    - type: string
+      pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
   sobol:
     type: object
     additionalProperties: false
@@ -86,9 +133,12 @@ properties:
       confidence_level:
         description: level of the confidence intervals
         default: 0.95
-        type: number
-        exclusiveMinimum: 0.0
-        exclusiveMaximum: 1.0
+        anyOf:
+        - type: number
+          exclusiveMinimum: 0.0
+          exclusiveMaximum: 1.0
+        - type: string
+          pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
       interval:
         description: 'replicates: the N base rows are sobol.replicates independent scramblings and the
           interval is Student-t on their spread (calibrated; docs/study.md); bootstrap: one scrambling
@@ -101,13 +151,19 @@ properties:
         description: 'independent scramblings R of N / R base rows each (interval replicates): a power
           of two with N / R >= 8'
         default: 4
-        type: integer
-        minimum: 2
+        anyOf:
+        - type: integer
+          minimum: 2
+        - type: string
+          pattern: ^[-+]?[0-9]+$
       bootstrap:
         description: bootstrap resamples (interval bootstrap)
         default: 200
-        type: integer
-        minimum: 2
+        anyOf:
+        - type: integer
+          minimum: 2
+        - type: string
+          pattern: ^[-+]?[0-9]+$
       transform:
         description: 'none, or log10: indices of the logarithm of each output'
         default: none
@@ -161,11 +217,18 @@ properties:
               above the noise, of sobol.target.outputs, has a confidence half-width at or below this,
               or the budget is spent; null: the fixed N (docs/study.md)'
             default: null
-            type:
-            - number
-            - 'null'
-            exclusiveMinimum: 0.0
-            exclusiveMaximum: 1.0
+            anyOf:
+            - type: number
+              exclusiveMinimum: 0.0
+              exclusiveMaximum: 1.0
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           indices:
             description: the index kinds the target judges (S2 needs second_order)
             default:
@@ -225,22 +288,40 @@ properties:
           N_max:
             description: 'budget: the largest N the target may reach (a power of two, at least N)'
             default: 65536
-            type: integer
-            minimum: 8
+            anyOf:
+            - type: integer
+              minimum: 8
+            - type: string
+              pattern: ^[-+]?[0-9]+$
           wall_seconds:
             description: 'budget: no further doubling once the scene has run this long (null: no wall-time
               budget)'
             default: null
-            type:
-            - number
-            - 'null'
-            exclusiveMinimum: 0.0
+            anyOf:
+            - type: number
+              exclusiveMinimum: 0.0
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           correction:
             description: 'against optional stopping: stop only when the previous look''s half-widths,
               halved, also meet the target (measured coverage in docs/study.md); false: stop at the first
               look that meets it'
             default: true
-            type: boolean
+            anyOf:
+            - type: boolean
+            - enum:
+              - 'true'
+              - 'True'
+              - 'TRUE'
+              - 'false'
+              - 'False'
+              - 'FALSE'
   separation:
     type: object
     additionalProperties: false
@@ -249,8 +330,11 @@ properties:
         description: 'the claim: t_wave / t_flow below this in every valid sample (''much shorter'' =
           two orders of magnitude)'
         default: 0.01
-        type: number
-        exclusiveMinimum: 0.0
+        anyOf:
+        - type: number
+          exclusiveMinimum: 0.0
+        - type: string
+          pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
       quantiles:
         description: quantile levels of the ratio recorded in separation.nc
         default:
@@ -261,24 +345,41 @@ properties:
         type: array
         minItems: 1
         items:
-          type: number
-          minimum: 0.0
-          maximum: 1.0
+          anyOf:
+          - type: number
+            minimum: 0.0
+            maximum: 1.0
+          - type: string
+            pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
       n_worst:
         description: worst cases stored with their parameter values
         default: 10
-        type: integer
-        minimum: 1
+        anyOf:
+        - type: integer
+          minimum: 1
+        - type: string
+          pattern: ^[-+]?[0-9]+$
       bins:
         description: equal-count bins per parameter for the worst ratio in each
         default: 10
-        type: integer
-        minimum: 1
+        anyOf:
+        - type: integer
+          minimum: 1
+        - type: string
+          pattern: ^[-+]?[0-9]+$
       fail:
         description: 'true: the run fails (after writing separation.nc) when the claim does not hold in
           some scene'
         default: false
-        type: boolean
+        anyOf:
+        - type: boolean
+        - enum:
+          - 'true'
+          - 'True'
+          - 'TRUE'
+          - 'false'
+          - 'False'
+          - 'FALSE'
   figures:
     type: object
     additionalProperties: false
@@ -298,16 +399,22 @@ properties:
         description: 'the full model runs on Sobol'' blocks with t_wave / t_flow above this; also judges
           the bed (t_bed > threshold t_flow: the bed lags)'
         default: 0.01
-        type: number
-        exclusiveMinimum: 0.0
+        anyOf:
+        - type: number
+          exclusiveMinimum: 0.0
+        - type: string
+          pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
       audit_fraction:
         description: the full model also runs on this seeded fraction of the Sobol' blocks (at least one
           when positive), and everywhere if that audit finds the bed lagging where the ratio said it keeps
           up
         default: 0.01
-        type: number
-        minimum: 0.0
-        maximum: 1.0
+        anyOf:
+        - type: number
+          minimum: 0.0
+          maximum: 1.0
+        - type: string
+          pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
   scenes:
     type: object
     description: 'the scenes of the study: name -> {kind, phi0, phi1} (angles in degrees, each a number
@@ -317,7 +424,13 @@ properties:
       pattern: ^[A-Za-z0-9_][A-Za-z0-9_.-]*$
     additionalProperties:
       oneOf:
-      - type: 'null'
+      - anyOf:
+        - type: 'null'
+        - enum:
+          - 'null'
+          - 'Null'
+          - 'NULL'
+          - '~'
       - type: object
         additionalProperties: false
         required:
@@ -333,9 +446,12 @@ properties:
             description: an angle in degrees, or its distribution (an uncertain input); null drops one
               merged from the default study
             oneOf:
-            - type: number
-              exclusiveMinimum: 0
-              exclusiveMaximum: 90
+            - anyOf:
+              - type: number
+                exclusiveMinimum: 0
+                exclusiveMaximum: 90
+              - type: string
+                pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
             - type: object
               additionalProperties: false
               required:
@@ -346,23 +462,59 @@ properties:
                 distribution:
                   const: uniform
                 mean:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 median:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sd:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sigma:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 value:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 lower:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
                 upper:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
             - type: object
               additionalProperties: false
               required:
@@ -375,26 +527,56 @@ properties:
                 distribution:
                   const: truncnormal
                 median:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sigma:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 value:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 lower:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
                 upper:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
                 mean:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
                 sd:
-                  type: number
-                  exclusiveMinimum: 0
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
             - type: object
               additionalProperties: false
               required:
@@ -404,29 +586,77 @@ properties:
                 distribution:
                   const: constant
                 lower:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 mean:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 median:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sd:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sigma:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 upper:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 value:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
-            - type: 'null'
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
+            - anyOf:
+              - type: 'null'
+              - enum:
+                - 'null'
+                - 'Null'
+                - 'NULL'
+                - '~'
           phi1:
             description: an angle in degrees, or its distribution (an uncertain input); null drops one
               merged from the default study
             oneOf:
-            - type: number
-              exclusiveMinimum: 0
-              exclusiveMaximum: 90
+            - anyOf:
+              - type: number
+                exclusiveMinimum: 0
+                exclusiveMaximum: 90
+              - type: string
+                pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
             - type: object
               additionalProperties: false
               required:
@@ -437,23 +667,59 @@ properties:
                 distribution:
                   const: uniform
                 mean:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 median:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sd:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sigma:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 value:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 lower:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
                 upper:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
             - type: object
               additionalProperties: false
               required:
@@ -466,26 +732,56 @@ properties:
                 distribution:
                   const: truncnormal
                 median:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sigma:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 value:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 lower:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
                 upper:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
                 mean:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
                 sd:
-                  type: number
-                  exclusiveMinimum: 0
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
             - type: object
               additionalProperties: false
               required:
@@ -495,22 +791,67 @@ properties:
                 distribution:
                   const: constant
                 lower:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 mean:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 median:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sd:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 sigma:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 upper:
-                  type: 'null'
+                  anyOf:
+                  - type: 'null'
+                  - enum:
+                    - 'null'
+                    - 'Null'
+                    - 'NULL'
+                    - '~'
                 value:
-                  type: number
-                  exclusiveMinimum: 0
-                  exclusiveMaximum: 90
-            - type: 'null'
+                  anyOf:
+                  - type: number
+                    exclusiveMinimum: 0
+                    exclusiveMaximum: 90
+                  - type: string
+                    pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
+            - anyOf:
+              - type: 'null'
+              - enum:
+                - 'null'
+                - 'Null'
+                - 'NULL'
+                - '~'
   parameters:
     type: object
     description: 'the uncertain parameters (the others keep the paper''s values): name -> distribution'
@@ -528,7 +869,13 @@ properties:
       - xi
     additionalProperties:
       oneOf:
-      - type: 'null'
+      - anyOf:
+        - type: 'null'
+        - enum:
+          - 'null'
+          - 'Null'
+          - 'NULL'
+          - '~'
       - type: object
         additionalProperties: false
         required:
@@ -541,19 +888,55 @@ properties:
             - uniform
             - loguniform
           mean:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           median:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           sd:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           sigma:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           value:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           lower:
-            type: number
+            anyOf:
+            - type: number
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
           upper:
-            type: number
+            anyOf:
+            - type: number
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
       - type: object
         additionalProperties: false
         required:
@@ -566,20 +949,50 @@ properties:
           distribution:
             const: truncnormal
           median:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           sigma:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           value:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           lower:
-            type: number
+            anyOf:
+            - type: number
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
           upper:
-            type: number
+            anyOf:
+            - type: number
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
           mean:
-            type: number
+            anyOf:
+            - type: number
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
           sd:
-            type: number
-            exclusiveMinimum: 0
+            anyOf:
+            - type: number
+              exclusiveMinimum: 0
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
       - type: object
         additionalProperties: false
         required:
@@ -592,21 +1005,51 @@ properties:
           distribution:
             const: lognormal
           mean:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           sd:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           value:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           lower:
-            type: number
+            anyOf:
+            - type: number
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
           upper:
-            type: number
+            anyOf:
+            - type: number
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
           median:
-            type: number
-            exclusiveMinimum: 0
+            anyOf:
+            - type: number
+              exclusiveMinimum: 0
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
           sigma:
-            type: number
-            exclusiveMinimum: 0
+            anyOf:
+            - type: number
+              exclusiveMinimum: 0
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
       - type: object
         additionalProperties: false
         required:
@@ -616,19 +1059,58 @@ properties:
           distribution:
             const: constant
           lower:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           mean:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           median:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           sd:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           sigma:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           upper:
-            type: 'null'
+            anyOf:
+            - type: 'null'
+            - enum:
+              - 'null'
+              - 'Null'
+              - 'NULL'
+              - '~'
           value:
-            type: number
+            anyOf:
+            - type: number
+            - type: string
+              pattern: ^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$
 required:
 - scenes
 - parameters
