@@ -2,8 +2,8 @@
 # config fails before any job starts, with a message that names the key.
 import os
 import re
+import sys
 
-from snakemake.exceptions import WorkflowError
 from snakemake.logging import logger
 from snakemake.utils import validate
 
@@ -24,7 +24,9 @@ try:
     if workflow.local_exec:  # a cluster's nodes have their own memory
         check_memory(STUDY, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
 except ConfigError as err:
-    raise WorkflowError(f"config: {err}") from None
+    # the refusal's sentence alone: an exception raised here would come after Snakemake's
+    # "WorkflowError in file .../common.smk, line N:" and a Python frame
+    sys.exit(f"config: {err}")
 validate(config, "../schemas/config.schema.yaml", set_default=False)
 config.clear()
 config.update(STUDY.config())
