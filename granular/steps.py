@@ -20,6 +20,7 @@ import xarray as xr
 from . import io
 from . import study as st
 from .study import Study
+from .study.sequential import STOP_REASONS
 
 Log = Callable[[str], None]
 
@@ -153,6 +154,9 @@ def analyse(
     sep = st.separation(study, scene, inputs, ens)
     if record is not None:
         sep.attrs["verdict"] += "; " + st.accuracy_text(record, study.sobol.target)
+        sep.attrs.update(target_reached=int(record.stop_reason == "target"), target_shortfall="")
+        if record.stop_reason != "target":
+            sep.attrs["target_shortfall"] = _shortfall(scene, record, study.sobol.target)
     del inputs, ens
     io.write_netcdf(sep, files.separation, provenance=st.provenance(study, scene))
     log(st.verdict(sep))
@@ -184,8 +188,18 @@ def sequential_scene(study: Study, scene: str, files: SceneFiles, log: Log = pri
     analyse(at_N, scene, files, log, record=run.record, indices=run.sobol)
 
 
+def _shortfall(scene: str, record: st.Record, target: st.Target) -> str:
+    """What the run's last line says of a scene whose budget ended it short of ``sobol.target``."""
+    last = record.looks[-1]
+    return (
+        f"{scene} stopped at N = {last.N} with half-width {last.halfwidth:.3g} > {target.halfwidth:g}"
+        f" ({STOP_REASONS[record.stop_reason]})"
+    )
+
+
 def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = print) -> bool:
-    """The one-line verdict of every scene (verdict.txt); raises SystemExit if ``fail`` and the claim fails."""
+    """The one-line verdict of every scene (verdict.txt) and a summary line, which also says where a
+    budget ended a scene short of ``sobol.target``; raises SystemExit if ``fail`` and the claim fails."""
     datasets = [io.read_netcdf(p, variables=["claim_holds"]) for p in separation_paths]  # and the attributes
     lines = [st.verdict(ds) for ds in datasets]
     holds = all(st.claim_holds(ds) for ds in datasets)
@@ -193,6 +207,9 @@ def verdict(separation_paths: list[str], out_path: str, fail: bool, log: Log = p
     if not holds:
         failed = [ds.attrs.get("scene_name", "?") for ds in datasets if not st.claim_holds(ds)]
         summary += f" ({', '.join(failed)}; holds in {len(datasets) - len(failed)} of {len(datasets)})"
+    short = [ds.attrs["target_shortfall"] for ds in datasets if ds.attrs.get("target_reached", 1) == 0]
+    if short:
+        summary += f"; sobol.target NOT reached in {len(short)} of {len(datasets)} scenes: {'; '.join(short)}"
     for line in [*lines, summary]:
         log(line)
     if fail and not holds:

@@ -278,3 +278,23 @@ def test_the_audit_verdict_is_compared_whether_read_from_a_file_or_not():
     full = st.evaluate(study, "deposition", large)
     for name in full.data_vars:
         np.testing.assert_array_equal(joined[name].values, full[name].values, err_msg=name)
+
+
+def test_a_budget_that_ends_the_run_short_of_its_target_is_said_in_its_last_line(tmp_path):
+    """Issue 27: with the budget spent before the target, the run's last line said only "separation
+    claim holds in every scene"; the shortfall was inside one scene's verdict line."""
+    config = {
+        "study": "short",
+        "N": 64,
+        "fidelity": "closed_form",
+        "scenes": {"deposition": None, "ease": None, "steepen": None},
+        "sobol": {"target": {"halfwidth": 1e-4, "N_max": 128}},
+    }
+    lines = []
+    result = granular.run_study(config, log=lines.append)
+    assert lines[-1] == result.verdict[-1]
+    assert result.verdict[-1].startswith("separation claim holds in every scene; sobol.target NOT reached in 1 of 1")
+    assert "erosion stopped at N = 128 with half-width" in result.verdict[-1]
+    assert "> 0.0001 (budget: the next doubling would exceed sobol.target.N_max)" in result.verdict[-1]
+    reached = granular.run_study({**config, "sobol": {"target": {"halfwidth": 0.9}}}, log=lambda line: None)
+    assert "NOT reached" not in reached.verdict[-1]
