@@ -550,7 +550,8 @@ def check_parameter(name: str, spec) -> None:
     """Check ``parameters.<name>``: a known parameter, a known distribution with its keys, finite bounds inside the model."""
     where = f"parameters.{name}"
     if name not in Parameters.names():
-        raise ConfigError(f"unknown parameter {where}{_nearest(name, Parameters.names())}parameters: {', '.join(Parameters.names())}")
+        known = Parameters.names()
+        raise ConfigError(f"unknown parameter {where}{_nearest(name, known)}parameters: {', '.join(known)}")
     bounds = check_distribution(spec, where)
     for key, v in bounds.items():
         try:

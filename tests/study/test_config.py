@@ -261,3 +261,106 @@ def test_ordinary_names_are_accepted(default):
     cfg["scenes"]["steep.er-1"] = cfg["scenes"].pop("erosion")
     assert "steep.er-1" in study.resolve_config(cfg).scenes
     validate(copy.deepcopy(cfg), SCHEMA)
+
+
+# ------------------------------------------------------------------ issue 27: the config as a researcher writes it
+
+
+def _valid_value(o):
+    """An option's default (a value inside its rule for one whose default is null)."""
+    return {"N_base": 2048, "sobol.target.halfwidth": 0.05, "sobol.target.wall_seconds": 60.0}.get(o.key, o.default)
+
+
+def _as_text(value):
+    """``value`` written as YAML 1.1 leaves a number without a dot, or --config a nested value: as text."""
+    if isinstance(value, list):
+        return [_as_text(v) for v in value]
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
+NUMERIC = [o for o in study.OPTIONS if o.kind in ("integer", "number", "boolean", "levels")]
+
+
+@pytest.mark.parametrize("option", NUMERIC, ids=lambda o: o.key)
+def test_every_number_written_as_text_is_taken_as_that_number(default, option):
+    """YAML 1.1 reads 1e-10 as text and --config gives nested values as text: every numeric (and
+    boolean) option takes such text as the value it writes, and the schema accepts it."""
+    *sections, name = option.key.split(".")
+    cfg = copy.deepcopy(default)
+    node = cfg
+    for s in sections:
+        node = node[s]
+    node[name] = _as_text(_valid_value(option))
+    assert node[name] != _valid_value(option)
+    validate(copy.deepcopy(cfg), SCHEMA)
+    resolved = study.resolve_config(cfg).config()
+    if option.key == "N_base":
+        assert resolved["N"] == 2048
+        return
+    node = resolved
+    for s in sections:
+        node = node[s]
+    assert node[name] == _valid_value(option) and type(node[name]) is type(_valid_value(option))
+
+
+def test_floats_without_a_dot_in_a_study_file(default):
+    """The issue's words: ``rtol: 1e-10`` was 'outside the allowed range 1e-14 <= rtol <= 0.01'."""
+    text = "rtol: 1e-10\nseparation: {threshold: 1e-3}\nparameters: {S: {lower: 1e6, upper: 1e9}}\nscenes: {ease: {phi1: {upper: 2.75e1}}}"
+    given = yaml.safe_load(text)
+    assert given["rtol"] == "1e-10"  # YAML 1.1
+    cfg = snakemake_merged(default, given)
+    validate(copy.deepcopy(cfg), SCHEMA)
+    s = study.resolve_config(cfg)
+    assert (s.rtol, s.separation.threshold) == (1e-10, 1e-3)
+    assert (s.parameters["S"]["lower"], s.parameters["S"]["upper"]) == (1e6, 1e9)
+    assert s.scenes["ease"].entry["phi1"]["upper"] == 27.5
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda c: c.update(rtol="abc"), "rtol = 'abc' is text, not a number"),
+        (lambda c: c.update(N="many"), "N = 'many' is text, not a number"),
+        (lambda c: c["separation"].update(fail="yes"), "separation.fail = 'yes' is text, not true or false"),
+        (lambda c: c["separation"].update(quantiles=["0.5", "most"]), r"separation.quantiles\[1\] = 'most' is text"),
+        (lambda c: c["parameters"]["S"].update(lower="big"), "parameters.S.lower = 'big' is text, not a number"),
+        (lambda c: c["scenes"]["erosion"].update(phi1="steep"), "scenes.erosion.phi1 = 'steep' is text, not a number"),
+    ],
+)
+def test_text_that_is_not_a_number_is_called_text(default, change, message):
+    change(default)
+    with pytest.raises(study.ConfigError, match=message):
+        study.resolve_config(default)
+
+
+def test_the_python_api_reads_text_as_the_config_does():
+    import granular
+
+    with pytest.raises(study.ConfigError, match="rtol = 'abc' is text, not a number"):
+        granular.run_study({"study": "x", "rtol": "abc"})
+    assert study.default_study().replace(rtol="1e-10").rtol == 1e-10
+
+
+def test_N_base_is_N_on_the_command_line(default):
+    """Snakemake's --config refuses one-character keys: ``N_base=2048`` sets N, and the study is the one ``N: 2048`` gives."""
+    by_alias = study.resolve_config({**default, "N_base": "2048"})
+    assert by_alias == study.resolve_config({**default, "N": 2048})
+    assert "N_base" not in by_alias.config()
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda c: c.update(seeed=1), "unknown config key 'seeed'; did you mean seed?"),
+        (lambda c: c.update(rtoll=1), "unknown config key 'rtoll'; did you mean rtol?"),
+        (lambda c: c["sobol"].update(bootstraps=9), "unknown config key sobol.'bootstraps'; did you mean bootstrap?"),
+        (lambda c: c["sobol"]["target"].update(halfwidht=0.1), "sobol.target.'halfwidht'; did you mean halfwidth?"),
+        (lambda c: c["scenes"]["ease"].update(knd="step"), r"scenes.ease.'knd'; did you mean kind\?"),
+        (lambda c: c["parameters"].update(alfa=c["parameters"]["e"]), r"parameters.alfa; did you mean alpha\?"),
+        (lambda c: c["parameters"]["S"].update(lowr=1e6), r"parameters.S.'lowr' \(did you mean lower\?\)"),
+    ],
+)
+def test_an_unknown_key_at_any_depth_gets_the_nearest_known_one(default, change, message):
+    change(default)
+    with pytest.raises(study.ConfigError, match=message):
+        study.resolve_config(default)
