@@ -77,7 +77,11 @@ def failure_indices(study: Study, scene_name: str, failing: np.ndarray, valid: n
     dropped), on dim ``parameter`` (the scene's inputs; the dummy sets the noise floor, not stored)."""
     names = list(study.design_names(scene_name))
     keep = valid.reshape(study.N, -1).all(axis=1)
-    ds = study_indices(study, {"failure": np.where(valid, failing, False).astype(float)}, names, keep)
+    y = np.where(valid, failing, False).astype(float).reshape(study.N, -1)
+    D = len(names)
+    # S1 and ST read the rows A, AB_j, B of each block: with S2 the rows BA_j are left out (no S2 is stored)
+    y = y[:, [*range(D + 1), y.shape[1] - 1]] if study.second_order else y
+    ds = study_indices(study, {"failure": y.ravel()}, names, keep, second_order=False)
     ds = ds.sel(output="failure", parameter=list(study.inputs(scene_name)), drop=True)
     return xr.Dataset(
         {

@@ -125,14 +125,17 @@ def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
         raise RuntimeError(f"{scene.label()}: {err}") from err
 
 
-def study_indices(study: Study, values: Mapping[str, np.ndarray], names, keep, progress=None) -> xr.Dataset:
+def study_indices(
+    study: Study, values: Mapping[str, np.ndarray], names, keep, progress=None, second_order: bool | None = None
+) -> xr.Dataset:
     """:func:`indices_dataset` of ``values`` (outputs of the study's design, in its row order) with the
-    study's estimator, interval, confidence level, seed and round-off floor."""
+    study's estimator, interval, confidence level, seed and round-off floor; ``second_order`` False takes
+    ``values`` as the first-order rows alone (A, AB_j, B) of a design with S2."""
     return indices_dataset(
         values,
         list(names),
         study.N,
-        second_order=study.second_order,
+        second_order=study.second_order if second_order is None else second_order,
         bootstrap=study.sobol.bootstrap,
         confidence_level=study.sobol.confidence_level,
         seed=study.seed,

@@ -66,8 +66,9 @@ def restricted(bounds):
     return {n for n, (lo, hi) in bounds.items() if np.isfinite(lo) or np.isfinite(hi)}
 
 
-def test_one_deciding_input_beside_a_thin_tailed_irrelevant_one():
-    cfg = config()
+@pytest.mark.parametrize("second_order", [False, True])
+def test_one_deciding_input_beside_a_thin_tailed_irrelevant_one(second_order):
+    cfg = config(second_order=second_order)
     samples, fails, sep = synthetic(cfg, lambda s: s["c_hat"].values > 0.7)
     assert not bool(sep["claim_holds"])
     st = sep["failure_ST"].to_series()
