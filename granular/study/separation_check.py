@@ -11,6 +11,7 @@ from .. import cf
 from ..codes import Fidelity, Reason
 from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text, t_quantile
 from .attrs import PER_PARAMETER as _PER_PARAMETER
+from .failure_region import decided_text, failure_region, input_units, region_dataset, region_text
 from .outputs import Output, per_wave_speed
 from .spec import Study
 
@@ -157,8 +158,10 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
             "scale": _PER_PARAMETER,
         },
     )
+    region = failure_region(study, scene_name, samples, above, valid)
+    ds = ds.merge(region_dataset(region))
     tag = f"{scene.label()}" + (f" [{wave_speed}]" if wave_speed else "")
-    ds.attrs["verdict"] = verdict_line(ds, tag, label, names, samples, study.N)
+    ds.attrs["verdict"] = verdict_line(ds, tag, label, names, input_units(study, scene_name), study.N)
     if "full_reason" in ens:
         ds = _audit(scene, samples, ens, ds, names)
     return ds
@@ -170,24 +173,13 @@ def equal_count_bins(samples: xr.Dataset, names: list[str], valid: np.ndarray, r
     lo = np.empty((len(names), nb))
     hi = np.empty((len(names), nb))
     mx = np.full((len(names), nb), -np.inf)  # an empty bin's maximum
-    every = bool(valid.all())  # then the inputs themselves, not a copy of each (7.3 M rows at 2^19 with S2)
-    layout = design_layout(samples) if every else None
+    every = bool(valid.all())  # then the inputs themselves, not a copy of each
     levels = np.linspace(0, 1, nb + 1)
     for i, n in enumerate(names):
         x = samples[n].values if every else samples[n].values[valid]
-        halves = _block_halves(x, layout[0]) if layout else None
-        if halves is None:
-            edges = np.quantile(x, levels)
-            which = _bin_of(edges, x)
-        else:
-            # each block's rows hold its A and B values (D + 1 times each, the Saltelli design with S2):
-            # the quantiles and the bin of each row from those 2 N values alone
-            ends, is_first = halves
-            edges = quantiles_of_repeated(ends.ravel(), x.size // ends.size, levels)
-            bins = _bin_of(edges, ends).astype(np.min_scalar_type(nb))  # a byte per row, not eight
-            which = np.where(is_first, bins[:, :1], bins[:, 1:]).ravel()
+        edges = np.quantile(x, levels)
         lo[i], hi[i] = edges[:-1], edges[1:]
-        np.maximum.at(mx[i], which, r)  # one pass, not one per bin
+        np.maximum.at(mx[i], _bin_of(edges, x), r)  # one pass, not one per bin
     return lo, hi, mx
 
 
@@ -196,53 +188,6 @@ def _bin_of(edges: np.ndarray, x: np.ndarray) -> np.ndarray:
     which = np.searchsorted(edges, x, side="right")
     which -= 1
     return np.clip(which, 0, edges.size - 2, out=which)
-
-
-def _block_halves(x: np.ndarray, step: int):
-    """``(ends, is_first)`` when every block of ``step`` rows of ``x`` holds its first row's value in half its
-    rows and its last row's value in the other half (an input's column of a Saltelli design with S2, whose
-    D + 1 rows A, AB_j (j != i), BA_i take A's value and the rest B's): ``ends`` (blocks, 2) the first and
-    last values, ``is_first`` (blocks, step) the rows holding the first. None for any other ``x``."""
-    if step % 2 or x.size % step or x.size == 0:
-        return None
-    X = x.reshape(-1, step)
-    if X[0, 0] != X[0, -1] and np.count_nonzero(X[0] == X[0, 0]) != step // 2:
-        return None  # e.g. a design without S2 (A in D rows of a block, B in 2): known from its first block
-    ends = X[:, [0, -1]]
-    is_first = X == ends[:, :1]
-    # NaN equals nothing, so a NaN fails here (np.quantile would give NaN); -0.0 and 0.0 tie in a
-    # partition but differ in bits, so which of them np.quantile returns is its own: a zero fails too
-    if not np.all(is_first | (X == ends[:, 1:])) or np.any(ends == 0):
-        return None
-    if not np.all((np.count_nonzero(is_first, axis=1) == step // 2) | (ends[:, 0] == ends[:, 1])):
-        return None
-    return ends, is_first
-
-
-def quantiles_of_repeated(u: np.ndarray, copies: int, levels: np.ndarray) -> np.ndarray:
-    """``np.quantile(x, levels)`` (method linear) of an array ``x`` holding each value of ``u`` exactly
-    ``copies`` times, bit for bit when ``u`` holds no zero, from ``u`` alone: order statistic k of ``x`` is order statistic
-    k // copies of ``u``, so ``u`` is partitioned instead of ``x``; the interpolation is numpy's
-    (``numpy.lib._function_base_impl._quantile`` and ``_lerp``, numpy 2), step for step."""
-    n = u.size * copies
-    virtual = (n - 1) * np.asarray(levels, dtype=float)
-    prev = np.floor(virtual)
-    nxt = prev + 1
-    top = virtual >= n - 1  # numpy takes the largest value there, as index -1
-    prev[top] = -1
-    nxt[top] = -1
-    prev, nxt = prev.astype(np.intp), nxt.astype(np.intp)
-    gamma = virtual - prev
-
-    def in_u(k):
-        return np.where(k >= 0, k // copies, -1)
-
-    part = np.partition(u, np.unique(np.concatenate(([0, -1], in_u(prev), in_u(nxt)))))
-    a, b = part[in_u(prev)], part[in_u(nxt)]
-    diff = b - a
-    out = np.add(a, diff * gamma)
-    np.subtract(b, diff * (1 - gamma), out=out, where=gamma >= 0.5)
-    return out
 
 
 def _add_shares(ds, study, ratio, valid, samples, label) -> None:
@@ -278,9 +223,10 @@ def worst_rows(key: np.ndarray, k: int) -> np.ndarray:
     return cand[np.lexsort((cand, -key[cand]))][:k]
 
 
-def verdict_line(ds: xr.Dataset, tag: str, label: str, names: list[str], samples: xr.Dataset, N: int) -> str:
-    """The one-line verdict of a 1-D separation dataset: holds or fails, where it fails and on what share
-    of the samples (with its interval), the largest ratio, the samples it rests on, the worst case."""
+def verdict_line(ds: xr.Dataset, tag: str, label: str, names: list[str], units: list[str], N: int) -> str:
+    """The one-line verdict of a 1-D separation dataset: holds or fails, where it fails (the PRIM boxes)
+    and on what share of the samples (with its interval), which inputs decide the failure, the largest
+    ratio, the samples it rests on, the worst case."""
     holds, frac, half = (
         bool(ds["claim_holds"]),
         float(ds["fraction_above_threshold"]),
@@ -293,8 +239,8 @@ def verdict_line(ds: xr.Dataset, tag: str, label: str, names: list[str], samples
     if not holds and frac == 1.0:
         region = f" fails everywhere (in all {n_valid} valid samples);"
     elif not holds:
-        where = region_text(names, ds["exceed_min"].values, ds["exceed_max"].values, samples)
-        region = f" {where} ({share} of the valid samples);"
+        where = region_text(ds, names, units)
+        region = f" {where}, in {share} of the valid samples; {decided_text(ds, names)};"
     dropped = dropped_text(int(ds["n_blocks_dropped"]), N)
     return (
         f"{tag}: claim {'HOLDS' if holds else 'FAILS'}:{region} max {label} = {float(ds['max_ratio']):.3g}"
@@ -346,23 +292,6 @@ def exceedance_region(samples: xr.Dataset, names: list[str], above: np.ndarray) 
         return np.full(len(names), np.nan), np.full(len(names), np.nan)
     picked = [samples[n].values[above] for n in names]
     return np.array([float(x.min()) for x in picked]), np.array([float(x.max()) for x in picked])
-
-
-def region_text(names, lo, hi, samples) -> str:
-    """``fails for phi1 in [22, 23.6] deg``: the inputs whose exceedance range is narrower than their
-    sampled range (angles first); every input when none is."""
-    narrow = []
-    for i, n in enumerate(names):
-        x = samples[n].values
-        span = float(np.max(x) - np.min(x))
-        if span > 0 and (hi[i] - lo[i]) < 0.9 * span:
-            narrow.append(i)
-    order = sorted(narrow or range(len(names)), key=lambda i: (names[i] not in ("phi0", "phi1"), i))
-    parts = []
-    for i in order:
-        unit = " deg" if names[i] in ("phi0", "phi1") else ""
-        parts.append(f"{names[i]} in [{lo[i]:.4g}, {hi[i]:.4g}]{unit}")
-    return "fails for " + ", ".join(parts)
 
 
 _EXTREMES = ("max_abs_difference_t_flow", "max_rel_difference_t_flow", "min_t_bed_over_t_wave", "max_t_bed_over_t_wave")
