@@ -2,8 +2,8 @@
 
 ``python .ci/floors.py [EXTRA ...]`` reads ``[project] dependencies`` and the named optional
 dependencies (following ``granular[extra]`` references), and prints ``name==floor`` for each
-requirement with a ``>=`` bound. A requirement without one is an error: a floor the file does not
-state cannot be tested. ``python .ci/floors.py --check [EXTRA ...]`` prints each floor beside the
+requirement with a ``>=`` bound, then the caps of :data:`CONTEMPORARIES`. A requirement without a
+``>=`` bound is an error: a floor the file does not state cannot be tested. ``python .ci/floors.py --check [EXTRA ...]`` prints each floor beside the
 version installed and fails unless they are all equal. Used by ``.ci/floors``.
 """
 
@@ -20,6 +20,17 @@ except ImportError:  # a bare venv: pip carries its own copy
     from pip._vendor.packaging.requirements import Requirement
 
 PYPROJECT = Path(__file__).resolve().parents[1] / "pyproject.toml"
+
+#: Dependencies of the floors whose newer releases break or deprecate what the floors call, capped
+#: at the releases the floors were made with (pyproject.toml does not name them: they are not ours).
+CONTEMPORARIES = {
+    # SALib < 1.5.2 passes a list to pd.unique, which pandas 3 refuses; SALib 1.5.2 needs numpy 2
+    "pandas": "<3",
+    # matplotlib < 3.10.7 calls the camelCase names that pyparsing 3.3 deprecates
+    "pyparsing": "<3.3",
+    # snakemake 9.0's validate() uses RefResolver, which jsonschema 4.18 deprecates
+    "jsonschema": "<4.18",
+}
 
 
 def requirements(project: dict, extras: list[str]) -> list[Requirement]:
@@ -81,6 +92,8 @@ def main(argv: list[str]) -> int:
         return 1 if check(pins) else 0
     for name, version in pins.items():
         print(f"{name}=={version}")
+    for name, cap in CONTEMPORARIES.items():
+        print(f"{name}{cap}")
     return 0
 
 
