@@ -103,12 +103,13 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         Extra global attributes (see :func:`provenance`); values that netCDF cannot store
         natively (dicts, None, booleans, lists of strings) are converted to text.
     compress : bool
-        zlib compression (level ``COMPRESSION_LEVEL``, byte shuffle by :data:`SHUFFLE`) on the numeric
+        Zlib compression (level ``COMPRESSION_LEVEL``, byte shuffle by :data:`SHUFFLE`) on the numeric
         variables where it pays (:func:`_compresses`: integers and flags, floats it at least halves).
 
     Returns
     -------
-    Path of the written file. Nothing exists at ``path`` until the file is complete.
+    Path
+        The written file. Nothing exists at ``path`` until the file is complete.
     """
     path = Path(path)
     missing = [
@@ -272,6 +273,18 @@ def rule_log(snakemake, *, echo: bool = True) -> Iterator[Callable[[str], None]]
     Each line goes to the log file and (``echo``) to stderr, flushed, so progress shows while a
     job runs; whatever the script or a library prints to stdout or stderr lands in the log too, and
     so does the traceback of an error the script raises (then re-raised).
+
+    Parameters
+    ----------
+    snakemake : snakemake.script.Snakemake
+        The object Snakemake hands the script; its ``log[0]`` is the log file.
+    echo : bool
+        Write each line to stderr too.
+
+    Yields
+    ------
+    callable
+        ``log(line)``, which writes one line.
     """
     with open(snakemake.log[0], "w") as f:
         err = sys.stderr
@@ -339,11 +352,26 @@ def _open(path, **kwargs) -> xr.Dataset:
 def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None, *, index: bool = True) -> xr.Dataset:
     """Open a netCDF file written by :func:`write_netcdf` fully into memory (the file is closed on return).
 
-    ``variables`` (optional): load only these data variables (and the coordinates), so a job that
-    needs a few outputs of a large ensemble holds only those. ``rows`` (optional, dim -> slice): load
-    only these rows (a shard of the design reads its own, decompressing only the chunks they lie in).
-    ``index=False``: the dimension coordinates without a pandas index (xarray copies a coordinate to
-    build one: 7.3 M rows at 2^19 with S2), for a reader that takes their values and selects nothing by label.
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    variables : sequence of str, optional
+        Load only these data variables (and the coordinates), so a job that needs a few outputs of a
+        large ensemble holds only those.
+    rows : mapping of str to slice, optional
+        Load only these rows of these dimensions (a shard of the design reads its own, decompressing
+        only the chunks they lie in).
+    index : bool
+        False: the dimension coordinates without a pandas index (xarray copies a coordinate to build
+        one: 7.3 M rows at 2^19 with S2), for a reader that takes their values and selects nothing by
+        label.
+
+    Returns
+    -------
+    xarray.Dataset
+        The file's contents in memory, its labels (``output``, ``parameter``, ...) indexed dimensions
+        again (:func:`index_labels`), so ``ds.sel(parameter="S")`` works.
     """
     with _open(path, create_default_indexes=index) as ds:
         if variables is not None:
@@ -356,9 +384,21 @@ def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None, *
 def open_netcdf(path, drop: Sequence[str] = ()) -> xr.Dataset:
     """Open a netCDF file lazily (values read on access); use as a context manager, ``with open_netcdf(p) as ds``.
 
-    For a job that combines large files (the gather of shards) without holding each one twice. ``drop``:
-    variables not to open at all, e.g. the ``sample`` coordinate, which xarray would read in full at
-    opening to index it.
+    For a job that combines large files (the gather of shards) without holding each one twice.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    drop : sequence of str
+        Variables not to open at all, e.g. the ``sample`` coordinate, which xarray would read in full
+        at opening to index it.
+
+    Returns
+    -------
+    xarray.Dataset
+        The file, open; its labels indexed dimensions again (:func:`index_labels`). Closing it closes
+        the file.
     """
     ds = _open(path, cache=False, drop_variables=list(drop) or None)
     out = index_labels(ds)

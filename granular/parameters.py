@@ -42,15 +42,36 @@ class Parameters:
 
     Every field may be a float or a numpy array; arrays broadcast against each other, so one
     call of the model evaluates a whole ensemble. Fields may also be ``xarray.DataArray``s, which
-    broadcast by dimension name (:mod:`granular.labelled`); the results then carry their dims. Units: lengths in grain diameters d,
-    stresses in rho_s g d (``S``), everything else dimensionless.
+    broadcast by dimension name (:mod:`granular.labelled`); the results then carry their dims. Units:
+    lengths in grain diameters d, stresses in rho_s g d (``S``), everything else dimensionless.
 
-    Fields: ``e`` restitution (0.6), ``alpha`` yield stress ratio (0.4), ``nu`` volume fraction
-    (0.6), ``mu_w`` sidewall friction (0.25), ``W`` sidewall spacing (19), ``Z`` coordination
-    number (5), ``S`` shear modulus (1e9), ``psi`` Poisson's ratio (0.2), ``c_hat`` (0.5),
-    ``xi`` contact stiffness, 0 perfect slip (paper) to 1 perfect stick.
+    Parameters
+    ----------
+    e : float, array or DataArray
+        Coefficient of normal restitution, 0 < e < 1 (0.6).
+    alpha : float, array or DataArray
+        Yield stress ratio at the top of the bed, α > 0 (0.4).
+    nu : float, array or DataArray
+        Solid volume fraction ν, below random close packing (0.6).
+    mu_w : float, array or DataArray
+        Sidewall friction coefficient μ_w > 0 (0.25).
+    W : float, array or DataArray
+        Sidewall spacing [d] (19).
+    Z : float, array or DataArray
+        Coordination number (5).
+    S : float, array or DataArray
+        Grain shear modulus [ρ_s g d] (1e9).
+    psi : float, array or DataArray
+        Poisson's ratio ψ of the grains, 0 ≤ ψ < 0.5 (0.2).
+    c_hat : float, array or DataArray
+        Material coefficient ĉ of Eq. (15) (0.5).
+    xi : float, array or DataArray
+        Transverse contact stiffness ξ, 0 perfect slip (the paper) to 1 perfect stick (0).
 
-    Raises ValueError naming the parameter, the offending value and the allowed range.
+    Raises
+    ------
+    ValueError
+        Naming the parameter, the offending value, where in the array and the allowed range.
     """
 
     e: float | np.ndarray = 0.6
@@ -109,6 +130,7 @@ class Parameters:
 
     @property
     def size(self) -> int:
+        """The number of samples: the product of the broadcast shape (1 for scalars)."""
         return int(np.prod(self._shape, dtype=int))
 
     def replace(self, **changes) -> Parameters:
@@ -123,6 +145,7 @@ class Parameters:
         return {name: np.broadcast_to(np.asarray(getattr(self, name), float), self._shape) for name in _RANGES}
 
     def as_dict(self) -> dict:
+        """The fields by name, in the order of :meth:`names`."""
         return {name: getattr(self, name) for name in _RANGES}
 
 

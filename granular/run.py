@@ -112,14 +112,40 @@ def run_study(
     overwrite: bool = False,
     log: Callable[[str], None] = print,
 ) -> StudyResult:
-    """Run a study in this process and return its datasets: what ``snakemake -c2 --configfile FILE``
-    writes into ``results/<study>/``, the same numbers bit for bit.
+    """Run a study in this process and return its datasets.
 
-    ``source``: a study file, a dict of the same keys, or a :class:`Study` (none: the default study).
-    ``out``: the directory to write the files into, laid out as ``results/<study>/`` (``<scene>/*.nc``,
-    ``verdict.txt``, with ``figures=True`` ``<scene>/figures/*``); None writes them to a temporary
-    directory and keeps only the datasets, loaded into memory. Files already there are not replaced
-    unless ``overwrite``. Progress goes to ``log`` one line per step.
+    What ``snakemake -c2 --configfile FILE`` writes into ``results/<study>/``, the same numbers bit for
+    bit: the same steps as the workflow's rules, in the same order.
+
+    Parameters
+    ----------
+    source : str, os.PathLike, mapping, Study or None
+        A study file (YAML, merged onto the default study and named after the file if it sets no
+        ``study``), a dict of the same keys (which must set ``study``), or a
+        :class:`granular.study.Study`. None: the default study.
+    out : str, os.PathLike or None
+        The directory to write the files into, laid out as ``results/<study>/`` (``<scene>/*.nc``,
+        ``verdict.txt``, with ``figures=True`` ``<scene>/figures/*``); None writes them to a temporary
+        directory, removed afterwards, and keeps only the datasets, loaded into memory.
+    figures : bool
+        Draw each scene's figures (needs ``out``).
+    overwrite : bool
+        Replace files already in ``out``; without it a study whose files exist there is refused.
+    log : callable
+        Called with each step's progress line.
+
+    Returns
+    -------
+    StudyResult
+        The study, each scene's datasets (``result["erosion"].sobol``), the verdict lines and whether
+        the claim holds in every scene.
+
+    Raises
+    ------
+    granular.study.ConfigError
+        For a study that is not valid, naming the key, before anything runs.
+    FileExistsError
+        When ``out`` holds the study's files and ``overwrite`` is false.
     """
     if figures and out is None:
         raise ValueError("run_study: figures=True needs out, the directory the figures are written into")

@@ -36,6 +36,20 @@ class Scene:
     An angle is a number or an array of numbers (an ensemble of slopes): arrays broadcast with the
     fields of ``Parameters`` (and with each other), so one call evaluates every slope. A scene keeps
     one regime: a step whose angles would let some samples erode and others deposit is refused.
+
+    Parameters
+    ----------
+    kind : {"step", "from_rest", "arrest"}
+        What happens at t = 0.
+    phi1 : float, array or DataArray
+        The slope after t = 0 [degree].
+    phi0 : float, array, DataArray or None
+        The slope before t = 0 [degree]; None for a start from rest (tan φ0 = α).
+
+    Raises
+    ------
+    ValueError
+        For an unknown kind, an angle outside (0°, 90°) or a step that would mix regimes.
     """
 
     kind: str
@@ -92,17 +106,54 @@ class Scene:
 
     @classmethod
     def step(cls, phi0: float = 28.0, phi1: float = 29.0) -> Scene:
-        """A steady flow at slope phi0 (deg) whose bed is tilted to phi1 (deg) at t = 0 (numbers or arrays)."""
+        """Tilt a steady flow at slope phi0 to phi1 at t = 0: erosion when phi1 > phi0, else deposition.
+
+        Parameters
+        ----------
+        phi0 : float, array or DataArray
+            The slope of the steady flow before the step [degree].
+        phi1 : float, array or DataArray
+            The slope after the step [degree].
+
+        Returns
+        -------
+        Scene
+            A scene of kind ``"step"``.
+        """
         return cls("step", _degrees("phi1", phi1), _degrees("phi0", phi0))
 
     @classmethod
     def from_rest(cls, phi1: float = 28.85) -> Scene:
-        """Flow initiation from rest (Fig. 4): tan phi0 = alpha, so q0 = H0 = 0, then slope phi1 (deg)."""
+        """Start a flow from rest (Fig. 4): tan phi0 = alpha, so q0 = H0 = 0, then slope phi1.
+
+        Parameters
+        ----------
+        phi1 : float, array or DataArray
+            The slope after t = 0 [degree].
+
+        Returns
+        -------
+        Scene
+            A scene of kind ``"from_rest"``.
+        """
         return cls("from_rest", _degrees("phi1", phi1))
 
     @classmethod
     def arrest(cls, phi0: float = 28.0, phi1: float = 21.0) -> Scene:
-        """A steady flow at phi0 (deg) tilted to phi1 (deg) with tan phi1 <= alpha: the flow stops."""
+        """Tilt a steady flow at phi0 to phi1 with tan phi1 <= alpha, so that the flow stops.
+
+        Parameters
+        ----------
+        phi0 : float, array or DataArray
+            The slope of the steady flow before t = 0 [degree].
+        phi1 : float, array or DataArray
+            The slope after t = 0 [degree], with tan φ1 ≤ α.
+
+        Returns
+        -------
+        Scene
+            A scene of kind ``"arrest"``.
+        """
         return cls("arrest", _degrees("phi1", phi1), _degrees("phi0", phi0))
 
     @property

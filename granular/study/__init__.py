@@ -1,7 +1,7 @@
 """The uncertainty-quantification study: config, Sobol' design, ensemble evaluation, Sobol' indices, separation.
 
 Pure functions over a frozen :class:`Study` and ``xarray.Dataset`` objects; no Snakemake and no files here (files go
-through :mod:`granular.io`; the workflow's thin scripts glue the two). The data flow, one module a stage:
+through :mod:`granular.io`; the workflow's thin scripts glue the two). The data flow, one module a stage::
 
     config.py      config --resolve_config--> Study  (every key's default and rule: OPTIONS; spec.py: the Study;
                    distributions.py: the inputs' distributions, their checks and inverse CDFs)

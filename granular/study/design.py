@@ -82,6 +82,7 @@ def problem(study: Study, scene_name: str | None = None) -> dict:
 
 
 def block_size(study: Study, scene_name: str | None = None) -> int:
+    """Rows per Sobol' block of a scene: :meth:`Study.block_size`."""
     return study.block_size(scene_name)
 
 

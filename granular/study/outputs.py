@@ -31,14 +31,17 @@ class Output:
 
     @classmethod
     def variable(cls, name: str) -> Output:
+        """The ensemble variable ``name`` itself."""
         return cls(name, (name,))
 
     @classmethod
     def ratio(cls, num: str, den: str) -> Output:
+        """The ratio ``num / den`` of two ensemble variables, named ``<num>_over_<den>``."""
         return cls(f"{num}_over_{den}", (num, den), "ratio")
 
     @classmethod
     def difference(cls, a: str, b: str) -> Output:
+        """The difference ``a - b`` of two ensemble variables, named ``<a>_minus_<b>``."""
         return cls(f"{a}_minus_{b}", (a, b), "difference")
 
     def values(self, ensemble: xr.Dataset) -> xr.DataArray:

@@ -437,4 +437,5 @@ def verdict(ds: xr.Dataset) -> str:
 
 
 def claim_holds(ds: xr.Dataset) -> bool:
+    """Whether the claim holds in every entry of a separation dataset's ``claim_holds``."""
     return bool(np.all(ds["claim_holds"].values))

@@ -71,14 +71,17 @@ class Sequential:
 
     @property
     def N(self) -> int:
+        """The N of the last look."""
         return self.looks[-1].N
 
     @property
     def runs(self) -> int:
+        """The model runs of every look so far."""
         return self.looks[-1].runs
 
     @property
     def seconds(self) -> float:
+        """The wall time of every look so far [s]."""
         return self.looks[-1].seconds
 
 
@@ -284,15 +287,17 @@ class Record:
     """What a sequential scene's files keep of its run: its looks, why it stopped, the N it started from."""
 
     looks: tuple[Look, ...]
-    #: a key of STOP_REASONS; None in a sharded look's record when another look follows
+    #: A key of STOP_REASONS; None in a sharded look's record when another look follows.
     stop_reason: str | None
     N_start: int
 
     def to_dict(self) -> dict:
+        """The record as plain data (``looks/k/record.json``)."""
         return {"looks": [vars(lk) for lk in self.looks], "stop_reason": self.stop_reason, "N_start": self.N_start}
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Record:
+        """The record that :meth:`to_dict` wrote."""
         return cls(tuple(Look(**lk) for lk in d["looks"]), d["stop_reason"], int(d["N_start"]))
 
 

@@ -179,9 +179,10 @@ def indices_dataset(
 
     Returns
     -------
-    Dataset with S1, S1_conf, ST, ST_conf (output, parameter), S2, S2_conf (output, parameter,
-    parameter_2) when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim
-    ``n_base``), the dummy's noise floors, the round-off floors and the ``*_above_noise`` flags.
+    xarray.Dataset
+        S1, S1_conf, ST, ST_conf (output, parameter), S2, S2_conf (output, parameter, parameter_2)
+        when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim ``n_base``), the
+        dummy's noise floors, the round-off floors and the ``*_above_noise`` flags.
     """
     keep = np.ones(N, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
     if keep.shape != (N,):

@@ -68,13 +68,13 @@ class Target:
     (:mod:`granular.study.sequential`)."""
 
     halfwidth: float
-    #: index kinds judged: S1, ST (and S2 with second_order)
+    #: The index kinds judged: S1, ST (and S2 with second_order).
     indices: tuple[str, ...] = ("S1", "ST")
-    #: the outputs judged, in the vocabulary of ``sobol.outputs``; ("all",) judges every analysed output
+    #: The outputs judged, in the vocabulary of ``sobol.outputs``; ("all",) judges every analysed output.
     outputs: tuple[str, ...] = ("all",)
     N_max: int = 65536
     wall_seconds: float | None = None
-    #: the two-look rule against optional stopping (docs/study.md): the previous look, halved, must agree
+    #: The two-look rule against optional stopping (docs/study.md): the previous look, halved, must agree.
     correction: bool = True
 
 
@@ -138,6 +138,7 @@ class StudyScene:
 
     @property
     def regime(self) -> str:
+        """The scene's regime, ``erosion`` or ``deposition``."""
         return self.scene.regime
 
     def sampled(self, samples) -> Scene:
@@ -181,11 +182,11 @@ class Study:
     separation: SeparationOptions
     figures: FigureOptions
     adaptive: AdaptiveOptions
-    #: every parameter the study sets (constants included), in :data:`PARAMETER_ORDER`
+    #: Every parameter the study sets (constants included), in :data:`PARAMETER_ORDER`.
     parameters: Mapping[str, Mapping]
-    #: the scenes, by name in sorted order
+    #: The scenes, by name in sorted order.
     scenes: Mapping[str, StudyScene]
-    #: the resolved config in canonical order (plain data; :meth:`config` returns a copy)
+    #: The resolved config in canonical order (plain data; :meth:`config` returns a copy).
     resolved: Mapping
 
     def __eq__(self, other) -> bool:
@@ -209,6 +210,7 @@ class Study:
         return _plain(self.resolved)
 
     def scene(self, name: str) -> StudyScene:
+        """The scene called ``name``; a KeyError names the study's scenes."""
         try:
             return self.scenes[name]
         except KeyError:

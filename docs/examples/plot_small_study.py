@@ -1,0 +1,31 @@
+"""
+A small study from Python, with its figures
+===========================================
+
+:func:`granular.run_study` runs a study in this process through the workflow's own steps and
+returns its datasets; the figures are functions of those datasets (:mod:`granular.plotting`), so
+they can be drawn in a notebook without files.
+"""
+
+import granular
+from granular import plotting
+
+result = granular.run_study(
+    {"study": "small", "N": 128, "scenes": {"ease": None, "steepen": None}}, log=lambda line: None
+)
+print("\n".join(result.verdict))
+
+# %%
+# Sobol' indices of the erosion step, with their 95 % intervals:
+
+fig = plotting.sobol_indices(result["erosion"].sobol)
+
+# %%
+# The ratio t_d / t_flow over the box, against the 1 % threshold:
+
+fig = plotting.ratio_distribution(result["deposition"].separation)
+
+# %%
+# And the largest ratio against each parameter:
+
+fig = plotting.worst_ratio(result["deposition"].separation, result["deposition"].samples)
