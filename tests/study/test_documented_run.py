@@ -1,5 +1,6 @@
-"""What the README and docs/study.md quote of the default study is what the default study gives: the
-verdict lines, and the table of the largest total-order indices (each value the run's, rounded as printed).
+"""What the README and the documentation pages quote of the default study is what the default study gives:
+the verdict lines, the table of the largest total-order indices (each value the run's, rounded as printed),
+the example study file, the files' global attributes, the S2 table and the run_study example.
 
 The quoted lines are excerpts: ``(...)`` or ``...`` stands for what was cut, a line wrapped in the page
 continues indented. Every other piece must be the real output, in order and character for character
@@ -18,6 +19,11 @@ from conftest import ROOT, default_config, run_scene_steps, snakemake_merged
 from granular import steps, study
 
 PAGES = ["README.md", "docs/study.md"]
+#: The pages the other checks read (docs/study.md was split into the site's pages).
+STUDY_PAGE = ROOT / "docs" / "study.md"
+OWN_STUDY_PAGE = ROOT / "docs" / "howto" / "own_study.md"
+FILES_PAGE = ROOT / "docs" / "reference" / "files.md"
+SECOND_ORDER_PAGE = ROOT / "docs" / "howto" / "second_order.md"
 CUT = re.compile(r"\(\.\.\.\)|\.\.\.")
 
 
@@ -148,7 +154,7 @@ def test_the_index_table_is_the_default_run(default_run):
     """Every ST and half-width of the table is the default run's, rounded as printed."""
     from granular import io
 
-    rows = _index_table((ROOT / "docs" / "study.md").read_text())
+    rows = _index_table(STUDY_PAGE.read_text())
     assert len(rows) > 20
     wrong = []
     for scene, outputs, parameter, value, half_width in rows:
@@ -167,12 +173,12 @@ def test_the_index_table_is_the_default_run(default_run):
 
 
 def _example_study_file() -> dict:
-    """The study file docs/study.md shows under "Writing your own study"."""
+    """The study file docs/howto/own_study.md shows."""
     import yaml
 
-    text = (ROOT / "docs" / "study.md").read_text()
+    text = OWN_STUDY_PAGE.read_text()
     blocks = [b for b in _code_blocks(text) if b and b[0].startswith("# my_study.yaml")]
-    assert len(blocks) == 1, "docs/study.md: one my_study.yaml example expected"
+    assert len(blocks) == 1, "docs/howto/own_study.md: one my_study.yaml example expected"
     return yaml.safe_load("\n".join(blocks[0]))
 
 
@@ -192,7 +198,7 @@ def test_the_example_study_file_is_accepted():
 
 
 def _documented_global_attributes(text: str) -> tuple[set[str], set[str]]:
-    """(every file's global attributes, the provenance attributes) as docs/study.md lists them: the
+    """(every file's global attributes, the provenance attributes) as docs/reference/files.md lists them: the
     backticked names of the sentence "every file has the global attributes ..." and of the section
     "Global attributes of every file (provenance)"."""
     name = re.compile(r"`([A-Za-z_]+)`")
@@ -202,9 +208,9 @@ def _documented_global_attributes(text: str) -> tuple[set[str], set[str]]:
 
 
 def test_the_documented_global_attributes_are_the_files(default_run):
-    """The attributes docs/study.md says every file has are those every file has (wave_speed: deposition
+    """The attributes docs/reference/files.md says every file has are those every file has (wave_speed: deposition
     only); any other global attribute of a file is named on the page too."""
-    text = (ROOT / "docs" / "study.md").read_text()
+    text = FILES_PAGE.read_text()
     every, provenance = _documented_global_attributes(text)
     assert {"Conventions", "references", "seed", "config", "wave_speed"} <= every | provenance
     import netCDF4
@@ -225,7 +231,7 @@ def test_the_documented_global_attributes_are_the_files(default_run):
 
 
 def _s2_table(text: str) -> list[tuple[int, str, str, str, str]]:
-    """The rows of docs/study.md's "What N second-order indices need" table: (N, S2 ± half-width, floor, flag)."""
+    """The rows of docs/howto/second_order.md's "What N second-order indices need" table: (N, S2 ± half-width, floor, flag)."""
     section = text.split("**What N second-order indices need.**", 1)[1].split("\n\n", 2)[1]
     rows = []
     for row in section.splitlines()[2:]:
@@ -244,7 +250,7 @@ def test_the_s2_table_is_the_run(tmp_path):
     S2 noise floor and the flag, each as printed."""
     import xarray as xr
 
-    rows = [r for r in _s2_table((ROOT / "docs" / "study.md").read_text()) if r[0] <= 2**11]
+    rows = [r for r in _s2_table(SECOND_ORDER_PAGE.read_text()) if r[0] <= 2**11]
     assert len(rows) >= 2 and {r[3] for r in rows} == {"yes", "no"}
     for N, value, floor, flag in rows:
         cfg = default_config()
@@ -264,11 +270,11 @@ def test_the_s2_table_is_the_run(tmp_path):
 
 
 def test_the_python_example_runs(capsys):
-    """docs/study.md's run_study example, executed as written."""
-    blocks = ["\n".join(b) for b in _code_blocks((ROOT / "docs" / "study.md").read_text())]
+    """docs/howto/own_study.md's run_study example, executed as written."""
+    blocks = ["\n".join(b) for b in _code_blocks(OWN_STUDY_PAGE.read_text())]
     (example,) = [b for b in blocks if "granular.run_study(" in b and b.startswith("import granular")]
     namespace: dict = {}
-    exec(compile(example, "docs/study.md", "exec"), namespace)
+    exec(compile(example, "docs/howto/own_study.md", "exec"), namespace)
     result = namespace["result"]
     assert set(result.scenes) == {"erosion", "deposition"} and len(result.verdict) == 3
     assert result.directory is None
