@@ -1,4 +1,4 @@
-"""xarray in, xarray out: ``Parameters`` fields and ``Scene`` angles given as ``xarray.DataArray``s.
+"""xarray in, xarray out: ``Parameters`` fields and ``Scene`` angles given as ``xarray.DataArray`` objects.
 
 Labelled inputs broadcast by dimension name, as xarray broadcasts, so
 ``Parameters(S=xr.DataArray(S, dims="S"), e=xr.DataArray(e, dims="e"))`` is an ensemble over (S, e),

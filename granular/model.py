@@ -59,7 +59,7 @@ def timescales(
         ``Scene.step(phi0, phi1)``, ``Scene.from_rest(phi1)`` or ``Scene.arrest(phi0, phi1)``.
     params : Parameters, optional
         Paper values by default; array fields evaluate an ensemble in one call. Fields and the
-        scene's angles given as ``xarray.DataArray``s broadcast by dim name, and the results carry
+        scene's angles given as ``xarray.DataArray`` objects broadcast by dim name, and the results carry
         those dims and coordinates (``t_flow(S, e)``); numpy arrays give ``sample`` or ``sample_i``.
     wave_speed : {"isothermal", "isentropic"}
         Flow sound speed of the deposition wave (only deposition scenes use it).

@@ -41,7 +41,7 @@ class Parameters:
     """Parameters of the Jenkins & Berzi (2016) model, defaults from Sec. III of the paper.
 
     Every field may be a float or a numpy array; arrays broadcast against each other, so one
-    call of the model evaluates a whole ensemble. Fields may also be ``xarray.DataArray``s, which
+    call of the model evaluates a whole ensemble. Fields may also be ``xarray.DataArray`` objects, which
     broadcast by dimension name (:mod:`granular.labelled`); the results then carry their dims. Units:
     lengths in grain diameters d, stresses in rho_s g d (``S``), everything else dimensionless.
 

@@ -22,7 +22,8 @@ from pathlib import Path
 import granular
 
 out = Path(tempfile.mkdtemp(prefix="granular-tutorial-"))
-result = granular.run_study({"study": "tutorial", "N": 256}, out / "tutorial", figures=True, log=lambda line: None)
+study = {"study": "tutorial", "N": 256}  # the default study, at a quarter of its N
+result = granular.run_study(study, out / "tutorial", figures=True, log=lambda line: None)
 
 # %%
 # The verdict
@@ -42,14 +43,13 @@ print("claim holds everywhere:", result.holds)
 # uncertain input on the ratio t_e / t_flow, with the half-width of its 95 % interval:
 
 sobol = result["erosion"].sobol
-print(sobol[["ST", "ST_conf"]].sel(output="t_e_over_t_flow").to_dataframe()[["ST", "ST_conf"]])
+ratio = sobol.sel(output="t_e_over_t_flow")
+print(ratio[["ST", "ST_conf"]].to_dataframe()[["ST", "ST_conf"]])
 
 # %%
 # The figures
 # -----------
-# With ``figures=True`` each scene gets the workflow's figures in ``<scene>/figures/``. The indices
-# of the erosion step (open markers: not distinguishable from zero) and the ratio against the
-# uncertain final slope of the ``ease`` scene, where the claim fails for a thin final flow:
+# With ``figures=True`` each scene gets the workflow's figures in ``<scene>/figures/``:
 
 import matplotlib.image as mpimg  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
@@ -60,9 +60,18 @@ def show(path):
     image = mpimg.imread(path)
     fig = plt.figure(figsize=(image.shape[1] / 130, image.shape[0] / 130), dpi=130)
     fig.figimage(image)
-    return fig
 
 
 print(sorted(p.name for p in (out / "tutorial" / "erosion" / "figures").iterdir()))
+
+# %%
+# The indices of the erosion step, with their 95 % intervals (open markers: not distinguishable
+# from zero):
+
 show(result["erosion"].figures["indices"])
+
+# %%
+# The ratio against the uncertain final slope of the ``ease`` scene: the claim fails where the
+# final flow is thin.
+
 show(result["ease"].figures["ratio_angle"])

@@ -38,7 +38,8 @@ print("\n".join(result.verdict))
 from granular.study import ConfigError  # noqa: E402
 
 try:
-    granular.run_study({**mine, "parameters": {"alpha": {"distribution": "uniform", "lower": 0.38, "upper": 0.6}}})
+    wide = {"alpha": {"distribution": "uniform", "lower": 0.38, "upper": 0.6}}
+    granular.run_study({**mine, "parameters": wide})
 except ConfigError as err:
     print("refused:", err)
 

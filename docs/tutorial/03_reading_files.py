@@ -15,7 +15,8 @@ import granular
 from granular import io
 
 out = Path(tempfile.mkdtemp(prefix="granular-files-")) / "quick"
-granular.run_study({"study": "quick", "N": 64, "scenes": {"ease": None, "steepen": None}}, out, log=lambda line: None)
+quick = {"study": "quick", "N": 64, "scenes": {"ease": None, "steepen": None}}
+granular.run_study(quick, out, log=lambda line: None)
 print(sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()))
 
 # %%
