@@ -77,7 +77,6 @@ suppress_warnings = ["myst.header"]
 # -- API reference ---------------------------------------------------------------------------------
 autosummary_generate = True
 autosummary_imported_members = True
-autodoc_default_options = {"members": False}
 autodoc_typehints = "none"
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
@@ -92,9 +91,13 @@ numpydoc_validation_checks = {"GL08", "SS01", "SS03", "PR02", "PR08", "PR10", "R
 # constants: numpydoc would read the docstring of their value's type; they are documented by #: comments
 numpydoc_validation_exclude = {r"\.__\w+__$", r"\.[A-Z][A-Z0-9_]*$", r"\.register_jitable$"}  # numba's
 
-# no network: no intersphinx inventories fetched; the standard library and numpy names stay literal
+# no network: no intersphinx inventories fetched; the names of other packages stay literal
 intersphinx_mapping: dict = {}
-nitpicky = False
+# every reference to a name of granular must resolve (a :func: to a missing name fails the build)
+nitpicky = True
+nitpick_ignore_regex = [
+    (r"py:.*", r"(xarray|numpy|np|scipy|SALib|matplotlib|netCDF4|h5py|snakemake|numba|json|os|pathlib)(\..*)?"),
+]
 
 # -- sphinx-gallery (the tutorial and the examples, executed at build time) -----------------------
 sphinx_gallery_conf = {

@@ -3,7 +3,7 @@
 The model core knows nothing of files; everything that reaches the disk goes through here.
 
 * :func:`write_netcdf` writes an ``xarray.Dataset`` with zlib compression on the numeric variables
-  where it pays (:func:`_compresses`), checks that every data variable carries ``units`` and ``long_name``, adds provenance
+  where it pays (``_compresses``), checks that every data variable carries ``units`` and ``long_name``, adds provenance
   global attributes and writes atomically: first to a temporary file in the target directory,
   then ``os.replace`` onto the final name, so a failed or killed job never leaves a file that
   looks finished.
@@ -104,7 +104,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
         natively (dicts, None, booleans, lists of strings) are converted to text.
     compress : bool
         Zlib compression (level ``COMPRESSION_LEVEL``, byte shuffle by :data:`SHUFFLE`) on the numeric
-        variables where it pays (:func:`_compresses`: integers and flags, floats it at least halves).
+        variables where it pays (``_compresses``: integers and flags, floats it at least halves).
 
     Returns
     -------

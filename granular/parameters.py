@@ -42,7 +42,7 @@ class Parameters:
 
     Every field may be a float or a numpy array; arrays broadcast against each other, so one
     call of the model evaluates a whole ensemble. Fields may also be ``xarray.DataArray`` objects, which
-    broadcast by dimension name (:mod:`granular.labelled`); the results then carry their dims. Units:
+    broadcast by dimension name (``granular.labelled``); the results then carry their dims. Units:
     lengths in grain diameters d, stresses in rho_s g d (``S``), everything else dimensionless.
 
     Parameters

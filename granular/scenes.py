@@ -29,7 +29,7 @@ EFFECTS = {
 class Scene:
     """A step change of slope at t = 0 (angles in degrees at this boundary).
 
-    Build one with :meth:`step`, :meth:`from_rest` or :meth:`arrest`. A step is an erosion scene
+    Build one with :meth:`~granular.Scene.step`, :meth:`~granular.Scene.from_rest` or :meth:`~granular.Scene.arrest`. A step is an erosion scene
     when the slope steepens (phi1 > phi0) and a deposition scene when it eases. Whether the flow
     arrests (tan phi1 <= alpha) depends on alpha and is decided per sample.
 

@@ -3,7 +3,7 @@ A small study from Python, with its figures
 ===========================================
 
 :func:`granular.run_study` runs a study in this process through the workflow's own steps and
-returns its datasets; the figures are functions of those datasets (:mod:`granular.plotting`), so
+returns its datasets; the figures are functions of those datasets (``granular.plotting``), so
 they can be drawn in a notebook without files.
 """
 

@@ -2,9 +2,9 @@
 The paper's Fig. 2: the flux after a step
 ==========================================
 
-:mod:`granular.paper` recomputes the paper's figures as datasets
-(:func:`granular.paper.curves.step_curves`) and draws them from those datasets
-(:func:`granular.paper.figures.plot_flux`), as ``snakemake -c2 paper`` does (with more output times).
+``granular.paper`` recomputes the paper's figures as datasets
+(``granular.paper.curves.step_curves``) and draws them from those datasets
+(``granular.paper.figures.plot_flux``), as ``snakemake -c2 paper`` does (with more output times).
 """
 
 from granular.paper import curves, figures

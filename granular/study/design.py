@@ -34,8 +34,8 @@ MEMORY_PER_ROW_BYTES_SHARDED = 270
 
 
 def memory_estimate(study: Study, scene_name: str) -> int:
-    """Bytes the largest job of a scene needs, about (:data:`MEMORY_PER_ROW_BYTES` per design row and
-    wave speed in one job, :data:`MEMORY_PER_ROW_BYTES_SHARDED` when sharded)."""
+    """Bytes the largest job of a scene needs, about (``MEMORY_PER_ROW_BYTES`` per design row and
+    wave speed in one job, ``MEMORY_PER_ROW_BYTES_SHARDED`` when sharded)."""
     speeds = study.scene(scene_name).wave_speeds
     rows = largest_N(study) * study.block_size(scene_name) * (len(speeds) if speeds else 1)
     per_row = MEMORY_PER_ROW_BYTES if study.shards == 1 else MEMORY_PER_ROW_BYTES_SHARDED
@@ -82,7 +82,7 @@ def problem(study: Study, scene_name: str | None = None) -> dict:
 
 
 def block_size(study: Study, scene_name: str | None = None) -> int:
-    """Rows per Sobol' block of a scene: :meth:`Study.block_size`."""
+    """Rows per Sobol' block of a scene: :meth:`granular.study.Study.block_size`."""
     return study.block_size(scene_name)
 
 
@@ -94,8 +94,8 @@ def unit_design(
     SALib's scrambled Sobol' sequence seeded with ``seed``; N must be a power of two (ValueError otherwise).
     With ``replicates`` R > 1 the N base rows are R independent scramblings of N / R rows each, one
     after the other (replicate r holds blocks r N/R .. (r + 1) N/R - 1; seeds from
-    :func:`replicate_seeds`): randomized QMC, whose R estimates are i.i.d. (:func:`replicate_of`).
-    The columns are those of :func:`unit_columns`.
+    :func:`replicate_seeds`): randomized QMC, whose R estimates are i.i.d. (``replicate_of``).
+    The columns are those of ``unit_columns``.
     """
     return np.column_stack(list(unit_columns(names, N, second_order=second_order, seed=seed, replicates=replicates)))
 

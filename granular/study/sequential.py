@@ -399,7 +399,7 @@ def judge_look(
 
 def sequential_scene(study: Study, scene_name: str, log: Callable[[str], None] = print) -> SequentialScene:
     """One scene of a study with ``sobol.target`` in one process: the design, the model and the indices
-    at N = study.N, 2 N, ... until :func:`stop_reason`, each look running the model on
+    at N = study.N, 2 N, ... until ``stop_reason``, each look running the model on
     :func:`blocks_to_run` only (on every block if the audit's verdict changes). So the files at the N
     reached hold the numbers of a fixed-N run at that N."""
     t0 = time.perf_counter()

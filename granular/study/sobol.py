@@ -175,7 +175,7 @@ def indices_dataset(
         Receives a line per output analysed.
     output_rtol : float, optional
         Relative accuracy of the outputs (e.g. an integrator's ``rtol``); default and lower limit
-        :data:`ROUNDOFF_RTOL`. Sets the round-off floor of the indices (:func:`_noise`).
+        ``ROUNDOFF_RTOL``. Sets the round-off floor of the indices (``_noise``).
 
     Returns
     -------

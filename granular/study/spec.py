@@ -65,7 +65,7 @@ class Target:
     """``sobol.target``: accuracy on demand. N doubles (each replicate's scrambled Sobol' sequence
     extended, no model run repeated) until every requested index above the noise has a half-width at
     or below ``halfwidth``, or the budget (``N_max`` base rows, ``wall_seconds``) is spent
-    (:mod:`granular.study.sequential`)."""
+    (``granular.study.sequential``)."""
 
     halfwidth: float
     #: The index kinds judged: S1, ST (and S2 with second_order).

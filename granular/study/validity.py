@@ -56,8 +56,8 @@ def _or_angle(key_text: str, bound: str, limit_deg: float) -> str:
 def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
     """Where the parameter box of a scene crosses the model's validity limits (empty list: inside).
 
-    One rule of :mod:`granular.checks` per check, the same functions the Python API applies per
-    sample (:func:`granular.inputs.validity_status`). Checked before sampling, over the whole box (material parameters and the scene's angle ranges):
+    One rule of ``granular.checks`` per check, the same functions the Python API applies per
+    sample (``granular.inputs.validity_status``). Checked before sampling, over the whole box (material parameters and the scene's angle ranges):
     tan phi1 and tan phi0 below the dense limit k(e) of Eq. (16) for every e in the box (k falls
     with e; checked on a fine grid, not assumed), a flow before the step (tan phi0 > alpha), a flow
     after a step (tan phi1 > alpha) or an arrest for an arrest scene (tan phi1 <= alpha). Where an
