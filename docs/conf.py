@@ -51,6 +51,8 @@ exclude_patterns = [
     "tutorial/*.py",
 ]
 templates_path = ["_templates"]
+# a literal block without a language (the docstrings' diagrams, a results tree) is text, not Python
+highlight_language = "none"
 html_static_path = ["_static"]
 
 # -- the theme -------------------------------------------------------------------------------------
@@ -71,7 +73,7 @@ html_show_sourcelink = False
 # -- MyST (the Markdown pages) --------------------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
 myst_heading_anchors = 4
-# the generated tables (docs/_generated/*.md) start at level 2: they are included under a page's title
+# the generated tables (docs/_generated/*.md) start below level 1: they are included under a heading
 suppress_warnings = ["myst.header"]
 
 # -- API reference ---------------------------------------------------------------------------------

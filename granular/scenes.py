@@ -31,7 +31,7 @@ class Scene:
 
     Build one with :meth:`~granular.Scene.step`, :meth:`~granular.Scene.from_rest` or :meth:`~granular.Scene.arrest`. A step is an erosion scene
     when the slope steepens (phi1 > phi0) and a deposition scene when it eases. Whether the flow
-    arrests (tan phi1 <= alpha, :func:`granular.checks.no_flow_after`) depends on alpha, a parameter:
+    arrests (tan phi1 <= alpha, ``granular.checks.no_flow_after``) depends on alpha, a parameter:
     :func:`granular.timescales` and :func:`granular.simulate` refuse a step whose flow arrests in any
     sample and point to :meth:`arrest`, as the study config refuses it and points to ``kind: arrest``.
 

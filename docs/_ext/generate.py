@@ -158,7 +158,7 @@ def variables_markdown() -> str:
             tables.append((f"The paper's files (`results/paper/`): `{name}`", f"granular.paper.curves.{name}", table))
     lines = []
     for title, source, table in tables:
-        lines += [f"## {title}", "", f"From `{source}` ({len(table)} variables).", ""]
+        lines += [f"### {title}", "", f"From `{source}` ({len(table)} variables).", ""]
         lines += ["| variable | long_name | units | definition |", "|---|---|---|---|"]
         for key, variable in table.items():
             lines.append(

@@ -75,3 +75,9 @@ show(result["erosion"].figures["indices"])
 # final flow is thin.
 
 show(result["ease"].figures["ratio_angle"])
+
+# %%
+# Where the claim fails in ``ease``: the samples over the two inputs that decide the failure, and
+# the box (found by PRIM) that holds it.
+
+show(result["ease"].figures["failure_region"])
