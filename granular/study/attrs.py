@@ -39,7 +39,7 @@ INDEX_TEXT = {
 #: dropping blocks conditions the inputs on the model's validity region, which couples them (a box
 #: cut by tan phi1 < k(e) is no longer a product of independent ranges), and the Sobol' decomposition
 #: assumes independent inputs; below 5 % the indices of the cut box stay within a few of their
-#: half-widths of the whole box's in the cases tried (docs/study.md), above it S1 > ST and sums
+#: half-widths of the whole box's in the cases tried (docs/reference/files.md, sobol.nc), above it S1 > ST and sums
 #: above 1 appear.
 DROPPED_BIAS_THRESHOLD = 0.05
 BLOCK_TEXT = {

@@ -11,7 +11,7 @@ half-width at or below it. Stopping at the first such look biases coverage (opti
 R = 4 the half-width has 3 degrees of freedom, and a look whose replicates happen to agree closely
 both stops and reports an interval too narrow for its error. The correction (``correction: true``):
 the previous look, halved (the RQMC rate N^-1 of a doubling), must meet the target too, so one
-look's luck does not decide alone. Its price and effect are measured in docs/study.md.
+look's luck does not decide alone. Its price and effect are measured in docs/howto/accuracy_on_demand.md.
 
 :func:`sequential_indices` runs the loop on any function of the unit cube (tested on Ishigami and
 Sobol' G); :func:`sequential_scene` runs a study's scene, with adaptive fidelity's audit decided at

@@ -74,7 +74,8 @@ class Target:
     outputs: tuple[str, ...] = ("all",)
     N_max: int = 65536
     wall_seconds: float | None = None
-    #: The two-look rule against optional stopping (docs/study.md): the previous look, halved, must agree.
+    #: The two-look rule against optional stopping (docs/howto/accuracy_on_demand.md): the previous look,
+    #: halved, must agree.
     correction: bool = True
 
 
