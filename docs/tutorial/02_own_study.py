@@ -4,7 +4,8 @@
 
 A study file holds only what differs from the default study (``config/config.yaml``); ``null``
 removes an entry. Written as a dict it is the same: here one erosion step to 29.3°, a start from
-rest, the angle of repose ``alpha`` made uncertain and ``xi`` fixed. On the command line the same
+rest, the yield stress ratio ``alpha`` (tan of the angle of repose) made uncertain and ``xi``
+fixed. On the command line the same
 study is ``snakemake -c2 --configfile my_study.yaml``
 (see :doc:`/howto/own_study` and every key in :doc:`/reference/config`).
 """
