@@ -24,8 +24,6 @@ PYPROJECT = Path(__file__).resolve().parents[1] / "pyproject.toml"
 #: Dependencies of the floors whose newer releases break or deprecate what the floors call, capped
 #: at the releases the floors were made with (pyproject.toml does not name them: they are not ours).
 CONTEMPORARIES = {
-    # SALib < 1.5.2 passes a list to pd.unique, which pandas 3 refuses (SALib 1.5.2 needs numpy 2)
-    "pandas": "<3",
     # matplotlib < 3.10.7 calls the camelCase names that pyparsing 3.3 deprecates
     "pyparsing": "<3.3",
     # snakemake 9.0's validate() uses RefResolver, which jsonschema 4.18 deprecates
