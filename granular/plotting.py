@@ -7,10 +7,8 @@ carries a footer with the design (study, N, scramblings, seed) and the package v
 
 The panels are laid out by hand, in inches (:func:`_panels`): constrained layout was a third of each
 figure's CPU, and the figures were most of a scene job's time at the default N. Each figure is a
-:class:`~granular.figure_style.StudyFigure`, which draws its text unhinted, its ticks without matplotlib's
-Tick objects, parses each mathtext label once per process and writes PNG at a lower zlib level
-(measured by ``python -m granular.bench.figures``). Ticks with labels are set by
-:func:`~granular.figure_style.fixed_ticks` (``set_xticks`` makes a Tick per location while building).
+:class:`~granular.figure_style.StudyFigure` (unhinted text, PNG at a lower zlib level); matplotlib draws
+its ticks.
 """
 
 from __future__ import annotations
@@ -20,7 +18,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from . import __version__
-from .figure_style import StudyFigure, fixed_ticks
+from .figure_style import StudyFigure
 from .notation import SYMBOLS, UNITS, axis_label, label, power, scene_text, sci  # noqa: F401 (the notation here too)
 from .study.attrs import dropped_text
 
@@ -198,7 +196,7 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
         ax.set_axisbelow(True)
         ax.set_xlim(-0.6, len(params) - 0.4)
         # the inputs at 8 pt, as every other figure names them: each (symbol, size) is one mathtext parse
-        fixed_ticks(ax.xaxis, np.arange(len(params)), [label(p) for p in params])
+        ax.set_xticks(np.arange(len(params)), [label(p) for p in params])
         ax.tick_params(axis="x", labelsize=8)
         ax.tick_params(axis="y", labelsize=7.5)
         _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
@@ -253,8 +251,8 @@ def second_order(sobol: xr.Dataset) -> Figure:
             shade = ("w" if strong else "k") if above[i, j] else "0.45"
             text = f"{val[i, j]:.2f}".replace("-0.00", "0.00")
             ax.text(j, i, text, ha="center", va="center", fontsize=size, color=shade)
-        fixed_ticks(ax.xaxis, range(D - 1), names[1:])
-        fixed_ticks(ax.yaxis, range(D - 1), names[:-1])
+        ax.set_xticks(range(D - 1), names[1:])
+        ax.set_yticks(range(D - 1), names[:-1])
         ax.tick_params(length=0, labelsize=8)
         _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
     _hide_unused(axes, used)
@@ -302,7 +300,7 @@ def convergence(sobol: xr.Dataset) -> Figure:
         s1 = ds["S1_convergence"].sel(sel).values
         _convergence_lines(ax, n, st, ci, s1, colors)
         ax.set_xscale("log", base=2)
-        fixed_ticks(ax.xaxis, n, [power(2, int(round(np.log2(v)))) for v in n])
+        ax.set_xticks(n, [power(2, int(round(np.log2(v)))) for v in n])
         ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlim(n[0] / 1.25, n[-1] * 1.25)
         ax.tick_params(labelsize=7.5)
@@ -538,7 +536,7 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
     ax.set_ylim(-0.6, len(variants) - 0.4 + 0.35)
     names = [lab.replace(" wave speed", "") or scene_text(f"{separation.attrs.get('scene', '')}").split(" (")[0]
              for lab, _ in variants]  # fmt: skip
-    fixed_ticks(ax.yaxis, range(len(variants)), names)
+    ax.set_yticks(range(len(variants)), names)
     if variants[0][0]:
         ax.set_ylabel("wave speed", fontsize=8)
     ax.set_xlabel(_ratio_label(separation), fontsize=9)

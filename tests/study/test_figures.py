@@ -198,79 +198,10 @@ def test_every_format_is_written(chain, tmp_path, fmt, magic):
     assert path.read_bytes().startswith(magic)
 
 
-def _pixels(fig, tmp_path, name):
-    import matplotlib.image
-
-    return matplotlib.image.imread(io.write_figure(fig, tmp_path / f"{name}.png", dpi=130))
-
-
-def _plain_pixels(fig, tmp_path, name):
-    """The figure drawn by matplotlib's own Figure.draw (every Tick made), its text unhinted as the study's."""
-    from matplotlib.figure import Figure
-
-    fig.draw = Figure.draw.__get__(fig)
-    try:
-        with figure_style.mpl.rc_context(figure_style._RC):
-            return _pixels(fig, tmp_path, name)
-    finally:
-        del fig.draw
-
-
-def _n_ticks(axes):
-    """Tick objects made so far (matplotlib makes an axis's first Tick of each kind when first asked)."""
-    return sum(len(a.__dict__.get(k, [])) for a in axes for k in ("majorTicks", "minorTicks"))
-
-
-def test_light_ticks_draw_the_same_pixels_as_matplotlibs_ticks_without_making_them(chain, ease, tmp_path):
-    """The light drawing (one line of marks, one of grid lines and a Text per label) changes no pixel
-    against matplotlib's Tick objects, makes no Tick beyond an axis's first, and leaves every axis's
-    locators, formatters and drawing as they were."""
-    n_first = n_plain = 0
-    for name, fig in every_figure(chain, ease).items():
-        axes = [a for ax in fig.axes for a in (ax.xaxis, ax.yaxis)]
-        before = [(a.get_major_locator(), a.get_minor_locator(), a.get_major_formatter()) for a in axes]
-        light = _pixels(fig, tmp_path, f"{name}-light")
-        assert [(a.get_major_locator(), a.get_minor_locator(), a.get_major_formatter()) for a in axes] == before
-        assert all("draw" not in a.__dict__ for a in axes)
-        # an offset text ("×10⁻⁴") leaves the axis to matplotlib, as does a colorbar's right side
-        covered = [
-            a for a in axes if a.axes.get_visible() and figure_style.is_light(a) and not a.get_offset_text().get_text()
-        ]
-        assert covered and _n_ticks(covered) <= 2 * len(covered), name  # no Tick per location
-        plain = _plain_pixels(fig, tmp_path, f"{name}-plain")
-        assert light.shape == plain.shape and np.array_equal(light, plain), name
-        n_first, n_plain = n_first + 2 * len(covered), n_plain + _n_ticks(covered)
-    assert n_plain > 2 * n_first  # where matplotlib's own drawing makes a Tick per location
-
-
-def test_an_axis_the_light_drawing_does_not_cover_keeps_matplotlibs_ticks(tmp_path):
-    """Ticks on the right (a colorbar's) and an offset text ("×10⁻⁴") are drawn by matplotlib, the
-    same pixels as a plain Figure's."""
-    fig = figure_style.StudyFigure(figsize=(3, 2))
-    ax, right = fig.subplots(1, 2)
-    ax.plot([0, 1], [1e-4, 3e-4])
-    ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3), useMathText=True)
-    ax.set_ylabel("ratio")
-    right.yaxis.tick_right()
-    assert figure_style.is_light(ax.yaxis) and not figure_style.is_light(right.yaxis)
-    light = _pixels(fig, tmp_path, "light")
-    assert ax.yaxis.get_offset_text().get_text()  # the offset was drawn
-    assert np.array_equal(light, _plain_pixels(fig, tmp_path, "plain"))
-
-
-def test_the_figures_share_one_mathtext_parser_and_write_png_at_a_low_zlib_level(chain, tmp_path, monkeypatch):
-    from matplotlib.mathtext import MathTextParser
+def test_the_figures_write_png_at_a_low_zlib_level(chain, tmp_path, monkeypatch):
     from PIL import Image
 
     _, sobol, _ = chain
-    parsed = []
-    real = MathTextParser.parse
-    monkeypatch.setattr(
-        MathTextParser, "parse", lambda self, s, *a, **k: (parsed.append(id(self)), real(self, s, *a, **k))[1]
-    )
-    for name in ("a", "b"):
-        io.write_figure(plotting.sobol_indices(sobol), tmp_path / f"{name}.png")
-    assert len(parsed) > 0 and len(set(parsed)) == 1  # both figures' renderers parse with one parser
     saved = []
     monkeypatch.setattr(Image.Image, "save", lambda self, fp, format=None, **kw: saved.append((format, kw)))
     io.write_figure(plotting.convergence(sobol), tmp_path / "c.png")
