@@ -5,10 +5,8 @@ figure names its inputs and outputs in the paper's notation (:func:`granular.not
 scene, the fidelity and, where blocks were dropped because samples fell outside the model, how many, and
 carries a footer with the design (study, N, scramblings, seed) and the package version.
 
-The panels are laid out by hand, in inches (:func:`_panels`): constrained layout was a third of each
-figure's CPU, and the figures were most of a scene job's time at the default N. Each figure is a
-:class:`~granular.figure_style.StudyFigure` (unhinted text, PNG at a lower zlib level); matplotlib draws
-its ticks.
+The layout, titles, legends and footers every figure shares are :mod:`granular.figure_style`'s (each
+figure a :class:`~granular.figure_style.StudyFigure`, its panels laid out by hand in inches).
 """
 
 from __future__ import annotations
@@ -17,10 +15,17 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from . import __version__
-from .figure_style import StudyFigure
+# the furniture every figure shares, under the private names the figures here call it by
+from .figure_style import bottom_legend as _bottom_legend
+from .figure_style import footer as _footer
+from .figure_style import grid_of as _grid_of
+from .figure_style import hide_unused as _hide_unused
+from .figure_style import log_ticks as _log_ticks
+from .figure_style import panel_title as _panel_title
+from .figure_style import panels as _panels
+from .figure_style import suptitle as _suptitle
+from .figure_style import title as _title
 from .notation import SYMBOLS, UNITS, axis_label, label, power, scene_text, sci  # noqa: F401 (the notation here too)
-from .study.attrs import dropped_text
 
 _INDEX_COLORS = {"S1": "C0", "ST": "C1"}
 _THRESHOLD = "C3"
@@ -34,89 +39,14 @@ def _variants(ds: xr.Dataset):
     return [("", ds)]
 
 
-def _dropped_note(ds: xr.Dataset) -> str:
-    if "n_blocks_dropped" not in ds:
-        return ""
-    dropped = int(np.atleast_1d(ds["n_blocks_dropped"].values).max())
-    return f"\n{dropped_text(dropped, ds.attrs['N'])}" if dropped else ""
+#: How an index is drawn where it is not above the noise: open at its value, a triangle on the axis when
+#: below it, a cross on the axis when it is zero to round-off (:func:`_structural_zero`).
+_MARKS = {"open": None, "below": "v", "zero": "x"}
 
 
-def _title(ds: xr.Dataset, what: str) -> str:
-    transform = ds.attrs.get("transform", "none")
-    of = f" of {transform} of each output" if transform != "none" else ""
-    scene = scene_text(str(ds.attrs.get("scene", "")))
-    return f"{what}{of}: {scene}, {ds.attrs.get('fidelity', '')} fidelity{_dropped_note(ds)}"
-
-
-def _footer(fig: Figure, ds: xr.Dataset) -> None:
-    """The design under the figure, as the paper's figures print their parameters (what the file says)."""
-    a = ds.attrs
-    design = f"N = {a['N']} base rows" if "N" in a else ""
-    if a.get("interval") == "bootstrap":
-        design += f", bootstrap intervals ({a.get('bootstrap_resamples')} resamples)"
-    elif a.get("replicates"):
-        design += f" in {a['replicates']} scramblings"
-    parts = [
-        f"study {a['study']}" if a.get("study") else "",
-        design,
-        f"{100 * float(a['confidence_level']):g} % intervals" if "confidence_level" in a else "",
-        f"seed {a['seed']}" if "seed" in a else "",
-        f"granular {__version__}",
-    ]
-    text = ", ".join(p for p in parts if p)
-    fig.text(0.5, 0.1 / fig.get_figheight(), text, ha="center", va="bottom", fontsize=6, color="0.35")
-
-
-def _panels(rows, cols, panel=(2.6, 2.0), margins=(0.75, 0.2, 0.6, 0.75), gaps=(0.3, 0.6), **kw):
-    """A Figure of ``rows`` x ``cols`` panels of ``panel`` inches, ``margins`` (left, right, top, bottom) and
-    ``gaps`` (between columns, rows) in inches: the layout is fixed, so no layout engine runs on draw."""
-    (pw, ph), (left, right, top, bottom), (gw, gh) = panel, margins, gaps
-    # whole tenths of an inch: whole pixels at the usual dpi (130, 100, 300)
-    w = round(left + right + cols * pw + (cols - 1) * gw, 1)
-    h = round(top + bottom + rows * ph + (rows - 1) * gh, 1)
-    fig = StudyFigure(figsize=(w, h))
-    grid = dict(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h, wspace=gw / pw, hspace=gh / ph)
-    axes = fig.subplots(rows, cols, squeeze=False, gridspec_kw=grid, **kw)
-    return fig, axes
-
-
-def _grid_of(variants, names, cols):
-    """[(variant label, dataset, name, row, col)] laying ``names`` out ``cols`` to a row, per variant."""
-    per = -(-len(names) // cols)
-    return [
-        (lab, ds, n, v * per + i // cols, i % cols) for v, (lab, ds) in enumerate(variants) for i, n in enumerate(names)
-    ]
-
-
-def _hide_unused(axes, used) -> None:
-    for ax in axes.flat:
-        if ax not in used:
-            ax.set_visible(False)
-
-
-def _log_ticks(axis, span: float) -> None:
-    """Ticks of a log axis spanning ``span`` (a factor): decades, plus 2 and 5 (labelled) within two
-    decades; every tick is objects matplotlib lays out on each draw."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
-
-    axis.set_major_locator(LogLocator(numticks=8))
-    axis.set_major_formatter(FuncFormatter(sci))
-    axis.set_minor_locator(NullLocator() if span >= 100 else LogLocator(subs=(2.0, 5.0)))
-    axis.set_minor_formatter(FuncFormatter(sci) if span < 10 else NullFormatter())
-
-
-def _panel_title(ax, text: str, size: float = 9) -> None:
-    """A title at a fixed height: matplotlib would otherwise lay out the tick labels an extra time to
-    place it above them."""
-    ax.set_title(text, fontsize=size, y=1.0, pad=3)
-
-
-def _suptitle(fig: Figure, text: str) -> None:
-    fig.suptitle(text, fontsize=9, y=1 - 0.08 / fig.get_figheight(), va="top")
-
-
-def _index_legend(fig: Figure, floor: float) -> None:
-    """One legend for the figure, from proxies: filled markers above the noise floor, open ones below."""
+def _index_legend(fig: Figure, floor: float, drawn: set[str]) -> None:
+    """One legend for the figure, from proxies: filled markers above the noise floor, then each kind of
+    mark of ``drawn`` (keys of :data:`_MARKS`) the panels use."""
     from matplotlib.lines import Line2D
 
     def mark(name, open_, marker=None, text=""):
@@ -124,13 +54,33 @@ def _index_legend(fig: Figure, floor: float) -> None:
         m = marker or ("o" if name == "S1" else "s")
         return Line2D([], [], ls="none", marker=m, color=c, mfc="white" if open_ else c, ms=5, label=text)
 
-    handles = [
-        mark("S1", False, text="S1 (first order)"),
-        mark("ST", False, text="ST (total)"),
-        mark("S1", True, text="open: not distinguishable from zero"),
-        mark("ST", True, "v", f"below {power(10, int(round(np.log10(floor))))} (drawn on the axis)"),
-    ]
-    _bottom_legend(fig, handles, [h.get_label() for h in handles])
+    below = power(10, int(round(np.log10(floor))))
+    texts = {
+        "open": "open: not distinguishable from zero",
+        "below": f"below {below} (on the axis)",
+        "zero": "zero to round-off (on the axis)",
+    }
+    handles = [mark("S1", False, text="S1 (first order)"), mark("ST", False, text="ST (total)")]
+    handles += [mark("S1" if k == "open" else "ST", True, _MARKS[k], texts[k]) for k in _MARKS if k in drawn]
+    ncol = len(handles) if len(handles) <= 4 else 3
+    _bottom_legend(fig, handles, [h.get_label() for h in handles], ncol=ncol)
+
+
+def _structural_zero(ds: xr.Dataset, name: str) -> np.ndarray:
+    """Where index ``name`` and its whole interval lie within the round-off floor: all that an input the
+    output does not depend on can show (a structural zero, and the dummy's), unlike a small real index."""
+    key = f"roundoff_floor_{name}"
+    floor = ds[key] if key in ds else 0.0
+    return (np.abs(ds[name]) + ds[f"{name}_conf"] <= floor).values
+
+
+def _index_kinds(ds: xr.Dataset, name: str, floor: float) -> dict[str, np.ndarray]:
+    """How each index ``name`` of ``ds`` is drawn on an axis from ``floor``: filled ("") or open at its
+    value, or on the axis as below it or zero to round-off (the keys of :data:`_MARKS`)."""
+    val, above = ds[name].values, ds[f"{name}_above_noise"].values.astype(bool)
+    on = above | (val > floor)
+    zero = ~on & _structural_zero(ds, name)
+    return {"": on & above, "open": on & ~above, "below": ~on & ~zero, "zero": zero}
 
 
 def _index_floor(sobol: xr.Dataset) -> float:
@@ -143,9 +93,9 @@ def _index_floor(sobol: xr.Dataset) -> float:
 
 
 def _draw_indices(ax, ds: xr.Dataset, out: str, floor: float) -> None:
-    """S1 and ST of one output: markers with their interval, open where not distinguishable from zero.
-    The intervals of both are one collection, under the markers, and a marker kind no point uses is not
-    drawn: each artist (and each xarray selection) was a share of the figure's CPU."""
+    """S1 and ST of one output: markers with their interval, open where not distinguishable from zero,
+    on the axis where below it (:func:`_index_kinds`). The intervals of both are one collection, under
+    the markers, and a marker kind no point uses is not drawn: each artist was a share of the figure's CPU."""
     from matplotlib.collections import LineCollection
     from matplotlib.colors import to_rgba
 
@@ -156,16 +106,17 @@ def _draw_indices(ax, ds: xr.Dataset, out: str, floor: float) -> None:
                 for xi, a, b in zip(x + shift, np.maximum(val - err, floor), np.maximum(val + err, floor), strict=True)]  # fmt: skip
     colors = [to_rgba(_INDEX_COLORS[name], 1.0 if ok else 0.55) for name, *_, above in kinds for ok in above]
     ax.add_collection(LineCollection(segments, colors=colors, lw=1.0))
-    for name, shift, val, _, above in kinds:
-        c, marker, above = _INDEX_COLORS[name], "o" if name == "S1" else "s", above.astype(bool)
-        on = above | (val > floor)
-        for where, mfc in ((on & above, c), (on & ~above, "white")):
-            if where.any():
-                ax.plot(x[where] + shift, val[where], marker, color=c, mfc=mfc, ms=4.5, ls="none")
-        off = ~on
-        if off.any():
-            ax.plot(x[off] + shift, np.full(off.sum(), floor), "v", color=c, mfc="white", ms=4.5, ls="none",
-                    clip_on=False)  # fmt: skip
+    for name, shift, val, *_ in kinds:
+        c, marker = _INDEX_COLORS[name], "o" if name == "S1" else "s"
+        for kind, where in _index_kinds(one, name, floor).items():
+            if not where.any():
+                continue
+            if kind in ("", "open"):
+                ax.plot(x[where] + shift, val[where], marker, color=c, mfc=c if kind == "" else "white", ms=4.5,
+                        ls="none")  # fmt: skip
+            else:
+                ax.plot(x[where] + shift, np.full(where.sum(), floor), _MARKS[kind], color=c, mfc="white", ms=4.5,
+                        ls="none", clip_on=False)  # fmt: skip
 
 
 def sobol_indices(sobol: xr.Dataset) -> Figure:
@@ -173,7 +124,8 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
 
     The log axis shows the small indices the text quotes (10^-4 and up). An index not distinguishable
     from zero (``*_above_noise`` false: its lower bound does not clear the dummy's noise floor or the
-    round-off floor) is an open marker with its interval; one below the axis is an open triangle on it.
+    round-off floor) is an open marker with its interval; one below the axis is an open triangle on it,
+    and one that is zero to round-off (the output does not depend on the input, as on the dummy) a cross.
     """
     variants = _variants(sobol)
     outputs = sobol["output"].values.tolist()
@@ -181,8 +133,10 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
     cols = min(len(outputs), 2)
     cells = _grid_of(variants, outputs, cols)
     pw = max(2.9, 0.42 * len(params))
-    fig, axes = _panels(cells[-1][3] + 1, cols, panel=(pw, 1.9), margins=(0.7, 0.15, 0.55, 0.8), gaps=(0.25, 0.55))
     floor = _index_floor(sobol)
+    drawn = {k for n in ("S1", "ST") for k, where in _index_kinds(sobol, n, floor).items() if k and where.any()}
+    bottom = 0.8 if len(drawn) < 3 else 0.95  # five legend entries take two rows
+    fig, axes = _panels(cells[-1][3] + 1, cols, (pw, 1.9), (0.7, 0.15, 0.55, bottom), (0.25, 0.55), footer=sobol)
     level = f"{100 * float(sobol.attrs.get('confidence_level', 0.95)):g} %"
     used = []
     for lab, ds, out, row, col in cells:
@@ -205,7 +159,7 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
         else:
             ax.tick_params(labelleft=False)
     _hide_unused(axes, used)
-    _index_legend(fig, floor)
+    _index_legend(fig, floor, drawn)
     _suptitle(fig, _title(sobol, "Sobol' indices"))
     _footer(fig, sobol)
     return fig
@@ -219,12 +173,25 @@ def _s2_colors(val, above, norm, cmap):
     return rgba
 
 
+def _s2_text(value: float, above: bool) -> str:
+    """A cell's value: two decimals, or two significant digits below 0.01 where the pair is
+    distinguishable from zero (two decimals would print an S2 of 0.0034 +- 0.0005 as 0.00)."""
+    if not above or abs(value) >= 0.01:
+        return f"{value:.2f}".replace("-0.00", "0.00")
+    if abs(value) >= 1e-3:
+        return f"{value:.2g}"
+    exp = int(np.floor(np.log10(abs(value))))
+    return f"{value / 10.0**exp:.1f}×{power(10, exp)}"
+
+
 def second_order(sobol: xr.Dataset) -> Figure:
     """S2 as a heat map per output (upper triangle, values written in; rows: wave speeds); pairs not
-    distinguishable from zero are grey cells with grey values."""
+    distinguishable from zero are grey cells with grey values, and those that are keep two significant
+    digits however small (:func:`_s2_text`)."""
     from matplotlib import colormaps
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import TwoSlopeNorm
+    from matplotlib.patches import Patch
 
     variants = _variants(sobol)
     outputs = sobol["output"].values.tolist()
@@ -233,7 +200,7 @@ def second_order(sobol: xr.Dataset) -> Figure:
     cols = min(len(outputs), 2)
     cells = _grid_of(variants, outputs, cols)
     side = max(2.2, 0.45 * (D - 1))  # rows: the first D - 1 inputs, columns: the last D - 1 (the triangle only)
-    fig, axes = _panels(cells[-1][3] + 1, cols, (side, side), (0.75, 1.0, 0.6, 0.45), (0.5, 0.75))
+    fig, axes = _panels(cells[-1][3] + 1, cols, (side, side), (0.75, 1.0, 0.6, 0.7), (0.5, 0.75), footer=sobol)
     s2 = sobol["S2"].values
     vmax = max(float(np.nanmax(np.abs(s2))) if np.isfinite(s2).any() else 0.0, 1e-3)
     norm, cmap = TwoSlopeNorm(vcenter=0.0, vmin=-vmax, vmax=vmax), colormaps["RdBu_r"]
@@ -249,8 +216,9 @@ def second_order(sobol: xr.Dataset) -> Figure:
         for i, j in zip(*np.nonzero(np.isfinite(val)), strict=True):
             strong = above[i, j] and abs(norm(val[i, j]) - 0.5) > 0.35
             shade = ("w" if strong else "k") if above[i, j] else "0.45"
-            text = f"{val[i, j]:.2f}".replace("-0.00", "0.00")
-            ax.text(j, i, text, ha="center", va="center", fontsize=size, color=shade)
+            text = _s2_text(val[i, j], above[i, j])
+            # "-0.03" fits its cell at ``size``; a longer value is written smaller to fit too
+            ax.text(j, i, text, ha="center", va="center", fontsize=size * min(1.0, 5 / len(text)), color=shade)
         ax.set_xticks(range(D - 1), names[1:])
         ax.set_yticks(range(D - 1), names[:-1])
         ax.tick_params(length=0, labelsize=8)
@@ -259,27 +227,43 @@ def second_order(sobol: xr.Dataset) -> Figure:
     bar = fig.add_axes((1 - 0.8 / fig.get_figwidth(), 0.25, 0.12 / fig.get_figwidth(), 0.5))
     fig.colorbar(ScalarMappable(norm, cmap), cax=bar).set_label("S2", fontsize=8)
     bar.tick_params(labelsize=7.5)
-    _suptitle(fig, _title(sobol, "Second-order Sobol' indices") + "; grey: not distinguishable from zero")
+    grey = Patch(facecolor=(0.88, 0.88, 0.88), edgecolor="none", label="grey: not distinguishable from zero")
+    _bottom_legend(fig, [grey], [grey.get_label()])
+    _suptitle(fig, _title(sobol, "Second-order Sobol' indices"))
     _footer(fig, sobol)
     return fig
 
 
-def _convergence_lines(ax, n, st, ci, s1, colors) -> None:
-    """ST (solid, dots, intervals) and S1 (dashed) of every input as three collections and one scatter:
-    a Line2D per input and index was most of the panel's drawing."""
+def _segments(n, values, floor: float):
+    """(segments, input of each): the lines between consecutive prefixes of each input (a column of
+    ``values``), where both ends lie above ``floor``: a log axis cannot draw zero or a negative S1."""
+    ok = values > floor
+    segs, which = [], []
+    for i in range(values.shape[1]):
+        for k in np.flatnonzero(ok[:-1, i] & ok[1:, i]):
+            segs.append(np.c_[n[k : k + 2], values[k : k + 2, i]])
+            which.append(i)
+    return segs, which
+
+
+def _convergence_lines(ax, n, st, ci, s1, colors, floor: float) -> None:
+    """ST (solid, dots, intervals) and S1 (dashed) of every input above ``floor``, as three collections
+    and one scatter: a Line2D per input and index was most of the panel's drawing."""
     from matplotlib.collections import LineCollection
 
-    ax.add_collection(LineCollection([np.c_[n, st[:, i]] for i in range(st.shape[1])], colors=colors, lw=1.2))
-    ax.add_collection(
-        LineCollection([np.c_[n, s1[:, i]] for i in range(st.shape[1])], colors=colors, lw=0.8, linestyles="--")
-    )
-    ax.vlines(np.repeat(n, st.shape[1]), (st - ci).ravel(), (st + ci).ravel(), colors=colors * n.size, lw=0.8)
-    ax.scatter(np.repeat(n, st.shape[1]), st.ravel(), s=9, c=colors * n.size, zorder=3, lw=0)
-    ax.autoscale_view()
+    for values, style in ((st, dict(lw=1.2)), (s1, dict(lw=0.8, linestyles="--"))):
+        segs, which = _segments(n, values, floor)
+        ax.add_collection(LineCollection(segs, colors=[colors[i] for i in which], **style))
+    on = (st > floor).ravel()
+    x, c = np.repeat(n, st.shape[1])[on], [cc for cc, o in zip(colors * n.size, on, strict=True) if o]
+    ax.vlines(x, np.maximum(st - ci, floor).ravel()[on], (st + ci).ravel()[on], colors=c, lw=0.8)
+    ax.scatter(x, st.ravel()[on], s=9, c=c, zorder=3, lw=0)
 
 
 def convergence(sobol: xr.Dataset) -> Figure:
-    """ST (solid, with its interval) and S1 (dashed) against the base sample size of the nested prefixes."""
+    """ST (solid, with its interval) and S1 (dashed) against the base sample size of the nested prefixes,
+    on the log axis of :func:`sobol_indices` (small indices stay apart from zero); lines end where an index
+    falls below it."""
     from matplotlib.lines import Line2D
     from matplotlib.ticker import NullLocator
 
@@ -288,9 +272,10 @@ def convergence(sobol: xr.Dataset) -> Figure:
     params = sobol["parameter"].values.tolist()
     cols = min(len(outputs), 2)
     cells = _grid_of(variants, outputs, cols)
-    fig, axes = _panels(cells[-1][3] + 1, cols, (3.0, 1.8), (0.7, 0.15, 0.55, 0.95), (0.25, 0.65), sharey=True)
+    fig, axes = _panels(cells[-1][3] + 1, cols, (3.0, 1.8), (0.7, 0.15, 0.55, 0.95), (0.25, 0.65), sobol, sharey=True)
     n = sobol["n_base"].values
     colors = [f"C{i % 10}" for i in range(len(params))]
+    floor = _index_floor(sobol)
     used = []
     for lab, ds, out, row, col in cells:
         ax = axes[row, col]
@@ -298,7 +283,12 @@ def convergence(sobol: xr.Dataset) -> Figure:
         sel = dict(output=out)
         st, ci = ds["ST_convergence"].sel(sel).values, ds["ST_conf_convergence"].sel(sel).values
         s1 = ds["S1_convergence"].sel(sel).values
-        _convergence_lines(ax, n, st, ci, s1, colors)
+        _convergence_lines(ax, n, st, ci, s1, colors, floor)
+        ax.set_yscale("log")
+        ax.set_ylim(floor, 1.6)
+        _log_ticks(ax.yaxis, 1e6)
+        ax.yaxis.grid(True, color="0.9", lw=0.6)
+        ax.set_axisbelow(True)
         ax.set_xscale("log", base=2)
         ax.set_xticks(n, [power(2, int(round(np.log2(v)))) for v in n])
         ax.xaxis.set_minor_locator(NullLocator())
@@ -311,6 +301,7 @@ def convergence(sobol: xr.Dataset) -> Figure:
             ax.set_xlabel("base sample size N", fontsize=8)
     _hide_unused(axes, used)
     handles = [Line2D([], [], color=c, marker="o", ms=3, label=label(p)) for p, c in zip(params, colors, strict=True)]
+    handles.append(Line2D([], [], ls="none", label=f"(below {power(10, int(round(np.log10(floor))))}: not drawn)"))
     _bottom_legend(fig, handles, [h.get_label() for h in handles])
     _suptitle(fig, _title(sobol, "Convergence on nested prefixes N/4, N/2, N"))
     _footer(fig, sobol)
@@ -366,7 +357,7 @@ def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -
 def ratio_distribution(separation: xr.Dataset) -> Figure:
     """Histogram of t_wave / t_flow over the valid samples (log axis zoomed to the data), with the threshold."""
     variants = _variants(separation)
-    fig, axes = _panels(len(variants), 1, (4.8, 2.3), (0.75, 0.35, 0.55, 0.75), (0.3, 0.75))
+    fig, axes = _panels(len(variants), 1, (4.8, 2.3), (0.75, 0.35, 0.55, 0.75), (0.3, 0.75), separation)
     thr = float(separation["threshold"].values.ravel()[0])
     for ax, (lab, ds) in zip(axes[:, 0], variants, strict=True):
         r = ds["ratio"].values[ds["valid"].values.astype(bool)]
@@ -401,12 +392,6 @@ def _scatter_samples(ds: xr.Dataset, rng, at_most: int = 2000):
     return ok, ds["ratio"].values, idx
 
 
-def _bottom_legend(fig: Figure, handles, labels, ncol=None) -> None:
-    """One legend under the panels, above the footer."""
-    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.2 / fig.get_figheight()),
-               ncol=ncol or len(labels), fontsize=8, frameon=False, handlelength=1.8)  # fmt: skip
-
-
 def _ratio_legend(fig: Figure, axes, ncol=None) -> None:
     """The legend of the ratio panels: each label once, a scatter shown by a marker one can see."""
     from matplotlib.collections import PathCollection
@@ -428,7 +413,9 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
     params = separation["parameter"].values.tolist()
     cols = min(len(params), 3)
     cells = _grid_of(variants, params, cols)
-    fig, axes = _panels(cells[-1][3] + 1, cols, (2.5, 1.75), (0.75, 0.15, 0.55, 0.8), (0.2, 0.6), sharey="row")
+    fig, axes = _panels(
+        cells[-1][3] + 1, cols, (2.5, 1.75), (0.75, 0.15, 0.55, 0.8), (0.2, 0.6), separation, sharey="row"
+    )
     thr = float(separation["threshold"].values.ravel()[0])
     rng = np.random.default_rng(0)  # only thins the scatter for drawing
     used = []
@@ -490,7 +477,9 @@ def ratio_against_angle(separation: xr.Dataset) -> Figure:
         return ratio_at_fixed_slope(separation)
     variants = _variants(separation)
     # 0.9 in below: at 0.8 the slope's label touched the legend under it (ease, at report size)
-    fig, axes = _panels(len(variants), len(angles), (4.2, 2.4), (0.8, 0.2, 0.55, 0.9), (0.3, 0.7), sharey="row")
+    fig, axes = _panels(
+        len(variants), len(angles), (4.2, 2.4), (0.8, 0.2, 0.55, 0.9), (0.3, 0.7), separation, sharey="row"
+    )
     thr = float(separation["threshold"].values.ravel()[0])
     rng = np.random.default_rng(0)  # only thins the scatter for drawing
     for row, (lab, ds) in enumerate(variants):
@@ -515,7 +504,7 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
     largest value), the threshold (on the axis, or an arrow towards it) and the margin, threshold / largest."""
     variants = _variants(separation)
     # the legend in two rows: its five entries in one were wider than the figure
-    fig, axes = _panels(1, 1, (5.2, 0.55 + 0.5 * len(variants)), (1.3, 0.25, 0.55, 1.05))
+    fig, axes = _panels(1, 1, (5.2, 0.55 + 0.5 * len(variants)), (1.3, 0.25, 0.55, 1.05), footer=separation)
     ax = axes[0, 0]
     thr = float(separation["threshold"].values.ravel()[0])
     rng = np.random.default_rng(0)  # only thins and jitters the strip for drawing

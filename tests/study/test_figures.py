@@ -253,3 +253,137 @@ def test_drawing_freezes_the_objects_alive_before_it_and_still_collects_its_own_
         assert gc.get_freeze_count() > 0  # a caller's own freeze is left as it was
     finally:
         gc.unfreeze()
+
+
+def _drawn(fig):
+    """``fig`` drawn on an Agg canvas, and its renderer (for the extents of what it drew)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return canvas.get_renderer()
+
+
+def _s2_cell(fig, output, row, col):
+    """The text written in the heat map of ``output`` at (row, col) of its triangle."""
+    (ax,) = [ax for ax in fig.axes if ax.images and ax.get_title().startswith(notation.label(output))]
+    (text,) = [t for t in ax.texts if np.allclose(t.get_position(), (col, row))]
+    return text
+
+
+def test_a_small_pair_distinguishable_from_zero_keeps_its_digits(chain):
+    """c_hat x e on t_flow, 0.0034 +- 0.0005 (issue 27): distinguishable from zero, so not "0.00"."""
+    _, sobol, _ = chain
+    s2 = sobol.copy(deep=True)
+    at = dict(wave_speed=s2["wave_speed"].values[0], output="t_flow", parameter="c_hat", parameter_2="e")
+    s2["S2"].loc[at], s2["S2_conf"].loc[at], s2["S2_above_noise"].loc[at] = 0.0034, 0.0005, True
+    col = s2["parameter"].values.tolist().index("e") - 1  # columns: the last D - 1 inputs
+    fig = plotting.second_order(s2)
+    assert _s2_cell(fig, "t_flow", 0, col).get_text() == "0.0034"
+    # a pair not distinguishable from zero stays at two decimals, grey
+    s2["S2_above_noise"].loc[at] = False
+    grey = _s2_cell(plotting.second_order(s2), "t_flow", 0, col)
+    assert grey.get_text() == "0.00" and grey.get_color() == "0.45"
+    assert plotting._s2_text(-2.5e-4, True) == "-2.5×10⁻⁴" and plotting._s2_text(0.2, True) == "0.20"
+
+
+def test_every_figures_title_legend_and_footer_lie_inside_it(chain, ease):
+    """The deposition scene's second-order title ran past both edges at report size (issue 27)."""
+    figs = {**every_figure(chain, ease), "second_order_deposition": plotting.second_order(chain[1])}
+    for name, fig in figs.items():
+        renderer = _drawn(fig)
+        box = fig.bbox
+        for artist in [*fig.texts, *fig.legends]:
+            ext = artist.get_window_extent(renderer)
+            inside = ext.x0 >= box.x0 and ext.x1 <= box.x1 and ext.y0 >= box.y0 and ext.y1 <= box.y1
+            assert inside, f"{name}: {getattr(artist, 'get_text', lambda: 'legend')()!r} at {ext} outside {box}"
+
+
+def test_convergence_draws_small_indices_on_a_log_axis_apart_from_zero(chain):
+    _, sobol, _ = chain
+    fig = plotting.convergence(sobol)
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert panels and all(ax.get_yscale() == "log" for ax in panels)
+    st = sobol["ST_convergence"].isel(wave_speed=0)
+    smallest = []
+    for ax, out in zip(panels, sobol["output"].values.tolist(), strict=True):
+        last = st.sel(output=out).isel(n_base=-1).values
+        small = last[last > 1e-3].min()  # e's ST, 0.006 on t_flow: on a linear axis to 1, one pixel off zero
+        smallest.append(small)
+        (dots,) = ax.collections[-1:]
+        ys = dots.get_offsets()[:, 1]
+        assert np.isclose(ys, small).any()
+        lo, hi = (ax.transData.transform([(1, v)])[0, 1] for v in ax.get_ylim())
+        height = ax.transData.transform([(1, small)])[0, 1] - lo
+        assert height > 0.1 * (hi - lo), f"{out}: ST {small:.3g} drawn {height:.0f} px above the axis"
+    assert min(smallest) < 0.01
+
+
+def _marks_at_floor(ax):
+    """{x: marker} of the marks drawn on the bottom of the axis."""
+    lo = ax.get_ylim()[0]
+    return {round(float(x), 2): ln.get_marker() for ln in ax.get_lines() for x, y in zip(*ln.get_data(), strict=True)
+            if np.isclose(y, lo)}  # fmt: skip
+
+
+def test_indices_tell_a_structural_zero_from_an_index_below_the_axis(chain):
+    """The dummy's index and those of inputs an output does not depend on are zero to round-off: a
+    cross; a real but small (or negative) index below the axis: a triangle (issue 27)."""
+    _, sobol, _ = chain
+    ds = sobol.copy(deep=True)
+    one = ds.isel(wave_speed=0).sel(output="t_d")
+    zero = (np.abs(one["S1"]) + one["S1_conf"] <= one["roundoff_floor_S1"]).values
+    params = ds["parameter"].values.tolist()
+    assert zero[params.index("dummy")] and zero.sum() >= 2  # the dummy and an input t_d does not depend on
+    real = next(i for i, p in enumerate(params) if zero[i] and p != "dummy")
+    at = dict(wave_speed=ds["wave_speed"].values[0], output="t_d", parameter=params[real])
+    ds["S1"].loc[at], ds["S1_conf"].loc[at] = -1e-3, 2e-3  # not zero to round-off: a negative estimate
+    fig = plotting.sobol_indices(ds)
+    marks = _marks_at_floor(fig.axes[0])
+    x = np.arange(len(params)) - 0.17  # S1's column
+    assert marks[round(x[params.index("dummy")], 2)] == "x"
+    assert marks[round(x[real], 2)] == "v"
+    assert {marks[round(x[i], 2)] for i in np.flatnonzero(zero) if i != real} == {"x"}
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert any(t.startswith("zero to round-off") for t in labels) and any(t.startswith("below 10") for t in labels)
+
+
+def _target_run(sobol, reason):
+    """``sobol`` as a run to a half-width of 0.01 that doubled N from 8 to 32 writes it (``reason``)."""
+    looks = {"look_halfwidth": ("look", np.array([0.2, 0.1, 0.05]), {"long_name": "half-width", "units": "1"})}
+    attrs = dict(target_halfwidth=0.01, target_N_max=32, target_wall_seconds="none", N_start=8, N_reached=32,
+                 stop_reason=reason)  # fmt: skip
+    return sobol.assign(looks).assign_attrs(attrs)
+
+
+def _footer(fig):
+    return next(t.get_text() for t in fig.texts if "granular" in t.get_text())
+
+
+def test_the_footer_of_a_run_to_a_target_says_the_target_and_how_it_ended(chain, tmp_path, monkeypatch):
+    """Every figure of the scene, as steps._figures draws them from the files (issue 27: the footers said
+    only "N = 4096")."""
+    from granular import steps
+
+    samples, sobol, sep = chain
+    for name, ds in (("samples", samples), ("sobol", _target_run(sobol, "N_max")), ("separation", sep)):
+        io.write_netcdf(ds, tmp_path / f"{name}.nc")
+    figs = {}
+    monkeypatch.setattr(io, "write_figure", lambda fig, path: figs.setdefault(path, fig))
+    names = ["indices", "convergence", "second_order", "ratio_distribution", "worst_ratio", "ratio_angle"]
+    files = steps.SceneFiles(*(str(tmp_path / f"{n}.nc") for n in ("samples", "ensemble", "sobol", "separation")),
+                             figures={n: n for n in names})  # fmt: skip
+    steps._figures(files, lambda line: None)
+    assert sorted(figs) == sorted(names)
+    for name, fig in figs.items():
+        design, target = _footer(fig).split("\n")
+        assert "N = 32 base rows" in design, name
+        assert target == (
+            "target half-width 0.01 NOT met: N = 8 doubled to 32, stopped by the budget N_max = 32, largest judged 0.05"
+        ), name
+        renderer = _drawn(fig)
+        top = next(t for t in fig.texts if "granular" in t.get_text()).get_window_extent(renderer).y1
+        assert all(leg.get_window_extent(renderer).y0 >= top for leg in fig.legends), f"{name}: legend on the footer"
+    met = _footer(plotting.sobol_indices(_target_run(sobol, "target")))
+    assert met.endswith("target half-width 0.01 met (N = 8 doubled to 32, largest judged 0.05)")
+    assert "\n" not in _footer(plotting.sobol_indices(sobol))  # a fixed N: the design only
