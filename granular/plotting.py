@@ -581,7 +581,7 @@ def failure_region(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
     from matplotlib.lines import Line2D
 
     variants = _variants(separation)
-    fig, axes = _panels(len(variants), 1, (4.4, 3.0), (0.85, 0.25, 0.55, 1.0), (0.3, 0.75))
+    fig, axes = _panels(len(variants), 1, (4.4, 3.0), (0.85, 0.25, 0.55, 1.0), (0.3, 0.75), separation)
     rng = np.random.default_rng(0)  # only thins the scatter for drawing
     handles = {}
     for row, (lab, ds) in enumerate(variants):
