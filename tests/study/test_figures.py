@@ -289,7 +289,12 @@ def test_a_small_pair_distinguishable_from_zero_keeps_its_digits(chain):
 
 def test_every_figures_title_legend_and_footer_lie_inside_it(chain, ease):
     """The deposition scene's second-order title ran past both edges at report size (issue 27)."""
-    figs = {**every_figure(chain, ease), "second_order_deposition": plotting.second_order(chain[1])}
+    long = "step 28 -> 27 deg (deposition over a bed of glass beads, as in the experiments of Fig. 3)"
+    figs = {
+        **every_figure(chain, ease),
+        "second_order_deposition": plotting.second_order(chain[1]),
+        "long_scene_name": plotting.ratio_distribution(chain[2].assign_attrs(scene=long)),
+    }
     for name, fig in figs.items():
         renderer = _drawn(fig)
         box = fig.bbox
