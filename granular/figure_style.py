@@ -15,6 +15,7 @@ own way.
 from __future__ import annotations
 
 import contextlib
+import re
 from os import PathLike
 from pathlib import Path
 
@@ -188,10 +189,11 @@ def panel_title(ax, text: str, size: float = 9) -> None:
 
 def suptitle(fig: Figure, text: str) -> None:
     """The figure's title, wrapped at the figure's edges where a long scene name would run past them.
-    Only a title that may be that long is wrapped (at 0.45 em a character, narrower than the font's
-    0.5-0.6): matplotlib measures every word of a wrapped text on each draw."""
-    longest = max(len(line) for line in text.split("\n"))
-    wrap = longest * 0.45 * 9 > 0.8 * 72 * fig.get_figwidth()
+    Only a title that may be that long is wrapped (at 0.5 em a character, about the font's mean; a
+    mathtext symbol as two): matplotlib measures every word of a wrapped text on each draw, parsing its
+    mathtext again."""
+    longest = max(len(re.sub(r"\$[^$]*\$", "xx", line)) for line in text.split("\n"))
+    wrap = longest * 0.5 * 9 > 0.92 * 72 * fig.get_figwidth()
     fig.suptitle(text, fontsize=9, y=1 - 0.08 / fig.get_figheight(), va="top", wrap=wrap)
 
 
