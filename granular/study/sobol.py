@@ -184,13 +184,14 @@ def indices_dataset(
         Receives a line per output analysed.
     output_rtol : float, optional
         Relative accuracy of the outputs (e.g. an integrator's ``rtol``); default and lower limit
-        :data:`ROUNDOFF_RTOL`. Sets the round-off floor of the indices (:func:`_noise`).
+        ``ROUNDOFF_RTOL``. Sets the round-off floor of the indices (``_noise``).
 
     Returns
     -------
-    Dataset with S1, S1_conf, ST, ST_conf (output, parameter), S2, S2_conf (output, parameter,
-    parameter_2) when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim
-    ``n_base``), the dummy's noise floors, the round-off floors and the ``*_above_noise`` flags.
+    xarray.Dataset
+        S1, S1_conf, ST, ST_conf (output, parameter), S2, S2_conf (output, parameter, parameter_2)
+        when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim ``n_base``), the
+        dummy's noise floors, the round-off floors and the ``*_above_noise`` flags.
     """
     keep = np.ones(N, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
     if keep.shape != (N,):

@@ -1,5 +1,5 @@
 """Every `snakemake` command the docs show runs as written (issue 27): the commands are collected from
-the Markdown (code blocks and code spans of README.md, docs/*.md and config/README.md), not copied
+the Markdown (code blocks and code spans of README.md, docs/**/*.md and config/README.md), not copied
 here, and each is run with ``--dry-run`` in a copy of the workflow; a refused config says its sentence
 first."""
 
@@ -14,7 +14,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), ROOT / "config" / "README.md"]
+#: The site's generated and built pages are left out: they are made from the pages and the code read here.
+BUILT = {"_build", "generated", "_generated"}
+DOCS = [
+    ROOT / "README.md",
+    *sorted(p for p in (ROOT / "docs").rglob("*.md") if not BUILT & set(p.relative_to(ROOT / "docs").parts)),
+    ROOT / "config" / "README.md",
+]
 #: What the docs' placeholders stand for in the copy: a study file the docs write out, a cluster's names.
 PLACEHOLDERS = {"<study>": "my_study.yaml", "<account>": "an_account", "<partition>": "a_partition"}
 FENCE = re.compile(r"^[ \t]*```[^\n]*\n(.*?)^[ \t]*```", re.M | re.S)  # a fence may be indented (a list item)
