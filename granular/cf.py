@@ -10,7 +10,13 @@ definitions of the time scales (:data:`DEFINITIONS`); :mod:`granular.paper.curve
 A variable's ``units`` is a UDUNITS unit (``"1"``, ``"s"``, ``"degree"``) or one of the model's scales
 (:mod:`granular.units`: written as ``units: "1"`` with the scale in its own ``scale`` attribute),
 or None for a variable with no units (a label coordinate, a flag variable of the model). The
-attributes come in the order long_name, units, scale, definition, then any others the caller adds.
+attributes come in the order long_name, units, scale, definition, comment, then any others the caller adds.
+
+A ``long_name`` names the quantity (and :func:`attrs` adds its scale), nothing else, in at most 70
+characters with the scale: what its values mean beyond that (a mask, the meaning of a code, a rule)
+goes into ``comment``, what it is computed from into ``definition``, a parameter's allowed range into
+``valid_min``/``valid_max`` and ``allowed_range`` (tests/conftest.py ``long_name_problems`` says what a
+long_name must not hold).
 """
 
 from __future__ import annotations
@@ -36,22 +42,28 @@ DEFINITIONS = {
 class Variable:
     """The CF metadata of one variable.
 
-    ``long_name`` may hold ``{fields}`` that :func:`attrs` fills (``fill``); ``units`` is a UDUNITS
-    unit, a model scale (:func:`granular.units.cf`) or None; ``definition`` is optional text.
+    ``long_name`` may hold ``{fields}`` that :func:`attrs` fills (``fill``), and so may ``definition``
+    and ``comment``;
+    ``units`` is a UDUNITS unit, a model scale (:func:`granular.units.cf`) or None; ``definition``
+    (how the quantity is computed) and ``comment`` (what its values mean: masks, codes, rules) are
+    optional text.
     """
 
     long_name: str
     units: str | None = "1"
     definition: str | None = None
+    comment: str | None = None
 
     def attrs(self, fill: Mapping | None = None, **extra) -> dict:
         """The attributes: long_name (naming the scale: :func:`granular.units.named_scale`), units (and
-        scale), definition, then ``extra`` (which may override them)."""
+        scale), definition, comment, then ``extra`` (which may override them)."""
         out = {"long_name": self.long_name.format(**fill) if fill else self.long_name}
         if self.units is not None:
             out.update(units.cf(self.units))
         if self.definition is not None:
-            out["definition"] = self.definition
+            out["definition"] = self.definition.format(**fill) if fill else self.definition
+        if self.comment is not None:
+            out["comment"] = self.comment.format(**fill) if fill else self.comment
         out.update(extra)
         return units.named_scale(out)
 
@@ -65,29 +77,28 @@ _T, _L, _Q = units.TIME_SCALE, units.LENGTH_SCALE, units.FLUX_SCALE
 
 #: The variables of :func:`granular.timescales` (an ensemble of one scene at one fidelity).
 VARIABLES = {
-    "q0": Variable("flux before the step, Eq. (24)", _Q),
-    "H0": Variable("flow depth before the step, h - b at t = 0", _L),
+    "q0": Variable("flux before the step", _Q, "Eq. (24) at phi0"),
+    "H0": Variable("flow depth before the step", _L, "h - b at t = 0"),
     "q_inf": Variable("final steady flux at phi1", _Q),
-    "H_inf": Variable("final steady flow depth at phi1, Eq. (A4)", _L),
-    "eroded_depth": Variable("depth of bed eroded by the end, H_inf - H0", _L),
-    "deposit": Variable("thickness deposited on the bed by the end, H0 - H_inf (all of H0 on arrest)", _L),
-    "t_e": defined("t_e", "erosion time scale, Eq. (28)", _T),
-    "t_d": defined("t_d", "deposition time scale, Eq. (32)", _T),
-    "A_e": Variable("erosion coefficient A_e, Eq. (26) derived from Eq. (19)", "(g d)^(1/2) d^(-1/6)"),
-    "A_d": Variable("deposition coefficient A_d, Eq. (30) at mu_b = alpha", "(g d)^(1/2) d^(-1/2)"),
-    "tau_lin": defined("tau_lin", "linearised flux relaxation time of Eq. (33) at the final state", _T),
-    "t_flow": defined("t_flow", "flux relaxation time (first e-folding of |q - q_inf|)", _T),
+    "H_inf": Variable("final steady flow depth at phi1", _L, "Eq. (A4)"),
+    "eroded_depth": Variable("depth of bed eroded by the end", _L, "H_inf - H0"),
+    "deposit": Variable("thickness deposited on the bed by the end", _L, "H0 - H_inf", "all of H0 on arrest"),
+    "t_e": defined("t_e", "erosion time scale", _T),
+    "t_d": defined("t_d", "deposition time scale", _T),
+    "A_e": Variable("erosion coefficient A_e", "(g d)^(1/2) d^(-1/6)", "Eq. (26), derived from Eq. (19)"),
+    "A_d": Variable("deposition coefficient A_d", "(g d)^(1/2) d^(-1/2)", "Eq. (30) at mu_b = alpha"),
+    "tau_lin": defined("tau_lin", "linearised relaxation time", _T),
+    "t_flow": defined("t_flow", "flux relaxation time", _T),
     "t_bed": defined("t_bed", "time for the bed to first reach mu_b = alpha", _T),
-    "t_arrest": defined("t_arrest", "arrest time (flow depth reaches zero)", _T),
+    "t_arrest": defined("t_arrest", "arrest time", _T),
     "n_steps": Variable("integrator steps of the full model"),
-    "n_switch": Variable("mode changes of the full model (surface reached or left)"),
+    "n_switch": Variable("mode changes of the full model", comment="a change: the sliding surface reached or left"),
     "n_eval_erosion": Variable("right-hand-side evaluations in the erosion mode"),
     "n_eval_deposition": Variable("right-hand-side evaluations in the deposition mode"),
     "n_eval_sliding": Variable("right-hand-side evaluations on the sliding surface"),
     "status": Variable("validity status of the sample", None),
     "valid": Variable("sample lies inside the model", None),
 }
-
 
 def attrs(name: str, table: Mapping[str, Variable] = VARIABLES, *, fill: Mapping | None = None, **extra) -> dict:
     """The CF attributes of variable ``name`` of ``table`` (:meth:`Variable.attrs`); KeyError names the table's keys."""

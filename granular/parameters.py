@@ -28,6 +28,12 @@ _RANGES = {
 }
 
 
+def _known(name: str) -> str:
+    if name not in _RANGES:
+        raise KeyError(f"unknown parameter {name!r}; known: {', '.join(_RANGES)}")
+    return name
+
+
 def _range_text(name: str) -> str:
     lo, lo_inc, hi, hi_inc, _ = _RANGES[name]
     left = f"{lo:g} {'<=' if lo_inc else '<'} {name}"
@@ -91,9 +97,18 @@ class Parameters:
     @staticmethod
     def description(name: str) -> str:
         """A one-line description of a parameter and its allowed range."""
-        if name not in _RANGES:
-            raise KeyError(f"unknown parameter {name!r}; known: {', '.join(_RANGES)}")
-        return f"{_RANGES[name][4]} ({_range_text(name)})"
+        return f"{_RANGES[_known(name)][4]} ({_range_text(name)})"
+
+    @staticmethod
+    def bounds(name: str) -> tuple[float, bool, float, bool]:
+        """The allowed range of a parameter: (lower, lower included, upper, upper included)."""
+        lo, lo_inc, hi, hi_inc, _ = _RANGES[_known(name)]
+        return lo, lo_inc, hi, hi_inc
+
+    @staticmethod
+    def range_text(name: str) -> str:
+        """The allowed range of a parameter as text: ``0 < e < 1``, ``0 < S < inf (finite)``."""
+        return _range_text(_known(name))
 
     @staticmethod
     def check(name: str, value) -> None:

@@ -46,14 +46,15 @@ def is_unit_expression(scale: str) -> bool:
 
 
 def named_scale(attrs: Mapping) -> dict:
-    """``attrs`` with a ``long_name`` that names the ``scale`` (if it has both), where a plot's axis label
-    and ``ncdump -h`` show it: ``flux relaxation time, in units of (d/g)^(1/2)`` (xarray labels an axis
-    with it and ``[1]``, the CF units); a description of a scale as ``(scale: ...)``. Idempotent.
+    """``attrs`` with a ``long_name`` that names the ``scale`` (if it has both and the scale is a unit
+    expression), where a plot's axis label and ``ncdump -h`` show it: ``flux relaxation time, in units of
+    (d/g)^(1/2)`` (xarray labels an axis with it and ``[1]``, the CF units). A scale described in words
+    (``that of each output (see ensemble.nc)``) stays in the ``scale`` attribute alone. Idempotent.
     (Not ``t_flow / (d/g)^(1/2)``: many long_names end in a formula, ``H_inf - H0 / d`` would misread.)"""
     scale, name = attrs.get("scale"), attrs.get("long_name")
-    if not isinstance(scale, str) or not isinstance(name, str):
+    if not isinstance(scale, str) or not isinstance(name, str) or not is_unit_expression(scale):
         return dict(attrs)
-    suffix = f", in units of {scale}" if is_unit_expression(scale) else f" (scale: {scale})"
+    suffix = f", in units of {scale}"
     said = name.endswith(suffix) or f" in {scale}" in name  # "grain shear modulus in rho_s g d" says it already
     return {**attrs, "long_name": name if said else name + suffix}
 

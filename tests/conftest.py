@@ -165,6 +165,31 @@ def cf_problems(path) -> list[str]:
     return out
 
 
+#: The longest long_name (its scale included) a file may hold.
+LONG_NAME_MAX = 70
+#: What a long_name must not hold (it names a quantity and its scale), each with where that text belongs.
+NOT_A_NAME = {
+    "a comparison (a rule: valid_min/valid_max, allowed_range or comment)": r"[<>]",
+    "a mask (comment or ancillary_variables)": r"\b(NaN|where)\b",
+    "an unbounded range (valid_min, allowed_range)": r"\b(inf|finite)\b",
+    "an explanation after a colon or semicolon (comment, definition)": r"[:;]",
+    "a remark in parentheses, two or more words (comment)": r"\([^()]*\b[A-Za-z]{2,}\b[^()]*\b[A-Za-z]{2,}\b[^()]*\)",
+}
+
+
+def long_name_problems(long_name: str) -> list[str]:
+    """Why ``long_name`` is more than a quantity's name and scale (:data:`NOT_A_NAME`, at most
+    :data:`LONG_NAME_MAX` characters); empty if it is just that. Formulas and equation numbers are names
+    (``t_e / t_flow``, ``Eq. (24)``, ``(d/g)^(1/2)``); ``(0 < S < inf (finite))``, ``(NaN where valid
+    is 0)``, ``(0: it did not)`` and ``(scale: ...)`` are not."""
+    import re
+
+    out = [f"{why}: {m.group(0)!r}" for why, rx in NOT_A_NAME.items() if (m := re.search(rx, long_name))]
+    if len(long_name) > LONG_NAME_MAX:
+        out.append(f"{len(long_name)} characters, more than {LONG_NAME_MAX}")
+    return out
+
+
 _COMPLIANCE_SUITE = []
 
 #: Searches of compliance_checker.cf.util over all variables that its checks repeat for every variable

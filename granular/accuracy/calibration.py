@@ -21,6 +21,7 @@ import numpy as np
 import xarray as xr
 
 from .. import study
+from ..cf import Variable, var
 from ..model import timescales
 from .box import box_unit_to_params
 from .case import SCENES
@@ -28,6 +29,33 @@ from .case import SCENES
 #: Ishigami a, b (Ishigami & Homma 1990) and the Sobol' G coefficients of the issue (Saltelli et al. 2008).
 ISHIGAMI_AB = (7.0, 0.1)
 G_COEFFICIENTS = (0.0, 1.0, 4.5, 9.0, 99.0, 99.0)
+
+
+#: The variables of the calibration and cost-ladder datasets. ``{truth}`` is what an estimate is judged
+#: against (the true index, or the reference design's), ``{ci}`` the interval's half-width and ``{target}``
+#: the half-width aimed at.
+VARIABLES = {
+    "rms_error": Variable("RMS error of the estimate over seeds", definition="RMS over seeds of (estimate - {truth})"),
+    "bias": Variable("mean error of the estimate over seeds", definition="mean over seeds of (estimate - {truth})"),
+    "mean_half_width": Variable("mean reported {ci}"),
+    "width_ratio": Variable(
+        "mean half-width over z times the RMS error", definition="mean half-width / (z x RMS error)"
+    ),
+    "coverage": Variable("fraction of seeds whose interval holds the {truth}"),
+    "cpu_per_estimate": Variable("CPU time of one estimate", "s", comment="model runs and analysis"),
+    "reference_index": Variable("Sobol' index of the reference design"),
+    "N_needed": Variable("N for a mean {ci} of {target} on the largest ST"),
+    "N_needed_error": Variable("N for z x RMS error = {target} on the largest ST"),
+    "{v}_how": Variable("how {v} was found"),
+    "largest_index": Variable("parameter with the largest total index"),
+    "interval": Variable("interval method", None),
+    "replicates": Variable("independent scramblings R"),
+    "N": Variable("base sample size N", comment="model runs: N (D + 2)"),
+    "output": Variable("model output", None),
+    "output_reduced": Variable("model output of the reduced model", None),
+    "kind": Variable("kind of Sobol' index", None),
+    "parameter": Variable("uncertain parameter", None),
+}
 
 
 def ishigami(U: np.ndarray) -> np.ndarray:
@@ -134,22 +162,19 @@ def interval_calibration(
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(rms > 0, half.mean(axis=0) / (z * rms), np.nan)
     dims = ("output", "kind", "parameter")
+    fill = {"truth": "true index", "ci": "half-width"}
+    values = {
+        "rms_error": rms,
+        "bias": err.mean(axis=0),
+        "mean_half_width": half.mean(axis=0),
+        "width_ratio": ratio,
+        "coverage": (np.abs(err) <= half).mean(axis=0),
+    }
     return xr.Dataset(
-        {
-            "rms_error": (dims, rms, {"long_name": "RMS over seeds of (estimate - true index)", "units": "1"}),
-            "bias": (dims, err.mean(axis=0), {"long_name": "mean over seeds of (estimate - true index)", "units": "1"}),
-            "mean_half_width": (dims, half.mean(axis=0), {"long_name": "mean reported half-width", "units": "1"}),
-            "width_ratio": (dims, ratio, {"long_name": "mean half-width / (z x RMS error)", "units": "1"}),
-            "coverage": (
-                dims,
-                (np.abs(err) <= half).mean(axis=0),
-                {"long_name": "fraction of seeds whose interval holds the true index", "units": "1"},
-            ),
-        },
+        {name: var(name, dims, v, VARIABLES, fill=fill) for name, v in values.items()},
         coords={
-            "output": ("output", outputs, {"long_name": "model output", "units": "1"}),
-            "kind": ("kind", ["S1", "ST"], {"long_name": "kind of Sobol' index", "units": "1"}),
-            "parameter": ("parameter", names, {"long_name": "parameter", "units": "1"}),
+            name: var(name, name, v, VARIABLES)
+            for name, v in (("output", outputs), ("kind", ["S1", "ST"]), ("parameter", names))
         },
         attrs={
             "N": N,
@@ -367,13 +392,13 @@ def cost_ladder(
     return out
 
 
-def _how_attrs(var: str) -> dict:
-    return {
-        "long_name": f"how {var} was found",
-        "units": "1",
+def _how(name: str, how) -> tuple:
+    """``{name}_how``: how ``name`` was found, a CF flag variable on (interval, output)."""
+    flags = {
         "flag_values": np.array(list(N_NEEDED_HOW), dtype=np.int8),
         "flag_meanings": " ".join(N_NEEDED_HOW.values()),
     }
+    return var("{v}_how", ("interval", "output"), how, VARIABLES, fill={"v": name}, **flags)
 
 
 def _ladder_dataset(
@@ -381,56 +406,27 @@ def _ladder_dataset(
 ) -> xr.Dataset:
     """The variables and coordinates of :func:`cost_ladder` (its attributes are added there)."""
     dims = ("interval", "N", "output", "kind", "parameter")
-    ci = f"{conf:.0%} half-width"
+    fill = {"truth": "reference", "ci": f"{conf:.0%} half-width", "target": target}
+    data = {
+        **{name: (dims, est[name]) for name in ("rms_error", "mean_half_width", "coverage")},
+        "cpu_per_estimate": (("interval", "N"), est["cpu_per_estimate"]),
+        "reference_index": (("output", "kind", "parameter"), ref),
+        "N_needed": (("interval", "output"), need[0]),
+        "N_needed_error": (("interval", "output"), need_err[0]),
+        "largest_index": ("output", [names[p] for p in largest]),
+    }
     return xr.Dataset(
         {
-            "rms_error": (
-                dims,
-                est["rms_error"],
-                {"long_name": "RMS over seeds of (estimate - reference index)", "units": "1"},
-            ),
-            "mean_half_width": (dims, est["mean_half_width"], {"long_name": f"mean reported {ci}", "units": "1"}),
-            "coverage": (
-                dims,
-                est["coverage"],
-                {"long_name": "fraction of seeds whose interval holds the reference", "units": "1"},
-            ),
-            "cpu_per_estimate": (
-                ("interval", "N"),
-                est["cpu_per_estimate"],
-                {"long_name": "CPU time of one estimate: model runs and analysis", "units": "s"},
-            ),
-            "reference_index": (
-                ("output", "kind", "parameter"),
-                ref,
-                {"long_name": "Sobol' index of the reference design", "units": "1"},
-            ),
-            "N_needed": (
-                ("interval", "output"),
-                need[0],
-                {"long_name": f"N for a mean {ci} of {target} on the largest ST", "units": "1"},
-            ),
-            "N_needed_error": (
-                ("interval", "output"),
-                need_err[0],
-                {"long_name": f"N for z x RMS error = {target} on the largest ST", "units": "1"},
-            ),
-            **{
-                f"{v}_how": (("interval", "output"), how, _how_attrs(v))
-                for v, how in (("N_needed", need[1]), ("N_needed_error", need_err[1]))
-            },
-            "largest_index": (
-                "output",
-                [names[p] for p in largest],
-                {"long_name": "parameter with the largest total index", "units": "1"},
-            ),
+            **{name: var(name, d, v, VARIABLES, fill=fill) for name, (d, v) in data.items()},
+            "N_needed_how": _how("N_needed", need[1]),
+            "N_needed_error_how": _how("N_needed_error", need_err[1]),
         },
         coords={
-            "interval": ("interval", labels, {"long_name": "interval method", "units": "1"}),
-            "replicates": ("interval", np.array(replicates), {"long_name": "independent scramblings R", "units": "1"}),
-            "N": ("N", np.array(Ns), {"long_name": "base sample size (model runs N (D + 2))", "units": "1"}),
-            "output": ("output", outputs, {"long_name": "model output (reduced fidelity)", "units": "1"}),
-            "kind": ("kind", ["S1", "ST"], {"long_name": "kind of Sobol' index", "units": "1"}),
-            "parameter": ("parameter", names, {"long_name": "uncertain parameter", "units": "1"}),
+            "interval": var("interval", "interval", labels, VARIABLES),
+            "replicates": var("replicates", "interval", np.array(replicates), VARIABLES),
+            "N": var("N", "N", np.array(Ns), VARIABLES),
+            "output": var("output_reduced", "output", outputs, VARIABLES),
+            "kind": var("kind", "kind", ["S1", "ST"], VARIABLES),
+            "parameter": var("parameter", "parameter", names, VARIABLES),
         },
     )

@@ -46,10 +46,10 @@ _T, _L, _Q = TIME_UNITS, LENGTH_UNITS, FLUX_UNITS
 #: The variables of the curves of Figs. 1, 2 and 4 and of the frontier (CF metadata, :mod:`granular.cf`).
 VARIABLES = {
     "q": Variable("particle flux", _Q),
-    "b": Variable("bed position (b = 0 at t = 0)", _L),
+    "b": Variable("bed position", _L, comment="b = 0 at t = 0"),
     "H": Variable("flow depth h - b", _L),
     "mu_b": Variable("basal stress ratio, Eq. (14)"),
-    "h_surface": Variable("free-surface position (fixed, Eq. 22), h = H0 with b(0) = 0", _L),
+    "h_surface": Variable("free-surface position h", _L, comment="fixed, Eq. (22): h = H0 with b(0) = 0"),
     "mode": Variable("bed mode of the full model"),
     "q_early": Variable("particle flux, early times", _Q),
     "b_early": Variable("bed position, early times", _L),
@@ -59,8 +59,8 @@ VARIABLES = {
     "q_inf": Variable("final steady flux", _Q),
     "H0": Variable("flow depth before the step", _L),
     "H_inf": Variable("final steady depth", _L),
-    "t_bed": Variable("time for the bed to first reach mu_b = alpha (full model)", _T),
-    "t_wave": Variable("bed-wave time scale: t_e (Eq. 28) for erosion, t_d (Eq. 32) for deposition", _T),
+    "t_bed": Variable("time for the bed to first reach mu_b = alpha", _T, comment="full model"),
+    "t_wave": Variable("bed-wave time scale", _T, "t_e (Eq. 28) for erosion, t_d (Eq. 32) for deposition"),
     "t_e": Variable("erosion time scale, Eq. (28)", _T),
     "tau_lin": defined("tau_lin", "linearised flux relaxation time", _T),
     "t_flow": defined("t_flow", "flux relaxation time", _T),
@@ -72,15 +72,21 @@ VARIABLES = {
     "phi0": Variable("slope before the step", "degree"),
     "phi1": Variable("slope after the step", "degree"),
     "t": Variable("time since the step", _T),
-    "t_early": Variable("time since the step (log-spaced)", _T),
+    "t_early": Variable("time since the step, log-spaced", _T),
     "phi1_deposition": Variable(
-        "phi1 where t_d / t_flow = threshold (deposition, {ws} wave speed); the claim fails for alpha < tan phi1"
-        " below it",
+        "phi1 at which t_d / t_flow reaches the threshold, {ws}",
         "degree",
+        comment="deposition, {ws} wave speed: the claim fails for alpha < tan phi1 below it",
     ),
-    "ratio_at_repose": Variable("t_d / t_flow as tan phi1 -> alpha (thin final flow), {ws}"),
-    "phi1_erosion": Variable("phi1 where t_e / t_flow = threshold (erosion); NaN where it stays below", "degree"),
-    "max_erosion_ratio": Variable("largest t_e / t_flow over {n_scan} slopes phi0 < phi1 < atan k"),
+    "ratio_at_repose": Variable(
+        "t_d / t_flow at the angle of repose, {ws}", definition="the limit as tan phi1 -> alpha (a thin final flow)"
+    ),
+    "phi1_erosion": Variable(
+        "phi1 at which t_e / t_flow reaches the threshold",
+        "degree",
+        comment="erosion; NaN where the ratio stays below the threshold",
+    ),
+    "max_erosion_ratio": Variable("largest t_e / t_flow over {n_scan} slopes", comment="phi0 < phi1 < atan k"),
 }
 #: Fig. 4 starts from rest: its slope and time are counted from the start, not from a step.
 FROM_REST_VARIABLES = {
@@ -101,24 +107,26 @@ TIMESCALE_CURVES = {
     "t_flow_d_full": ("d", "isothermal", "full", "t_flow"),
     "t_flow_d_reduced": ("d", "isothermal", "reduced", "t_flow"),
 }
-_BED_AT = "full model: time for the bed to first reach mu_b = alpha"
+_BED_AT = "bed's time to reach mu_b = alpha"
 #: Fig. 3's variables; each curve keeps the definition of the time scale it shows.
 TIMESCALE_VARIABLES = {
-    name: Variable(text, _T, DEFINITIONS[TIMESCALE_CURVES[name][3]])
-    for name, text in {
-        "t_e": "erosion time scale, Eq. (28) (A_e derived, Eq. 26 corrected)",
-        "t_d": "deposition time scale, Eq. (32), isothermal wave speed",
-        "t_d_isentropic": "deposition time scale, Eq. (32), isentropic wave speed",
-        "t_bed_e": f"{_BED_AT} (erosion)",
-        "t_bed_d": f"{_BED_AT} (deposition, isothermal)",
-        "t_bed_d_isentropic": f"{_BED_AT} (deposition, isentropic)",
-        "t_flow_e_full": "flux relaxation time, full model (erosion)",
-        "t_flow_e_reduced": "flux relaxation time, reduced model (erosion)",
-        "t_flow_d_full": "flux relaxation time, full model (deposition)",
-        "t_flow_d_reduced": "flux relaxation time, reduced model (deposition)",
+    name: Variable(text, _T, DEFINITIONS[TIMESCALE_CURVES[name][3]], comment)
+    for name, (text, comment) in {
+        "t_e": ("erosion time scale, Eq. (28)", "A_e derived, Eq. (26) corrected"),
+        "t_d": ("deposition time scale, isothermal", "isothermal wave speed"),
+        "t_d_isentropic": ("deposition time scale, isentropic", "isentropic wave speed"),
+        "t_bed_e": (f"{_BED_AT}, erosion", "full model, erosion"),
+        "t_bed_d": (f"{_BED_AT}, isothermal", "full model, deposition, isothermal wave speed"),
+        "t_bed_d_isentropic": (f"{_BED_AT}, isentropic", "full model, deposition, isentropic wave speed"),
+        "t_flow_e_full": ("flux relaxation time, full, erosion", "full model, erosion"),
+        "t_flow_e_reduced": ("flux relaxation time, reduced, erosion", "reduced model, erosion"),
+        "t_flow_d_full": ("flux relaxation time, full, deposition", "full model, deposition"),
+        "t_flow_d_reduced": ("flux relaxation time, reduced, deposition", "reduced model, deposition"),
     }.items()
 } | {
-    "t_e_eq26_as_printed": Variable("erosion time scale with A_e of Eq. (26) as printed (misprint, perfect slip)", _T),
+    "t_e_eq26_as_printed": Variable(
+        "erosion time scale, Eq. (26) as printed", _T, "Eq. (28) with A_e of Eq. (26) as printed, perfect slip"
+    ),
     "tan_phi1": Variable("tan of the slope after the step"),
     "phi1": Variable("slope after the step", "degree"),
 }

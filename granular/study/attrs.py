@@ -6,9 +6,12 @@ separation.nc describe the design, the fidelity and the codes in the same words.
 
 from __future__ import annotations
 
+import numpy as np
+
 from .. import units
 from ..cf import DEFINITIONS, Variable
 from ..codes import Fidelity, Reason, meanings
+from ..parameters import Parameters
 from ..scenes import Scene
 from .spec import Study
 
@@ -30,11 +33,6 @@ EFFECT_ORDER = ("erosion_wave", "deposition_wave", "sidewall_friction", "slow_ma
 #: Right-hand-side evaluations of the full model per mode, summed into ensemble attributes: the
 #: proof of which effects ran (an erosion scene never evaluates the deposition closure).
 COUNTERS = ("n_eval_erosion", "n_eval_deposition", "n_eval_sliding")
-INDEX_TEXT = {
-    "S1": "first-order Sobol' index",
-    "ST": "total-order Sobol' index",
-    "S2": "second-order Sobol' index",
-}
 #: Above this fraction of dropped Sobol' blocks the indices are flagged as biased (``indices_biased``):
 #: dropping blocks conditions the inputs on the model's validity region, which couples them (a box
 #: cut by tan phi1 < k(e) is no longer a product of independent ranges), and the Sobol' decomposition
@@ -42,63 +40,168 @@ INDEX_TEXT = {
 #: half-widths of the whole box's in the cases tried (docs/study.md), above it S1 > ST and sums
 #: above 1 appear.
 DROPPED_BIAS_THRESHOLD = 0.05
-BLOCK_TEXT = {
-    "n_blocks_dropped": "Sobol' blocks dropped (a sample outside the model's validity or failed)",
-    "n_blocks_used": "Sobol' blocks (base rows) used in the indices",
-    "dropped_fraction": "fraction of the Sobol' blocks dropped (n_blocks_dropped / N)",
-    "indices_biased": f"more than {100 * DROPPED_BIAS_THRESHOLD:g} % of the Sobol' blocks dropped: the indices"
-    " describe the valid part of the box with its inputs coupled, not the box (S1 > ST can occur)",
-}
-
 
 #: The scale of a variable along ``parameter``: each value is in its parameter's own scale (a model
 #: scale to :func:`granular.units.cf`: written as units "1" and this text as the scale).
 PER_PARAMETER = "that of each parameter (see samples.nc)"
+PER_OUTPUT = "that of each output (see ensemble.nc)"
+PER_OUTPUT_SQUARED = "the square of that of each output (see ensemble.nc)"
 #: What the study files write beside the model's variables (:data:`granular.cf.VARIABLES`): the design
-#: (samples.nc), the full model's evidence (ensemble.nc) and the audit of the separation check.
+#: (samples.nc), the full model's evidence (ensemble.nc) and the audit of the separation check. Labels
+#: (strings: wave_speed, reason, ...) have no units (units None).
 VARIABLES = {
     "sample": Variable("sample index"),
-    "dummy": Variable("dummy parameter the model ignores (noise floor)"),
+    "dummy": Variable("dummy parameter the model ignores", comment="its indices are the noise floor"),
     "phi0": Variable("slope before the step, phi0", "degree"),
     "phi1": Variable("slope after the step, phi1", "degree"),
-    "block": Variable("Sobol' base row (block) index"),
-    "replicate": Variable("independent scrambling (replicate) the sample belongs to"),
-    "column": Variable("row within its block: 0 = A, 1..D = AB_j, D+1..2D = BA_j, last = B"),
-    "audit": Variable("member of the seeded audit subsample of whole Sobol' blocks (adaptive fidelity)"),
-    "wave_speed": Variable("flow wave speed model"),
+    "block": Variable("Sobol' block index", comment="the base row of the design the sample belongs to"),
+    "replicate": Variable("independent scrambling the sample belongs to"),
+    "column": Variable(
+        "row of the sample within its Sobol' block", comment="0 = A, 1..D = AB_j, D+1..2D = BA_j, last = B"
+    ),
+    "audit": Variable(
+        "sample of the audit subsample of whole Sobol' blocks",
+        comment="seeded; adaptive fidelity runs the full model on it",
+    ),
+    "wave_speed": Variable("flow wave speed model", None),
     "fidelity_used": Variable("fidelity that produced the sample"),
     "t_flow_reduced": Variable("flux relaxation time of the reduced model"),
     "t_bed": Variable(
-        "time for the bed to first reach mu_b = alpha (full model; NaN where it did not run)",
+        "time for the bed to first reach mu_b = alpha",
         units.TIME_SCALE,
         DEFINITIONS["t_bed"],
+        "NaN where the full model did not run",
     ),
-    "n_switch": Variable("mode changes of the full model (-1 where it did not run)"),
+    "n_switch": Variable("mode changes of the full model", comment="-1 where the full model did not run"),
     "bed_lags": Variable(
-        "the full model shows the bed not keeping up with the slow manifold"
-        " (failed, left mu_b = alpha after reaching it, or t_bed > adaptive.threshold t_flow)"
+        "bed not keeping up with the slow manifold, full model",
+        comment="the full model failed, left mu_b = alpha after reaching it, or gave t_bed > adaptive.threshold t_flow",
     ),
-    "full_reason": Variable("why the full model ran (0: it did not)"),
+    "full_reason": Variable("why the full model ran", comment="0: it did not run"),
     # the audit of the separation check (fidelity adaptive or full)
-    "reason": Variable("why the full model ran"),
-    "extreme": Variable("which extreme of the audit"),
+    "reason": Variable("why the full model ran", None),
+    "extreme": Variable("which extreme of the audit", None),
     "t_flow_difference": Variable(
-        "t_flow(full) - t_flow(reduced) (NaN where the full model did not run)", units.TIME_SCALE
+        "t_flow of the full model minus t_flow_reduced",
+        units.TIME_SCALE,
+        comment="NaN where the full model did not run",
     ),
-    "t_bed_over_t_wave": Variable("t_bed / {wave}: the bed's time to mu_b = alpha over the paper's estimate"),
+    "t_bed_over_t_wave": Variable(
+        "t_bed / {wave}, the bed's time over the paper's estimate",
+        definition="the full model's time for the bed to reach mu_b = alpha over {wave}",
+    ),
     "n_full": Variable("samples the full model ran on"),
     "share_full": Variable("share of the samples the full model ran on"),
-    "n_full_by_reason": Variable("samples the full model ran on, by reason (a sample may have several)"),
-    "n_bed_lags": Variable("full-model runs showing the bed not keeping up with the slow manifold"),
-    "escalated": Variable("the audit found the bed lagging where the ratio said it keeps up: full model everywhere"),
-    "audit_extreme_value": Variable(
-        "largest |t_flow(full) - t_flow(reduced)| (absolute, relative) and min/max t_bed / t_wave",
-        f"{units.TIME_SCALE} for the absolute t_flow difference, 1 (a ratio) for the others",
+    "n_full_by_reason": Variable("samples the full model ran on, by reason", comment="a sample may have several"),
+    "n_bed_lags": Variable("full-model runs with the bed lagging the slow manifold"),
+    "escalated": Variable(
+        "audit escalated to the full model everywhere",
+        comment="the audit found the bed lagging where the ratio said it keeps up",
     ),
-    "audit_extreme_sample": Variable("sample index of the extreme (-1: the full model ran nowhere)"),
-    "audit_extreme_parameters": Variable("parameter values of the extreme", PER_PARAMETER),
+    "audit_extreme_value": Variable(
+        "value of the extreme of the audit",
+        f"{units.TIME_SCALE} for the absolute t_flow difference, 1 (a ratio) for the others",
+        comment="by extreme: the largest |t_flow(full) - t_flow(reduced)|, absolute and relative, and the"
+        " smallest and largest t_bed / t_wave",
+    ),
+    "audit_extreme_sample": Variable(
+        "sample index of the extreme of the audit", comment="-1: the full model ran nowhere"
+    ),
+    "audit_extreme_parameters": Variable("parameter values of the extreme of the audit", PER_PARAMETER),
     "t_bed_over_t_wave_median": Variable("median of t_bed / {wave} over the full-model runs"),
 }
+
+#: The model's parameters as the design writes them: what each is, and its scale. The range the model
+#: accepts goes beside it (:func:`input_attrs`).
+PARAMETERS = {
+    "e": Variable("coefficient of normal restitution"),
+    "alpha": Variable("yield stress ratio at the top of the bed"),
+    "nu": Variable("solid volume fraction"),
+    "mu_w": Variable("sidewall friction coefficient"),
+    "W": Variable("sidewall spacing", units.PARAMETER_SCALE["W"]),
+    "Z": Variable("coordination number"),
+    "S": Variable("grain shear modulus", units.PARAMETER_SCALE["S"]),
+    "psi": Variable("Poisson's ratio of the grains"),
+    "c_hat": Variable("material coefficient c-hat of Eq. (15)"),
+    "xi": Variable("transverse contact stiffness", comment="0 perfect slip, 1 perfect stick"),
+}
+
+#: The variables of sobol.nc (:func:`granular.study.sobol_indices`). ``{k}`` is the index (S1, ST, S2,
+#: S1_conf, ...), ``{level}`` the confidence level, ``{how}`` the interval's method.
+SOBOL_VARIABLES = {
+    "output": Variable("model output", None),
+    "output_transformed": Variable(
+        "model output, {transform} of it analysed", None, comment="sobol.transform: {transform}"
+    ),
+    "parameter": Variable("uncertain parameter", None),
+    "parameter_2": Variable("second parameter of S2", None),
+    "n_base": Variable("base sample size of the nested prefix"),
+    "replicate": Variable("independent scrambling of the design"),
+    "S1": Variable("first-order Sobol' index"),
+    "ST": Variable("total-order Sobol' index"),
+    "S2": Variable("second-order Sobol' index", comment="upper triangle: NaN on and below the diagonal"),
+    "{k}_conf": Variable(
+        "{level} half-width of {k}",
+        definition="half-width of the {level} confidence interval of {k}",
+        comment="interval: {how}",
+    ),
+    "{k}_convergence": Variable(
+        "{k} on the nested prefix of n_base base rows", comment="blocks dropped as in the whole design"
+    ),
+    "{k}_replicate": Variable(
+        "{k} of each replicate alone",
+        comment="N / R base rows; the numerator over the replicate's own variance",
+    ),
+    "output_variance_replicate": Variable(
+        "variance of the A and B rows of each replicate", PER_OUTPUT_SQUARED, comment="the denominator of its indices"
+    ),
+    "n_base_used": Variable("base rows used in the prefix after dropping blocks"),
+    "constant_output": Variable("output constant over the design to round-off", comment="all its indices are set to 0"),
+    "output_mean": Variable("mean of the analysed output", PER_OUTPUT),
+    "output_variance": Variable("variance of the analysed output", PER_OUTPUT_SQUARED),
+    "noise_floor_{k}": Variable("noise floor of {k}", definition="|dummy index| + its confidence half-width"),
+    "roundoff_floor_{k}": Variable(
+        "round-off floor of {k}",
+        definition="the largest index of its kind that an input the output does not depend on can show, each"
+        " output being off by output_rtol (relative)",
+    ),
+    "{k}_above_noise": Variable(
+        "{k} distinguishable from zero",
+        definition="the lower confidence bound is above the dummy's noise floor and above the round-off floor",
+    ),
+    "n_blocks_dropped": Variable(
+        "Sobol' blocks dropped", comment="a block is dropped when a sample of it is outside the model or failed"
+    ),
+    "n_blocks_used": Variable("Sobol' blocks used in the indices", comment="each block is a base row of the design"),
+    "dropped_fraction": Variable("fraction of the Sobol' blocks dropped", definition="n_blocks_dropped / N"),
+    "indices_biased": Variable(
+        "indices biased by dropped blocks",
+        comment=f"more than {100 * DROPPED_BIAS_THRESHOLD:g} % of the Sobol' blocks dropped: the indices describe"
+        " the valid part of the box with its inputs coupled, not the box (S1 > ST can occur)",
+    ),
+}
+#: The long_names of the block counts, for the files that write them beside the indices' table.
+BLOCK_TEXT = {k: SOBOL_VARIABLES[k].long_name for k in ("n_blocks_dropped", "n_blocks_used", "dropped_fraction")}
+
+
+def distribution_text(spec) -> str:
+    """A sampled input's ``distribution`` attribute: ``loguniform, lower = 10000000.0, upper = 10000000000.0``."""
+    rest = [f"{k} = {v}" for k, v in spec.items() if k != "distribution"]
+    return ", ".join([str(spec["distribution"]), *rest])
+
+
+def input_attrs(name: str, spec) -> dict:
+    """The attributes of a design input: its table entry (the uncertain slopes of :data:`VARIABLES`,
+    else :data:`PARAMETERS`) and its ``distribution``; a model parameter also carries the range the model
+    accepts, exactly as ``allowed_range`` and as CF's ``valid_min`` / ``valid_max`` (the finite bounds;
+    CF's bounds are inclusive, so an open bound is written as its limit)."""
+    if name in ("phi0", "phi1"):
+        return VARIABLES[name].attrs(distribution=distribution_text(spec))
+    lo, _, hi, _ = Parameters.bounds(name)
+    valid = {"valid_min": float(lo)} | ({"valid_max": float(hi)} if np.isfinite(hi) else {})
+    return PARAMETERS[name].attrs(
+        **valid, allowed_range=Parameters.range_text(name), distribution=distribution_text(spec)
+    )
 
 
 def dropped_text(n_dropped: int, N: int) -> str:

@@ -16,9 +16,9 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from .. import cf, units
+from .. import cf
 from ..parameters import Parameters
-from .attrs import DUMMY, SAMPLER, VARIABLES
+from .attrs import DUMMY, SAMPLER, VARIABLES, input_attrs
 from .distributions import transform
 from .sobol_sequence import scrambled_sobol
 from .spec import ConfigError, Study
@@ -233,9 +233,7 @@ def _inputs(study: Study, scene_name: str | None, names, columns, rows: np.ndarr
             ds[name] = cf.var(name, "sample", u, VARIABLES)
             continue
         spec = study.input_spec(scene_name, name)
-        # an uncertain angle (degrees) of the study's table, else a parameter (in its scale)
-        variable = VARIABLES[name] if name in ("phi0", "phi1") else _parameter_variable(name)
-        ds[name] = ("sample", transform(spec, u), variable.attrs(distribution=_dist(spec)))
+        ds[name] = ("sample", transform(spec, u), input_attrs(name, spec))
     return ds
 
 
@@ -256,15 +254,6 @@ def samples_from_unit(study: Study, scene_name: str, U: np.ndarray) -> xr.Datase
     ds["column"] = cf.var("column", "sample", np.tile(np.arange(step), n // step).astype(np.int16), VARIABLES)
     ds["audit"] = cf.var("audit", "sample", np.zeros(n, dtype=bool), VARIABLES)
     return ds
-
-
-def _parameter_variable(name: str) -> cf.Variable:
-    """A model parameter's CF metadata: its description and its scale (S, W) or the pure number 1."""
-    return cf.Variable(Parameters.description(name), units.PARAMETER_SCALE.get(name, "1"))
-
-
-def _dist(spec):
-    return ", ".join(f"{k} = {v}" for k, v in spec.items())
 
 
 def model_parameters(study: Study, samples: xr.Dataset) -> Parameters:

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from .. import cf
 from ..model import STATUS
-from .attrs import BLOCK_TEXT, DROPPED_BIAS_THRESHOLD, DUMMY, ESTIMATOR, INDEX_TEXT, design_attrs, transformed
+from .attrs import DROPPED_BIAS_THRESHOLD, DUMMY, ESTIMATOR, SOBOL_VARIABLES, design_attrs, transformed
 from .estimators import ROUNDOFF_RTOL, replicate_indices, salib_indices
 from .outputs import Output, per_wave_speed, scene_outputs
 from .spec import Study
@@ -72,7 +73,7 @@ def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=
         ("dropped_fraction", fraction),
         ("indices_biased", fraction > DROPPED_BIAS_THRESHOLD),
     ):
-        ds[name] = (dims, values, {"long_name": BLOCK_TEXT[name], "units": "1"})
+        ds[name] = _var(name, dims, values)
     ds.attrs.update(
         **design_attrs(study, scene, scene_name, ensemble.attrs.get("effects", "")),
         estimator=ESTIMATOR,
@@ -87,8 +88,14 @@ def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=
         noise_floor_rule=NOISE_FLOOR_RULE,
     )
     if study.sobol.transform != "none":
-        ds["output"].attrs["long_name"] = f"model output, {study.sobol.transform} of it analysed (sobol.transform)"
+        ds["output"].attrs = cf.attrs("output_transformed", SOBOL_VARIABLES, fill={"transform": study.sobol.transform})
     return ds
+
+
+def _var(name: str, dims, values, **fill) -> tuple:
+    """``(dims, values, attrs)`` of a sobol.nc variable, its attributes from :data:`SOBOL_VARIABLES`
+    (``name`` a key of the table such as ``{k}_conf``, ``fill`` its fields)."""
+    return cf.var(name, dims, values, SOBOL_VARIABLES, fill=fill or None)
 
 
 def _sobol_1d(study, scene, scene_name, ens, progress=None) -> xr.Dataset:
@@ -207,25 +214,16 @@ def indices_dataset(
         if progress is not None:
             progress(f"Sobol' indices of {name} ({i_out + 1}/{len(outputs)} outputs)")
     coords = {
-        "output": ("output", outputs, {"long_name": "model output", "units": "1"}),
-        "parameter": ("parameter", names, {"long_name": "uncertain parameter", "units": "1"}),
-        "n_base": ("n_base", prefixes, {"long_name": "base sample size of the nested prefix", "units": "1"}),
+        name: _var(name, name, values)
+        for name, values in (("output", outputs), ("parameter", names), ("n_base", prefixes))
     }
     ds = xr.Dataset(coords=coords)
     ds = _index_variables(ds, results, design)
     if interval == "replicates":
         ds = _replicate_variables(ds, results, design)
     used = [int(keep[prefix_rows[n]].sum()) for n in prefixes]
-    ds["n_base_used"] = (
-        "n_base",
-        used,
-        {"long_name": "base rows used in the prefix after dropping blocks", "units": "1"},
-    )
-    ds["constant_output"] = (
-        "output",
-        np.array([r.full["constant"] for r in results]),
-        {"long_name": "output does not vary over the design beyond round-off (all indices set to 0)", "units": "1"},
-    )
+    ds["n_base_used"] = _var("n_base_used", "n_base", used)
+    ds["constant_output"] = _var("constant_output", "output", np.array([r.full["constant"] for r in results]))
     _output_moments(ds, results)
     rtol = max(ROUNDOFF_RTOL, ROUNDOFF_RTOL if output_rtol is None else float(output_rtol))
     _noise(ds, names, second_order, rtol)
@@ -308,41 +306,21 @@ def _analyse_output(name: str, values, design: IndexDesign) -> OutputIndices:
 def _index_variables(ds, results: list[OutputIndices], design: IndexDesign) -> xr.Dataset:
     """S1, ST (and S2) with their half-widths and the convergence record, from the per-output results."""
     lvl = f"{100 * design.confidence_level:g} %"
-    how = "bootstrap" if design.interval == "bootstrap" else f"Student-t (over {design.R} replicates)"
+    how = "bootstrap" if design.interval == "bootstrap" else f"Student-t over {design.R} replicates"
     names = list(design.names)
-    for k in ("S1", "ST"):
-        ds[k] = (
-            ("output", "parameter"),
-            np.array([r.full[k] for r in results]),
-            {"long_name": INDEX_TEXT[k], "units": "1"},
-        )
-        ds[f"{k}_conf"] = (
-            ("output", "parameter"),
-            np.array([r.full[f"{k}_conf"] for r in results]),
-            {"long_name": f"half-width of the {lvl} {how} confidence interval of {k}", "units": "1"},
-        )
-    if design.second_order:
-        ds = ds.assign_coords(parameter_2=("parameter_2", names, {"long_name": "second parameter of S2", "units": "1"}))
-        ds["S2"] = (
-            ("output", "parameter", "parameter_2"),
-            np.array([r.full["S2"] for r in results]),
-            {"long_name": INDEX_TEXT["S2"] + " (upper triangle; NaN on and below the diagonal)", "units": "1"},
-        )
-        ds["S2_conf"] = (
-            ("output", "parameter", "parameter_2"),
-            np.array([r.full["S2_conf"] for r in results]),
-            {"long_name": f"half-width of the {lvl} {how} confidence interval of S2", "units": "1"},
+    for k in ("S1", "ST", "S2") if design.second_order else ("S1", "ST"):
+        if k == "S2":
+            ds = ds.assign_coords(parameter_2=_var("parameter_2", "parameter_2", names))
+        dims = ("output", "parameter", "parameter_2") if k == "S2" else ("output", "parameter")
+        ds[k] = _var(k, dims, np.array([r.full[k] for r in results]))
+        ds[f"{k}_conf"] = _var(
+            "{k}_conf", dims, np.array([r.full[f"{k}_conf"] for r in results]), k=k, level=lvl, how=how
         )
     for k in ("S1", "ST"):
         for suffix in ("", "_conf"):
             arr = np.array([[c[f"{k}{suffix}"] for c in r.convergence] for r in results])  # (output, n_base, D)
-            ds[f"{k}{suffix}_convergence"] = (
-                ("n_base", "output", "parameter"),
-                arr.transpose(1, 0, 2),
-                {
-                    "long_name": f"{k}{suffix} on the nested prefix of n_base base rows (blocks dropped alike)",
-                    "units": "1",
-                },
+            ds[f"{k}{suffix}_convergence"] = _var(
+                "{k}_convergence", ("n_base", "output", "parameter"), arr.transpose(1, 0, 2), k=f"{k}{suffix}"
             )
     return ds
 
@@ -350,47 +328,20 @@ def _index_variables(ds, results: list[OutputIndices], design: IndexDesign) -> x
 def _replicate_variables(ds, results: list[OutputIndices], design: IndexDesign) -> xr.Dataset:
     """The per-replicate indices and variances (dim ``replicate``), so a reader can check the interval."""
     R, second_order = design.R, design.second_order
-    ds = ds.assign_coords(
-        replicate=("replicate", np.arange(R), {"long_name": "independent scrambling of the design", "units": "1"})
-    )
+    ds = ds.assign_coords(replicate=_var("replicate", "replicate", np.arange(R)))
     for k in ("S1", "ST") + (("S2",) if second_order else ()):
         dims = ("output", "replicate", "parameter") + (("parameter_2",) if k == "S2" else ())
-        ds[f"{k}_replicate"] = (
-            dims,
-            np.array([r.full[f"{k}_replicate"] for r in results]),
-            {
-                "long_name": f"{k} of each replicate alone (N / R base rows; numerator / its own variance)",
-                "units": "1",
-            },
-        )
-    ds["output_variance_replicate"] = (
-        ("output", "replicate"),
-        np.array([r.full["variance_replicate"] for r in results]),
-        {
-            "long_name": "variance of the A and B rows of each replicate (the denominator of its indices)",
-            "units": "1",
-            "scale": "the square of that of each output (see ensemble.nc)",
-        },
+        ds[f"{k}_replicate"] = _var("{k}_replicate", dims, np.array([r.full[f"{k}_replicate"] for r in results]), k=k)
+    ds["output_variance_replicate"] = _var(
+        "output_variance_replicate", ("output", "replicate"), np.array([r.full["variance_replicate"] for r in results])
     )
     return ds
 
 
 def _output_moments(ds, results: list[OutputIndices]) -> None:
     """Mean and variance of each analysed output (in place)."""
-    ds["output_mean"] = (
-        "output",
-        [r.mean for r in results],
-        {"long_name": "mean of the analysed output", "units": "1", "scale": "that of each output (see ensemble.nc)"},
-    )
-    ds["output_variance"] = (
-        "output",
-        [r.variance for r in results],
-        {
-            "long_name": "variance of the analysed output",
-            "units": "1",
-            "scale": "the square of that of each output (see ensemble.nc)",
-        },
-    )
+    ds["output_mean"] = _var("output_mean", "output", [r.mean for r in results])
+    ds["output_variance"] = _var("output_variance", "output", [r.variance for r in results])
 
 
 def _noise(ds: xr.Dataset, names: list[str], second_order: bool, rtol: float) -> None:
@@ -428,30 +379,10 @@ def _noise(ds: xr.Dataset, names: list[str], second_order: bool, rtol: float) ->
         else:
             floor = np.abs(idx.sel(parameter=DUMMY)) + conf.sel(parameter=DUMMY)
             floor = floor.drop_vars("parameter")
-        ds[f"noise_floor_{k}"] = (
-            "output",
-            floor.values,
-            {"long_name": f"noise floor of {k}: |dummy index| + its confidence half-width", "units": "1"},
-        )
-        ds[f"roundoff_floor_{k}"] = (
-            "output",
-            roundoff[k],
-            {
-                "long_name": f"round-off floor of {k}: the largest {k} of an input the output does not depend on,"
-                " each output being off by output_rtol (relative)",
-                "units": "1",
-            },
-        )
+        ds[f"noise_floor_{k}"] = _var("noise_floor_{k}", "output", floor.values, k=k)
+        ds[f"roundoff_floor_{k}"] = _var("roundoff_floor_{k}", "output", roundoff[k], k=k)
         lower = idx - conf
         above = (lower > floor) & (lower > ds[f"roundoff_floor_{k}"])
         if k == "S2":
             above = above & idx.notnull()
-        ds[f"{k}_above_noise"] = (
-            idx.dims,
-            above.values,
-            {
-                "long_name": f"{k} distinguishable from zero (lower CI bound above the dummy's noise floor"
-                " and the round-off floor)",
-                "units": "1",
-            },
-        )
+        ds[f"{k}_above_noise"] = _var("{k}_above_noise", idx.dims, above.values, k=k)

@@ -10,20 +10,24 @@ from granular import Scene, cf, paper
 
 def test_a_model_scale_is_written_as_units_1_with_the_scale_beside_it():
     assert cf.attrs("t_flow") == {
-        "long_name": "flux relaxation time (first e-folding of |q - q_inf|), in units of (d/g)^(1/2)",
+        "long_name": "flux relaxation time, in units of (d/g)^(1/2)",
         "units": "1",
         "scale": "(d/g)^(1/2)",
         "definition": cf.DEFINITIONS["t_flow"],
     }
-    assert list(cf.attrs("H0", comment="x")) == ["long_name", "units", "scale", "comment"]
-    assert cf.attrs("n_switch") == {"long_name": cf.VARIABLES["n_switch"].long_name, "units": "1"}
+    assert list(cf.attrs("H0", comment="x")) == ["long_name", "units", "scale", "definition", "comment"]
+    assert cf.attrs("n_steps") == {"long_name": cf.VARIABLES["n_steps"].long_name, "units": "1"}
     assert cf.attrs("status") == {"long_name": "validity status of the sample"}  # a flag variable: no units
     assert cf.Variable("slope", "degree").attrs() == {"long_name": "slope", "units": "degree"}
 
 
 def test_fields_are_filled_and_extra_attributes_override():
     got = cf.attrs("ratio_at_repose", paper.curves.VARIABLES, fill={"ws": "isentropic"})
-    assert got == {"long_name": "t_d / t_flow as tan phi1 -> alpha (thin final flow), isentropic", "units": "1"}
+    assert got == {
+        "long_name": "t_d / t_flow at the angle of repose, isentropic",
+        "units": "1",
+        "definition": "the limit as tan phi1 -> alpha (a thin final flow)",
+    }
     assert cf.attrs("q0", long_name="other")["long_name"] == "other, in units of d (g d)^(1/2)"  # it names the scale
     dims, values, a = cf.var("q0", ("sample",), np.zeros(2))
     assert dims == ("sample",) and a["scale"] == "d (g d)^(1/2)"

@@ -56,7 +56,7 @@ def test_a_lognormal_study_passes_the_schema_and_is_drawn_on_a_log_axis(default)
     default["parameters"]["S"] = dict(S_LOGNORMAL)
     validate(copy.deepcopy(default), SCHEMA)
     samples = design.sample(study.resolve_config(default), "erosion")
-    assert samples["S"].attrs["distribution"].startswith("distribution = log")
+    assert samples["S"].attrs["distribution"].startswith("lognormal, ")
 
 
 @pytest.mark.parametrize(

@@ -18,7 +18,7 @@ def _labels(ds, where):
         scale = da.attrs.get("scale")
         if scale is not None:
             assert da.attrs.get("units") == "1", (where, name, da.attrs)
-            assert scale in label, (where, name, label)
+            assert scale in label or not units.is_unit_expression(scale), (where, name, label)
     return rows
 
 
@@ -57,8 +57,8 @@ def test_the_rule_is_idempotent_and_reads_a_description_as_one():
     attrs = {"long_name": "flow depth", "units": "1", "scale": "d"}
     once = units.named_scale(attrs)
     assert once["long_name"] == "flow depth, in units of d" == units.named_scale(once)["long_name"]
-    described = units.named_scale({"long_name": "mean", "scale": "that of each output (see ensemble.nc)"})
-    assert described["long_name"] == "mean (scale: that of each output (see ensemble.nc))"
+    described = {"long_name": "mean", "scale": "that of each output (see ensemble.nc)"}
+    assert units.named_scale(described) == described  # a scale in words stays in the scale attribute
     said = {"long_name": "grain shear modulus in rho_s g d", "scale": "rho_s g d"}
     assert units.named_scale(said) == said
     assert units.is_unit_expression("rho_s g d") and units.is_unit_expression("(g d)^(1/2) d^(-1/6)")
