@@ -18,8 +18,9 @@ The model core knows nothing of files; everything that reaches the disk goes thr
 * :func:`provenance` builds the provenance attributes (creation time, package versions, and
   whatever the caller adds: resolved config, seed, sampler, ...).
 
-Files open with ``xarray.open_dataset`` (then :func:`index_labels` to select by label) and with plain
-``netCDF4.Dataset``. Booleans are stored
+Files open with ``xarray.open_dataset(path, engine="granular")`` (:mod:`granular.xarray_backend`: the
+labels as indexed dimensions), with plain ``xarray.open_dataset`` (then :func:`index_labels`, or the
+``swap_dims`` call the file's ``how_to_open`` attribute gives) and with plain ``netCDF4.Dataset``. Booleans are stored
 as int8 (xarray restores them), nested attributes (dicts, lists of strings) as YAML text.
 """
 
@@ -122,7 +123,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
             f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}"
         )
     out = units.name_scales(labels_to_cf(ds).copy())  # a copy: the caller's attributes stay as they are
-    out.attrs = _global_attrs(ds.attrs, provenance, path)
+    out.attrs = _global_attrs(ds.attrs, provenance, path, _label_names(out))
     for name in list(out.variables):
         out[name].attrs = _netcdf_attrs(out[name].attrs)
     encoding = {}
@@ -154,10 +155,24 @@ def _compresses(values: np.ndarray) -> bool:
     return len(zlib.compress(probe, COMPRESSION_LEVEL)) <= MAX_COMPRESSED_FRACTION * len(probe)
 
 
-def _global_attrs(attrs: Mapping, provenance: Mapping | None, path: Path) -> dict:
-    """A file's global attributes as :func:`write_netcdf` writes them: its own, provenance, then CF's."""
+def _global_attrs(attrs: Mapping, provenance: Mapping | None, path: Path, labels: Sequence[str]) -> dict:
+    """A file's global attributes as :func:`write_netcdf` writes them: CF's, its own, provenance, and
+    how to open it (:func:`how_to_open`, of the file's ``labels``)."""
     out = {**_netcdf_attrs(attrs), **_netcdf_attrs(dict(provenance or {}))}
-    return {**cf_global_attrs(out, path), **out}
+    return {**cf_global_attrs(out, path), **out, "how_to_open": how_to_open(labels)}
+
+
+def how_to_open(labels: Sequence[str]) -> str:
+    """The ``how_to_open`` global attribute: the call that gives a file's ``labels`` (``parameter``,
+    ``output``, ...) as indexed dimensions, with granular installed and with plain xarray."""
+    if not labels:
+        return 'xarray.open_dataset(path), or with granular installed xarray.open_dataset(path, engine="granular")'
+    swaps = ", ".join(f'{name}{INDEX_SUFFIX}="{name}"' for name in labels)
+    return (
+        'with granular installed: xarray.open_dataset(path, engine="granular"); with plain xarray:'
+        f" xarray.open_dataset(path).swap_dims({swaps}). Either gives {', '.join(labels)} as indexed"
+        f' dimensions: ds.sel({labels[0]}=...) and ds.mean("{labels[0]}") then work'
+    )
 
 
 #: On disk, a dimension labelled by strings (``parameter``, ``output``, ``reason``, ...) is ``parameter_index``
@@ -174,6 +189,16 @@ def _is_string(var) -> bool:
 def _is_label(name, var) -> bool:
     """Whether ``var`` is the labels of a dimension as the file stores them (``name(name_index)``)."""
     return var.dims == (f"{name}{INDEX_SUFFIX}",) and _is_string(var)
+
+
+def _label_names(ds: xr.Dataset) -> list[str]:
+    """The labels of a dataset in the file's layout (``x(x_index)``, strings), by name."""
+    return [name for name, var in ds.variables.items() if _is_label(name, var)]
+
+
+def _file_label_names(f) -> list[str]:
+    """:func:`_label_names` of a file open as a ``netCDF4.Dataset`` (labels as fixed-length chars)."""
+    return [n for n, v in f.variables.items() if v.dimensions[:1] == (f"{n}{INDEX_SUFFIX}",) and v.dtype.kind == "S"]
 
 
 def labels_to_cf(ds: xr.Dataset) -> xr.Dataset:
@@ -330,10 +355,23 @@ CHUNK_CACHE_BYTES = 2**20
 
 
 def _open(path, **kwargs) -> xr.Dataset:
+    set_chunk_cache()
+    return xr.open_dataset(path, engine="netcdf4", **kwargs)
+
+
+def set_chunk_cache() -> None:
+    """:data:`CHUNK_CACHE_BYTES` for the files netCDF4 opens from now on, in this process."""
     import netCDF4
 
-    netCDF4.set_chunk_cache(CHUNK_CACHE_BYTES)  # for the files opened from now on, in this process
-    return xr.open_dataset(path, engine="netcdf4", **kwargs)
+    netCDF4.set_chunk_cache(CHUNK_CACHE_BYTES)
+
+
+def with_labels(ds: xr.Dataset) -> xr.Dataset:
+    """:func:`index_labels` of a lazily opened file, closing the file when the result is closed."""
+    out = index_labels(ds)
+    if out is not ds:
+        out.set_close(ds.close)  # the new dataset closes the file (at the end of a with block)
+    return out
 
 
 def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None, *, index: bool = True) -> xr.Dataset:
@@ -360,11 +398,7 @@ def open_netcdf(path, drop: Sequence[str] = ()) -> xr.Dataset:
     variables not to open at all, e.g. the ``sample`` coordinate, which xarray would read in full at
     opening to index it.
     """
-    ds = _open(path, cache=False, drop_variables=list(drop) or None)
-    out = index_labels(ds)
-    if out is not ds:
-        out.set_close(ds.close)  # the new dataset closes the file at the end of the with block
-    return out
+    return with_labels(_open(path, cache=False, drop_variables=list(drop) or None))
 
 
 def config_from_attrs(ds: xr.Dataset) -> dict:
@@ -429,7 +463,7 @@ def concat_netcdf(paths, out_path, attrs: Mapping, provenance: Mapping | None = 
 
     def write(tmp):
         with netCDF4.Dataset(paths[0]) as src, netCDF4.Dataset(tmp, "w", format="NETCDF4") as out:
-            for key, value in _global_attrs(attrs, provenance, out_path).items():
+            for key, value in _global_attrs(attrs, provenance, out_path, _file_label_names(src)).items():
                 out.setncattr(key, value)
             _mirror_structure(src, out, dim, plan)
         _copy_chunks(paths, tmp, plan)

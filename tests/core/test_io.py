@@ -275,6 +275,14 @@ def test_concat_copies_the_chunks_into_the_file_a_concatenation_writes(tmp_path)
     assert np.isnan(back["t_d"].values).sum() == np.isnan(ds["t_d"].values).sum() > 0
 
 
+def test_a_concatenation_says_how_to_open_it_as_write_netcdf_does(tmp_path):
+    _, paths = _parts(tmp_path, [40, 40])
+    out = io.concat_netcdf(paths, tmp_path / "all.nc", {"scene": "x"})
+    with netCDF4.Dataset(out) as nc, netCDF4.Dataset(paths[0]) as part:
+        assert nc.getncattr("how_to_open") == part.getncattr("how_to_open") == io.how_to_open(["wave_speed"])
+    assert 'swap_dims(wave_speed_index="wave_speed")' in io.how_to_open(["wave_speed"])
+
+
 def test_concat_declines_parts_whose_chunks_cannot_tile(tmp_path):
     _, paths = _parts(tmp_path, [40, 41, 40])
     assert io.concat_netcdf(paths, tmp_path / "all.nc", {}) is None

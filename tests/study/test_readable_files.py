@@ -15,6 +15,7 @@ import re
 
 import numpy as np
 import pytest
+import xarray as xr
 from conftest import long_name_problems
 
 from granular import io
@@ -106,3 +107,104 @@ def test_a_loguniform_parameter_is_still_drawn_on_a_log_axis(files):
     )
     scales = {ax.get_xlabel(): ax.get_xscale() for ax in fig.axes if ax.get_xlabel()}
     assert [s for label, s in scales.items() if label.startswith("S")] == ["log"], scales
+
+
+# --------------------------------------------------------------------------- opening with labels
+
+
+def test_plain_xarray_sees_the_cf_layout_and_the_backend_the_labels(files):
+    path = files["steepen"]["sobol"]
+    with xr.open_dataset(path) as plain:  # no engine: netCDF4, the CF layout as stored
+        assert plain["ST"].dims == ("output_index", "parameter_index")
+    with xr.open_dataset(path, engine="granular") as ds:
+        assert ds["ST"].dims == ("output", "parameter")
+        assert ds["ST"].mean("parameter").dims == ("output",)
+        assert float(ds["ST"].sel(output="t_flow", parameter="S")) >= 0.0
+        ref = io.read_netcdf(path)
+        for name in ref.variables:  # the values of io.read_netcdf, bit for bit
+            a, b = ds[name].values, ref[name].values
+            assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
+        assert ds["scene"].item() == "steepen"
+
+
+def test_a_plot_is_labelled_with_the_parameter_names(files):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with xr.open_dataset(files["steepen"]["sobol"], engine="granular") as ds:
+        fig = plt.figure()
+        ds["ST"].sel(output="t_flow").plot()
+        fig.canvas.draw()
+        ax = fig.axes[0]
+        assert [t.get_text() for t in ax.get_xticklabels()] == list(ds["parameter"].values)
+        assert ax.get_xlabel() == "uncertain parameter"
+        plt.close(fig)
+
+
+def test_a_deposition_file_at_one_wave_speed_selects_like_an_erosion_file(files):
+    path = files["ease"]["sobol"]
+    with xr.open_dataset(path) as plain:
+        assert plain.sizes["wave_speed_index"] == 1
+    with xr.open_dataset(path, engine="granular") as ds:
+        assert "wave_speed" not in ds.dims and ds["wave_speed"].item() == "isothermal"
+        one = float(ds["ST"].sel(parameter="S", output="t_d"))
+    with xr.open_dataset(path, engine="granular", squeeze_wave_speed=False) as kept:
+        assert kept["ST"].dims == ("wave_speed", "output", "parameter")
+        assert float(kept["ST"].sel(parameter="S", output="t_d", wave_speed="isothermal")) == one
+
+
+def _scenes(files, **kw):
+    paths = [files[s]["sobol"] for s in SCENES]
+    return paths, xr.concat(
+        [xr.open_dataset(p, engine="granular", squeeze_wave_speed=False) for p in paths],
+        dim="scene",
+        join="outer",
+        combine_attrs="drop_conflicts",
+        **kw,
+    )
+
+
+def test_scenes_combine_along_a_labelled_scene_dimension(files):
+    paths, ds = _scenes(files)
+    assert list(ds["scene"].values) == list(SCENES)
+    assert {"t_e", "t_d", "t_flow"} <= set(ds["output"].values)  # each scene's outputs, NaN at the others'
+    for scene, path in zip(SCENES, paths, strict=True):
+        own = io.read_netcdf(path)["ST"]
+        got = ds["ST"].sel(scene=scene, output=own["output"], parameter=own["parameter"])
+        if "wave_speed" in own.dims:
+            own = own.transpose(*got.dims)
+        else:  # an erosion scene does not depend on the wave speed: its indices at every one
+            got = got.isel(wave_speed=0)
+        assert np.array_equal(got.values, own.values, equal_nan=True), scene
+    assert "scene_name" not in ds.attrs and ds.attrs["study"] == io.read_netcdf(paths[0]).attrs["study"]
+
+
+def test_open_mfdataset_over_scenes_gives_the_same(files):
+    pytest.importorskip("dask")
+    paths, joined = _scenes(files)
+    with xr.open_mfdataset(
+        paths,
+        engine="granular",
+        combine="nested",
+        concat_dim="scene",
+        join="outer",
+        combine_attrs="drop_conflicts",
+        squeeze_wave_speed=False,
+    ) as ds:
+        assert ds["ST"].compute().identical(joined["ST"])
+
+
+def test_every_file_says_how_to_open_it_and_the_plain_recipe_works(files):
+    import netCDF4
+
+    for path in _every_file(files):
+        with netCDF4.Dataset(path) as nc:  # what ncdump -h shows
+            text = nc.getncattr("how_to_open")
+            labels = [d[: -len("_index")] for d in nc.dimensions if d.endswith("_index")]
+        assert 'engine="granular"' in text, path
+        plain = re.search(r"xarray\.open_dataset\(path\)(\.swap_dims\([^)]*\))?", text).group(0)
+        with eval(plain, {"xarray": xr, "path": str(path)}) as ds:
+            assert not [d for d in ds.dims if d.endswith("_index")], (path, text)
+            assert all(name in ds.indexes for name in labels), (path, labels)
