@@ -106,7 +106,7 @@ def test_a_loguniform_parameter_is_still_drawn_on_a_log_axis(files):
         io.read_netcdf(files["steepen"]["separation"]), io.read_netcdf(files["steepen"]["samples"])
     )
     scales = {ax.get_xlabel(): ax.get_xscale() for ax in fig.axes if ax.get_xlabel()}
-    assert [s for label, s in scales.items() if label.startswith("S")] == ["log"], scales
+    assert [s for label, s in scales.items() if label.startswith("$S$")] == ["log"], scales
 
 
 # --------------------------------------------------------------------------- opening with labels
@@ -208,3 +208,56 @@ def test_every_file_says_how_to_open_it_and_the_plain_recipe_works(files):
         with eval(plain, {"xarray": xr, "path": str(path)}) as ds:
             assert not [d for d in ds.dims if d.endswith("_index")], (path, text)
             assert all(name in ds.indexes for name in labels), (path, labels)
+
+
+# --------------------------------------------------------------------------- default plots
+
+
+def _clipped_labels(da, skip=()) -> list[str]:
+    """The axis labels (colorbar's too) of ``da.plot()`` on matplotlib's default figure (6.4 x 4.8 in at
+    100 dpi) that reach outside it, as the Agg renderer draws them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with plt.style.context("default"):
+        fig = plt.figure()
+        da.plot()
+        fig.canvas.draw()
+        renderer, box = fig.canvas.get_renderer(), fig.bbox
+        out = []
+        for ax in fig.axes:
+            for axis in ("x", "y"):
+                label = getattr(ax, f"{axis}axis").label
+                if not label.get_text() or (ax is fig.axes[0] and axis in skip):
+                    continue
+                e = label.get_window_extent(renderer)
+                if e.x0 < box.x0 or e.y0 < box.y0 or e.x1 > box.x1 or e.y1 > box.y1:
+                    out.append(
+                        f"{da.name} {axis}label {label.get_text()!r} at x {e.x0:.0f}..{e.x1:.0f}, y {e.y0:.0f}..{e.y1:.0f}"
+                    )
+        plt.close(fig)
+    return out
+
+
+#: The main variables and the panel a reader draws of each: one output, one wave speed. A y axis of
+#: strings (S2's parameters) leaves no room for any label beside them: its ylabel is not the attributes' to fix.
+MAIN = {
+    "ensemble": {"t_flow": {}, "tau_lin": {}},
+    "sobol": {"S1": {}, "ST": {}, "S1_conf": {}, "ST_conf": {}, "S2": {"skip": "y"}},
+}
+
+
+def test_default_plots_of_the_main_variables_keep_their_labels_inside_the_figure(files):
+    clipped = []
+    for scene, kinds in files.items():
+        for kind, variables in MAIN.items():
+            ds = io.read_netcdf(kinds[kind])
+            for name, how in ((n, h) for n, h in variables.items() if n in ds):  # an arrest has no tau_lin
+                da = ds[name]
+                for dim in ("wave_speed", "output"):
+                    if dim in da.dims:
+                        da = da.isel({dim: 0})
+                clipped += [f"{scene}/{kind}: {c}" for c in _clipped_labels(da, **how)]
+    assert not clipped, "\n".join(clipped)
