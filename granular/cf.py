@@ -100,6 +100,7 @@ VARIABLES = {
     "valid": Variable("sample lies inside the model", None),
 }
 
+
 def attrs(name: str, table: Mapping[str, Variable] = VARIABLES, *, fill: Mapping | None = None, **extra) -> dict:
     """The CF attributes of variable ``name`` of ``table`` (:meth:`Variable.attrs`); KeyError names the table's keys."""
     try:

@@ -180,8 +180,51 @@ SOBOL_VARIABLES = {
         " the valid part of the box with its inputs coupled, not the box (S1 > ST can occur)",
     ),
 }
-#: The long_names of the block counts, for the files that write them beside the indices' table.
-BLOCK_TEXT = {k: SOBOL_VARIABLES[k].long_name for k in ("n_blocks_dropped", "n_blocks_used", "dropped_fraction")}
+
+#: The variables of separation.nc (:func:`granular.study.separation`) beside the audit's (:data:`VARIABLES`)
+#: and the failure region's. ``{ratio}`` is the scene's ``t_e / t_flow`` or ``t_d / t_flow``.
+SEPARATION_VARIABLES = {
+    "quantile_level": Variable("quantile level"),
+    "parameter": Variable("uncertain input", None, comment="a parameter of the model or an uncertain slope"),
+    "ratio": Variable("{ratio}", comment="NaN where valid is 0"),
+    "valid": Variable("sample inside the model with a ratio", comment="1: the sample is valid and its ratio finite"),
+    "phi0": VARIABLES["phi0"],
+    "phi1": VARIABLES["phi1"],
+    "threshold": Variable("threshold of the separation claim on the ratio"),
+    "max_ratio": Variable("largest {ratio}"),
+    "ratio_quantile": Variable("quantiles of {ratio}"),
+    "fraction_above_threshold": Variable("fraction of valid samples with {ratio} above the threshold"),
+    "fraction_above_threshold_conf": Variable(
+        "{level} half-width of fraction_above_threshold",
+        definition="half-width of the {level} Student-t interval over the independent scramblings",
+        comment="NaN with one scrambling",
+    ),
+    "n_valid": Variable("valid samples"),
+    "n_invalid": Variable("samples outside the model or failed"),
+    "claim_holds": Variable("the claim holds", comment="1: {ratio} is below the threshold in every valid sample"),
+    "worst": Variable("rank of the worst case", comment="0 = the largest ratio"),
+    "worst_ratio": Variable("worst {ratio}", comment="the largest ratios, largest first"),
+    "worst_sample": Variable("sample index of the worst case"),
+    "worst_parameters": Variable("parameter values of the worst cases", PER_PARAMETER),
+    "bin": Variable("equal-count bin", comment="bins of the parameter holding equal numbers of valid samples"),
+    "bin_lower": Variable("lower edge of the bin", PER_PARAMETER),
+    "bin_upper": Variable("upper edge of the bin", PER_PARAMETER),
+    "max_ratio_in_bin": Variable("largest {ratio} in the bin"),
+    "exceed_min": Variable(
+        "smallest value of the input above the threshold",
+        PER_PARAMETER,
+        definition="the smallest value of the input among the samples with {ratio} above the threshold",
+        comment="NaN where no sample is above it",
+    ),
+    "exceed_max": Variable(
+        "largest value of the input above the threshold",
+        PER_PARAMETER,
+        definition="the largest value of the input among the samples with {ratio} above the threshold",
+        comment="NaN where no sample is above it",
+    ),
+    "n_blocks_dropped": SOBOL_VARIABLES["n_blocks_dropped"],
+    "dropped_fraction": SOBOL_VARIABLES["dropped_fraction"],
+}
 
 
 def distribution_text(spec) -> str:

@@ -30,14 +30,14 @@ LOG_DISTRIBUTIONS = ("loguniform", "lognormal")
 
 _FAILING = "1{ratio > threshold}"
 VARIABLES = {
-    "failure_S1": cf.Variable(f"first-order Sobol' index of the failure indicator {_FAILING}"),
-    "failure_ST": cf.Variable(f"total-order Sobol' index of the failure indicator {_FAILING}"),
+    "failure_S1": cf.Variable("first-order Sobol' index of the failure indicator", definition=f"indicator {_FAILING}"),
+    "failure_ST": cf.Variable("total-order Sobol' index of the failure indicator", definition=f"indicator {_FAILING}"),
     "failure_S1_conf": cf.Variable("half-width of the confidence interval of failure_S1"),
     "failure_ST_conf": cf.Variable("half-width of the confidence interval of failure_ST"),
     "failure_S1_above_noise": cf.Variable("failure_S1 distinguishable from zero"),
     "failure_ST_above_noise": cf.Variable("failure_ST distinguishable from zero"),
     "box": cf.Variable("PRIM box of the failing samples"),
-    "peel": cf.Variable("peeling step (0: the whole box)"),
+    "peel": cf.Variable("peeling step", comment="0: the whole box"),
     "box_found": cf.Variable("the box exists"),
     "box_lower": cf.Variable("lower bound of the box on the input", PER_PARAMETER),
     "box_upper": cf.Variable("upper bound of the box on the input", PER_PARAMETER),

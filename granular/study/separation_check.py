@@ -9,8 +9,7 @@ import xarray as xr
 
 from .. import cf
 from ..codes import Fidelity, Reason
-from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text, t_quantile
-from .attrs import PER_PARAMETER as _PER_PARAMETER
+from .attrs import FULL_REASONS, SEPARATION_VARIABLES, VARIABLES, design_attrs, dropped_text, t_quantile
 from .failure_region import decided_text, failure_region, input_units, region_dataset, region_text
 from .outputs import Output, per_wave_speed
 from .spec import Study
@@ -79,85 +78,48 @@ def _separation_1d(study, scene, scene_name, samples, ens, wave_speed) -> xr.Dat
     if r.size == 0:
         raise RuntimeError(f"{scene.label()}: no valid sample; nothing to check")
     qs = np.asarray(sep.quantiles, dtype=float)
+    label = f"{wave} / t_flow"
+    var = _var_of({"ratio": label, "level": f"{100 * study.sobol.confidence_level:g} %"})
     ds = xr.Dataset(
         coords={
-            "sample": ("sample", samples["sample"].values, {"long_name": "sample index", "units": "1"}),
-            "quantile_level": ("quantile_level", qs, {"long_name": "quantile level", "units": "1"}),
-            "parameter": ("parameter", names, {"long_name": "uncertain input (parameter or angle)", "units": "1"}),
+            "sample": cf.var("sample", "sample", samples["sample"].values, VARIABLES),
+            "quantile_level": var("quantile_level", "quantile_level", qs),
+            "parameter": var("parameter", "parameter", names),
         }
     )
-    label = f"{wave} / t_flow"
-    ds["ratio"] = ("sample", ratio, {"long_name": f"{label} (NaN where valid is 0)", "units": "1"})
-    ds["valid"] = ("sample", valid, {"long_name": "sample inside the model with finite ratio", "units": "1"})
+    ds["ratio"] = var("ratio", "sample", ratio, ancillary_variables="valid")
+    ds["valid"] = var("valid", "sample", valid)
     ds["status"] = ("sample", ens["status"].values, {**ens["status"].attrs, "units": "1"})
     # the slopes of every sample (fixed or sampled), so the ratio can be read against them
     angles = study.scene(scene_name).sampled(samples)
     n = ratio.size
     for key in ("phi0", "phi1") if scene.kind != "from_rest" else ("phi1",):
-        what = "before" if key == "phi0" else "after"
-        ds[key] = (
-            "sample",
-            np.broadcast_to(np.asarray(getattr(angles, key), dtype=float), (n,)).copy(),
-            {"long_name": f"slope {what} the step, {key}", "units": "degree"},
-        )
-    ds["threshold"] = ((), float(thr), {"long_name": "threshold of the separation claim on the ratio", "units": "1"})
-    ds["max_ratio"] = ((), float(r.max()), {"long_name": f"largest {label}", "units": "1"})
-    ds["ratio_quantile"] = ("quantile_level", np.quantile(r, qs), {"long_name": f"quantiles of {label}", "units": "1"})
-    _add_shares(ds, study, ratio, valid, samples, label)
-    ds["n_valid"] = ((), int(r.size), {"long_name": "valid samples", "units": "1"})
-    ds["n_invalid"] = ((), int((~valid).sum()), {"long_name": "samples outside the model or failed", "units": "1"})
-    holds = bool(r.max() < thr)
-    ds["claim_holds"] = ((), holds, {"long_name": f"{label} < threshold in every valid sample", "units": "1"})
+        ds[key] = var(key, "sample", np.broadcast_to(np.asarray(getattr(angles, key), dtype=float), (n,)).copy())
+    ds["threshold"] = var("threshold", (), float(thr))
+    ds["max_ratio"] = var("max_ratio", (), float(r.max()))
+    ds["ratio_quantile"] = var("ratio_quantile", "quantile_level", np.quantile(r, qs))
+    _add_shares(ds, study, ratio, valid, samples, var)
+    ds["n_valid"] = var("n_valid", (), int(r.size))
+    ds["n_invalid"] = var("n_invalid", (), int((~valid).sum()))
+    ds["claim_holds"] = var("claim_holds", (), bool(r.max() < thr))
     k = min(sep.n_worst, r.size)
     order = worst_rows(ratio if every else np.where(valid, ratio, -np.inf), k)
-    ds = ds.assign_coords(
-        worst=("worst", np.arange(k), {"long_name": "rank of the worst case (0 = largest ratio)", "units": "1"})
-    )
-    ds["worst_ratio"] = ("worst", ratio[order], {"long_name": f"the largest {label} values", "units": "1"})
-    ds["worst_sample"] = (
-        "worst",
-        samples["sample"].values[order],
-        {"long_name": "sample index of the worst case", "units": "1"},
-    )
-    ds["worst_parameters"] = (
-        ("worst", "parameter"),
-        np.stack([samples[n].values[order] for n in names], axis=1),
-        {"long_name": "parameter values of the worst cases", "units": "1", "scale": _PER_PARAMETER},
+    ds = ds.assign_coords(worst=var("worst", "worst", np.arange(k)))
+    ds["worst_ratio"] = var("worst_ratio", "worst", ratio[order])
+    ds["worst_sample"] = var("worst_sample", "worst", samples["sample"].values[order])
+    ds["worst_parameters"] = var(
+        "worst_parameters", ("worst", "parameter"), np.stack([samples[n].values[order] for n in names], axis=1)
     )
     nb = sep.bins
-    ds = ds.assign_coords(bin=("bin", np.arange(nb), {"long_name": "equal-count bin of the parameter", "units": "1"}))
+    ds = ds.assign_coords(bin=var("bin", "bin", np.arange(nb)))
     lo, hi, mx = equal_count_bins(samples, names, valid, r, nb)
-    ds["bin_lower"] = (
-        ("parameter", "bin"),
-        lo,
-        {"long_name": "lower edge of the bin", "units": "1", "scale": _PER_PARAMETER},
-    )
-    ds["bin_upper"] = (
-        ("parameter", "bin"),
-        hi,
-        {"long_name": "upper edge of the bin", "units": "1", "scale": _PER_PARAMETER},
-    )
-    ds["max_ratio_in_bin"] = (("parameter", "bin"), mx, {"long_name": f"largest {label} in the bin", "units": "1"})
+    ds["bin_lower"] = var("bin_lower", ("parameter", "bin"), lo)
+    ds["bin_upper"] = var("bin_upper", ("parameter", "bin"), hi)
+    ds["max_ratio_in_bin"] = var("max_ratio_in_bin", ("parameter", "bin"), mx)
     above = valid & (ratio > thr)
     ex_lo, ex_hi = exceedance_region(samples, names, above)
-    ds["exceed_min"] = (
-        "parameter",
-        ex_lo,
-        {
-            "long_name": f"smallest value of the input among the samples with {label} > threshold (NaN: none)",
-            "units": "1",
-            "scale": _PER_PARAMETER,
-        },
-    )
-    ds["exceed_max"] = (
-        "parameter",
-        ex_hi,
-        {
-            "long_name": f"largest value of the input among the samples with {label} > threshold (NaN: none)",
-            "units": "1",
-            "scale": _PER_PARAMETER,
-        },
-    )
+    ds["exceed_min"] = var("exceed_min", "parameter", ex_lo)
+    ds["exceed_max"] = var("exceed_max", "parameter", ex_hi)
     region = failure_region(study, scene_name, samples, above, valid)
     ds = ds.merge(region_dataset(region))
     tag = f"{scene.label()}" + (f" [{wave_speed}]" if wave_speed else "")
@@ -190,28 +152,22 @@ def _bin_of(edges: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.clip(which, 0, edges.size - 2, out=which)
 
 
-def _add_shares(ds, study, ratio, valid, samples, label) -> None:
-    """The fraction above the threshold with its interval, and the Sobol' blocks with an invalid sample (in place)."""
+def _var_of(fill: dict):
+    """``var(name, dims, values, **extra)``: a separation.nc variable, its attributes from
+    :data:`~.attrs.SEPARATION_VARIABLES` with ``fill`` (the ratio's label, the confidence level)."""
+    return lambda name, dims, values, **extra: cf.var(name, dims, values, SEPARATION_VARIABLES, fill=fill, **extra)
+
+
+def _add_shares(ds, study, ratio, valid, samples, var) -> None:
+    """The fraction above the threshold with its interval, and the Sobol' blocks with an invalid sample
+    (in place; ``var`` as :func:`_var_of` makes it)."""
     thr = study.separation.threshold
     frac, half = fraction_above(ratio, valid, thr, samples, study.sobol.confidence_level)
-    ds["fraction_above_threshold"] = (
-        (),
-        frac,
-        {"long_name": f"fraction of valid samples with {label} > threshold", "units": "1"},
-    )
-    level = f"{100 * study.sobol.confidence_level:g} %"
-    ds["fraction_above_threshold_conf"] = (
-        (),
-        half,
-        {
-            "long_name": f"half-width of the {level} Student-t interval of fraction_above_threshold over the"
-            " independent scramblings (NaN with one scrambling)",
-            "units": "1",
-        },
-    )
+    ds["fraction_above_threshold"] = var("fraction_above_threshold", (), frac)
+    ds["fraction_above_threshold_conf"] = var("fraction_above_threshold_conf", (), half)
     n_dropped = dropped_blocks(valid, samples)
-    ds["n_blocks_dropped"] = ((), n_dropped, {"long_name": BLOCK_TEXT["n_blocks_dropped"], "units": "1"})
-    ds["dropped_fraction"] = ((), n_dropped / study.N, {"long_name": BLOCK_TEXT["dropped_fraction"], "units": "1"})
+    ds["n_blocks_dropped"] = var("n_blocks_dropped", (), n_dropped)
+    ds["dropped_fraction"] = var("dropped_fraction", (), n_dropped / study.N)
 
 
 def worst_rows(key: np.ndarray, k: int) -> np.ndarray:

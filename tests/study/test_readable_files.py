@@ -242,10 +242,13 @@ def _clipped_labels(da, skip=()) -> list[str]:
 
 
 #: The main variables and the panel a reader draws of each: one output, one wave speed. A y axis of
-#: strings (S2's parameters) leaves no room for any label beside them: its ylabel is not the attributes' to fix.
+#: strings (parameter names) leaves no room for any label beside them: its ylabel is not the attributes'
+#: to fix; nor are the ratios' own (t_e / t_flow, one line), where tick labels of small values ("0.0005")
+#: take the margin in some scenes.
 MAIN = {
     "ensemble": {"t_flow": {}, "tau_lin": {}},
     "sobol": {"S1": {}, "ST": {}, "S1_conf": {}, "ST_conf": {}, "S2": {"skip": "y"}},
+    "separation": {"max_ratio_in_bin": {"skip": "y"}},
 }
 
 
