@@ -18,7 +18,7 @@ The model core knows nothing of files; everything that reaches the disk goes thr
 * :func:`provenance` builds the provenance attributes (creation time, package versions, and
   whatever the caller adds: resolved config, seed, sampler, ...).
 
-Files open with ``xarray.open_dataset(path, engine="granular")`` (:mod:`granular.xarray_backend`: the
+Files open with ``xarray.open_dataset(path, engine="granular")`` (``granular.xarray_backend``: the
 labels as indexed dimensions), with plain ``xarray.open_dataset`` (then :func:`index_labels`, or the
 ``swap_dims`` call the file's ``how_to_open`` attribute gives) and with plain ``netCDF4.Dataset``. Booleans are stored
 as int8 (xarray restores them), nested attributes (dicts, lists of strings) as YAML text.
