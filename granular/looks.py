@@ -24,7 +24,8 @@ from . import io, steps
 from . import study as st
 from .study import Study
 from .study.attrs import COUNTERS
-from .study.sequential import block_rows, progress_line
+from .study.records import plain
+from .study.sequential import look_design, look_result, progress_line
 
 Log = Callable[[str], None]
 
@@ -63,16 +64,14 @@ def sample(
     study: Study, scene: str, look: int, before: str | None, samples_path: str, todo_path: str, log: Log = print
 ):
     """The design at look ``look`` and the rows it runs (``before``: the previous look's samples.nc)."""
-    at = st.look_study(study, look)
-    samples = st.sample(at, scene)
     previous = None if before is None else io.read_netcdf(before, variables=["audit"])
-    todo = st.blocks_to_run(at, scene, samples, previous)
-    rows = samples.isel(sample=block_rows(todo, at.block_size(scene)))
+    at, samples, rows = look_design(study, scene, look, previous)
     if look == 0:
         rows.attrs["sequential_started"] = time.time()  # the wall-time budget counts from here
     steps.write_samples(at, scene, samples, samples_path)
     steps.write_samples(at, scene, rows, todo_path)
-    log(f"{scene} look {look}: N = {at.N}, {todo.size} of {at.N} blocks to run -> {todo_path}")
+    n_todo = rows.sizes["sample"] // at.block_size(scene)
+    log(f"{scene} look {look}: N = {at.N}, {n_todo} of {at.N} blocks to run -> {todo_path}")
 
 
 def evaluate_shard(
@@ -108,14 +107,15 @@ def judge(study: Study, scene: str, look: int, files: LookFiles, before: LookFil
         started, earlier = kept["started"], st.Record.from_dict(kept).looks
         previous = io.read_netcdf(before.samples, variables=["audit"])
         old = io.read_netcdf(before.ensemble)
-    ens, again = st.look_ensemble(at, scene, samples, previous, old, part, log)
-    runs = (earlier[-1].runs if earlier else 0) + part.sizes["sample"] + again
     prev_sobol = io.read_netcdf(before.sobol) if before is not None and "S2" in at.sobol.target.indices else None
-    ds, lk, reason = st.judge_look(at, scene, ens, prev_sobol, runs, time.time() - started)
+    runs = earlier[-1].runs if earlier else 0
+    ens, ds, lk, reason = look_result(
+        at, scene, samples, part, (previous, old, prev_sobol, runs), lambda: time.time() - started, log
+    )
     record = st.Record((*earlier, lk), reason, study.N)
     steps.write_ensemble(at, scene, st.gather([ens], samples.sizes["sample"]), files.ensemble, log)
     io.write_netcdf(ds, files.sobol, provenance=st.provenance(at, scene))
-    io.write_json({"started": started, **record.to_dict()}, files.record, default=_plain)
+    io.write_json(plain({"started": started, **record.to_dict()}), files.record)
     log(f"{scene}: {progress_line(lk, at.sobol.target, reason)}")
 
 
@@ -137,10 +137,3 @@ def _joined_shards(shards: list[xr.Dataset]) -> xr.Dataset:
         if k in ds.attrs:
             ds.attrs[k] = int(sum(int(sh.attrs[k]) for sh in shards))
     return ds
-
-
-def _plain(value):
-    """numpy scalars in a record as JSON numbers."""
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")

@@ -3,8 +3,9 @@
 Pure functions over a frozen :class:`Study` and ``xarray.Dataset`` objects; no Snakemake and no files here (files go
 through :mod:`granular.io`; the workflow's thin scripts glue the two). The data flow, one module a stage:
 
-    config.py      config --resolve_config--> Study  (every key's default and rule: OPTIONS; spec.py: the Study;
-                   distributions.py: the inputs' distributions, their checks and inverse CDFs)
+    spec.py        config --resolve_config--> Study  (config.py: every key's default and rule, OPTIONS, and the
+                   checks that build the records; records.py: the records; distributions.py: the inputs'
+                   distributions and their checks; errors.py: ConfigError)
     design.py      Study --problem, sample--> samples;  shard_slice
     evaluation.py  samples --evaluate (per shard, adaptive fidelity)--> shards --gather--> ensemble
     sobol.py       ensemble --sobol_indices--> sobol  (indices_dataset; estimators.py: the estimators)
@@ -15,18 +16,7 @@ beside ``outputs.py`` (what a scene produces) and ``attrs.py`` (names, codes and
 """
 
 from .attrs import DUMMY, ESTIMATOR, FIDELITY_CODES, FULL_REASONS, SAMPLER, provenance
-from .config import (
-    DEFAULTS,
-    OPTIONS,
-    STUDY_FIDELITIES,
-    ConfigError,
-    default_study,
-    make_scene,
-    parameter_box,
-    resolve_config,
-    unnamed_study_name,
-    validity_problems,
-)
+from .config import DEFAULTS, OPTIONS, STUDY_FIDELITIES, make_scene, unnamed_study_name
 from .design import (
     audit_sample,
     block_size,
@@ -39,10 +29,10 @@ from .design import (
     sample,
     shard_blocks,
     shard_slice,
-    transform,
     unit_design,
 )
-from .distributions import DISTRIBUTIONS
+from .distributions import DISTRIBUTIONS, transform
+from .errors import ConfigError
 from .estimators import bootstrap_seed, replicate_indices, salib_indices
 from .evaluation import (
     audit_escalates,
@@ -54,6 +44,7 @@ from .evaluation import (
     gathered_attrs,
 )
 from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
+from .records import PARAMETER_ORDER, Distribution, StudyScene, Target
 from .separation_check import claim_holds, separation, separation_variables, verdict
 from .sequential import (
     Record,
@@ -71,11 +62,13 @@ from .sequential import (
     sequential_scene,
 )
 from .sobol import indices_dataset, kept_blocks, sobol_indices, sobol_variables
-from .spec import PARAMETER_ORDER, Study, StudyScene, Target
+from .spec import Study, default_study, parameter_box, resolve_config
+from .validity import validity_problems
 
 __all__ = [
     "DEFAULTS",
     "DISTRIBUTIONS",
+    "Distribution",
     "DUMMY",
     "ESTIMATOR",
     "FIDELITY_CODES",

@@ -6,15 +6,22 @@ separation.nc describe the design, the fidelity and the codes in the same words.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from .. import units
 from ..cf import DEFINITIONS, Variable
 from ..codes import Fidelity, Reason, meanings
 from ..scenes import Scene
-from .spec import Study
+
+if TYPE_CHECKING:
+    from .spec import Study
 
 #: The parameter the model never sees; its indices are the noise floor.
 DUMMY = "dummy"
-SAMPLER = "SALib.sample.sobol.sample (scrambled Sobol' sequence, Saltelli 2010 cross-sampling)"
+SAMPLER = (
+    "granular.study.design.unit_columns: SALib's Saltelli (2010) cross-sampling on scipy.stats.qmc.Sobol"
+    " (scrambled), bit for bit equal to SALib.sample.sobol.sample"
+)
 ESTIMATOR = (
     "the estimators of SALib.analyze.sobol.analyze (S1 Saltelli et al. 2010, ST Jansen 1999, S2 Saltelli 2002);"
     " interval replicates: ratio of replicate means over R independent scramblings with a Student-t interval"
@@ -160,12 +167,3 @@ def provenance(study: Study, scene_name: str | None = None) -> dict:
     if study.fidelity in ("adaptive", "full"):
         extra["rtol"] = study.rtol
     return io.provenance(study.config(), **extra)
-
-
-def t_quantile(p: float, df: int) -> float:
-    """The ``p`` quantile of Student's t with ``df`` degrees of freedom: ``scipy.stats.t.ppf(p, df)``
-    bit for bit (it is ``scipy.special.stdtrit`` behind argument checks), without importing
-    scipy.stats (~0.6 s of CPU in a job that needs one number from it)."""
-    from scipy.special import stdtrit
-
-    return float(stdtrit(df, p))

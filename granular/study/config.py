@@ -1,7 +1,9 @@
 """The study config: every key with its default, its rule and its description, in one table.
 
-:data:`OPTIONS` is the one source. :func:`resolve_config` fills the defaults in and applies the rules
-(an error names the key, the value and the allowed range); :func:`json_schema` writes the same rules
+:data:`OPTIONS` is the one source. :func:`study_fields` fills the defaults in, applies the rules
+(an error names the key, the value and the allowed range) and builds the records of a
+:class:`~granular.study.Study` (:func:`granular.study.resolve_config` makes the Study of them);
+:func:`json_schema` writes the same rules
 as the JSON schema that Snakemake validates against (``workflow/schemas/config.schema.yaml``) and
 :func:`reference_markdown` as ``config/README.md``. Both files are generated
 (``python -m granular.study.schema``, :mod:`granular.study.schema`) and a test fails when either differs from this table.
@@ -27,17 +29,18 @@ from .distributions import (
     check_distribution,
     did_you_mean,
 )
+from .errors import ConfigError
 from .options import NAME_RULE, NULL_TEXT, Option, from_text, is_safe_name
-from .outputs import OUTPUT_CHOICES, check_outputs
-from .spec import (
+from .outputs import OUTPUT_CHOICES
+from .records import (
+    ANGLE_ORDER,
     PARAMETER_ORDER,
     SCENE_KEY_ORDER,
     AdaptiveOptions,
-    ConfigError,
+    Distribution,
     FigureOptions,
     SeparationOptions,
     SobolOptions,
-    Study,
     StudyScene,
     canonical_entry,
     frozen_mapping,
@@ -46,10 +49,6 @@ from .targets import TARGET_OPTIONS, check_target_section, target_from
 from .validity import validity_problems
 
 STUDY_FIDELITIES = (*FIDELITIES, "adaptive")
-SCENE_KEYS = ("kind", "phi0", "phi1")
-#: The scene angles that may be uncertain inputs, in design order, and the distributions they take (degrees).
-ANGLES = ("phi0", "phi1")
-
 
 #: Fewest base rows per replicate: the convergence record's N/4 prefix keeps 2 rows in each.
 MIN_REPLICATE_ROWS = 8
@@ -250,27 +249,64 @@ def _nested_defaults() -> dict:
 DEFAULTS: dict = _nested_defaults()
 
 
-def resolve_config(config: Mapping | Study) -> Study:
-    """Fill defaults into ``config``, check it and return the :class:`Study` it describes.
+def study_fields(config: Mapping) -> dict:
+    """Fill defaults into ``config``, check it and return the fields of the :class:`~granular.study.Study`
+    it describes, its sections and inputs as records (:func:`granular.study.resolve_config` documents
+    the rules)."""
+    cfg = checked_options(config)
+    written = list(cfg["scenes"])  # errors follow the file's order; the study, the canonical one
+    scenes = {
+        n: study_scene(n, canonical_entry(e, SCENE_KEY_ORDER), cfg["wave_speed"]) for n, e in cfg["scenes"].items()
+    }
+    inputs = {n: check_parameter(n, canonical_entry(e)) for n, e in cfg["parameters"].items()}
+    order = {n: i for i, n in enumerate(PARAMETER_ORDER)}
+    names = sorted(cfg["parameters"], key=order.get)
+    cfg["parameters"] = {n: canonical_entry(cfg["parameters"][n]) for n in names}
+    cfg["scenes"] = {n: canonical_entry(cfg["scenes"][n], SCENE_KEY_ORDER) for n in sorted(cfg["scenes"])}
+    cfg["separation"]["quantiles"] = [float(q) for q in cfg["separation"]["quantiles"]]
+    uncertain = any(not d.constant for d in inputs.values())
+    for name in written:
+        if not (uncertain or scenes[name].angles):
+            raise ConfigError(
+                f"scenes.{name}: nothing is uncertain in this scene: give a parameter under parameters: or"
+                f" the scene's phi1 (or phi0) a distribution"
+            )
+    for name in written:
+        problems = validity_problems(cfg, name)
+        if problems and cfg["invalid_samples"] == "refuse":
+            raise ConfigError(
+                f"scenes.{name}: the parameter box crosses the model's validity limits: "
+                + "; ".join(problems)
+                + ". Change the bound named, or set invalid_samples: drop to drop the Sobol' blocks affected"
+            )
+    sec = {k: cfg[k] for k in ("sobol", "separation", "figures", "adaptive")}
+    return dict(
+        name=cfg["study"],
+        seed=cfg["seed"],
+        N=cfg["N"],
+        second_order=cfg["second_order"],
+        fidelity=cfg["fidelity"],
+        rtol=float(cfg["rtol"]),
+        wave_speed=tuple(cfg["wave_speed"]),
+        shards=cfg["shards"],
+        invalid_samples=cfg["invalid_samples"],
+        dummy_parameter=cfg["dummy_parameter"],
+        progress_seconds=float(cfg["progress_seconds"]),
+        sobol=SobolOptions(
+            **{**sec["sobol"], "outputs": tuple(sec["sobol"]["outputs"]), "target": target_from(sec["sobol"]["target"])}
+        ),
+        separation=SeparationOptions(**{**sec["separation"], "quantiles": tuple(sec["separation"]["quantiles"])}),
+        figures=FigureOptions(**sec["figures"]),
+        adaptive=AdaptiveOptions(**sec["adaptive"]),
+        distributions=MappingProxyType({n: inputs[n] for n in names}),
+        scenes=MappingProxyType({n: scenes[n] for n in sorted(scenes)}),
+        resolved=frozen_mapping(cfg),
+    )
 
-    Raises ConfigError naming the key for: unknown keys, a value outside its option's rule
-    (:data:`OPTIONS`), N not a power of two, more shards than blocks, an unknown parameter or
-    distribution, lower >= upper, bad scene angles, a scene without an uncertain input, and a
-    parameter box that crosses the model's validity limits (unless ``invalid_samples: drop``).
-    Parameters or scenes set to ``null`` (e.g. by a user's config merged onto the default) are
-    removed, and so are keys set to ``null`` inside them. The result does not depend on the order in
-    which the file lists its keys: parameters in :data:`PARAMETER_ORDER`, scenes by name, every
-    entry's keys in one order. A Study passes through unchanged.
-    """
-    if isinstance(config, Study):
-        return config
-    study = _study(resolved_config(config))
-    check_outputs(study)
-    return study
 
-
-def resolved_config(config: Mapping) -> dict:
-    """The checked config as a plain dict in canonical order (what :meth:`Study.config` returns)."""
+def checked_options(config: Mapping) -> dict:
+    """``config`` merged onto :data:`DEFAULTS` with every option checked, its scene and parameter entries
+    cleaned of null keys (:func:`_entry`); the entries themselves are checked by :func:`study_fields`."""
     cfg = _merge(DEFAULTS, config, "")
     base_N = OPTION["N_base"].check(cfg.pop("N_base"))
     if base_N is not None:  # the command line's spelling of N: not kept, so both spellings give one study
@@ -305,62 +341,7 @@ def resolved_config(config: Mapping) -> dict:
         cfg[section] = {k: v for k, v in entries.items() if v is not None}
     if not cfg["scenes"]:
         raise ConfigError("scenes: the study needs at least one scene")
-    for name, sc in cfg["scenes"].items():
-        make_scene(name, sc)
-    for name, spec in cfg["parameters"].items():
-        check_parameter(name, spec)
-    written = list(cfg["scenes"])  # errors follow the file's order; the study, the canonical one
-    order = {n: i for i, n in enumerate(PARAMETER_ORDER)}
-    cfg["parameters"] = {n: canonical_entry(cfg["parameters"][n]) for n in sorted(cfg["parameters"], key=order.get)}
-    cfg["scenes"] = {n: canonical_entry(cfg["scenes"][n], SCENE_KEY_ORDER) for n in sorted(cfg["scenes"])}
-    cfg["separation"]["quantiles"] = [float(q) for q in cfg["separation"]["quantiles"]]
-    for name in written:
-        if not _uncertain_inputs(cfg, name):
-            raise ConfigError(
-                f"scenes.{name}: nothing is uncertain in this scene: give a parameter under parameters: or"
-                f" the scene's phi1 (or phi0) a distribution"
-            )
-    for name in written:
-        problems = validity_problems(cfg, name)
-        if problems and cfg["invalid_samples"] == "refuse":
-            raise ConfigError(
-                f"scenes.{name}: the parameter box crosses the model's validity limits: "
-                + "; ".join(problems)
-                + ". Change the bound named, or set invalid_samples: drop to drop the Sobol' blocks affected"
-            )
     return cfg
-
-
-def _study(cfg: dict) -> Study:
-    """The :class:`Study` of a resolved config dict (canonical order)."""
-    scenes = {}
-    for name, entry in cfg["scenes"].items():
-        scene = make_scene(name, entry)
-        speeds = None if scene.regime == "erosion" else tuple(cfg["wave_speed"])
-        scenes[name] = StudyScene(name, frozen_mapping(entry), scene, tuple(_uncertain_angles(cfg, name)), speeds)
-    sec = {k: cfg[k] for k in ("sobol", "separation", "figures", "adaptive")}
-    return Study(
-        name=cfg["study"],
-        seed=cfg["seed"],
-        N=cfg["N"],
-        second_order=cfg["second_order"],
-        fidelity=cfg["fidelity"],
-        rtol=float(cfg["rtol"]),
-        wave_speed=tuple(cfg["wave_speed"]),
-        shards=cfg["shards"],
-        invalid_samples=cfg["invalid_samples"],
-        dummy_parameter=cfg["dummy_parameter"],
-        progress_seconds=float(cfg["progress_seconds"]),
-        sobol=SobolOptions(
-            **{**sec["sobol"], "outputs": tuple(sec["sobol"]["outputs"]), "target": target_from(sec["sobol"]["target"])}
-        ),
-        separation=SeparationOptions(**{**sec["separation"], "quantiles": tuple(sec["separation"]["quantiles"])}),
-        figures=FigureOptions(**sec["figures"]),
-        adaptive=AdaptiveOptions(**sec["adaptive"]),
-        parameters=frozen_mapping(cfg["parameters"]),
-        scenes=MappingProxyType(scenes),
-        resolved=frozen_mapping(cfg),
-    )
 
 
 def unnamed_study_name(user_config: Mapping, files: list[str]) -> str | None:
@@ -446,21 +427,33 @@ def _nearest(key, known) -> str:
     return f"{hint} Known " if hint else "; known "
 
 
-def make_scene(name: str, spec: Mapping, samples=None) -> Scene:
+def make_scene(name: str, spec: Mapping) -> Scene:
     """The ``Scene`` of config entry ``scenes.<name>`` (kind step, from_rest or arrest; angles in degrees).
 
-    An angle is a number or a distribution (as under ``parameters:``, in degrees). Without
-    ``samples`` an uncertain angle is represented by the corners of the scene's angle box (so the
-    scene's regime and label cover the whole box); with ``samples`` (a Dataset or mapping holding
-    ``phi0``/``phi1`` per sample) the scene carries the sampled angles, one per sample.
+    An angle is a number or a distribution (as under ``parameters:``, in degrees). An uncertain angle
+    is represented by the corners of the scene's angle box, so the scene's regime and label cover the
+    whole box (:meth:`StudyScene.sampled` gives the scene of some samples).
     """
+    return _scene_and_angles(name, spec)[0]
+
+
+def study_scene(name: str, entry: Mapping, wave_speed) -> StudyScene:
+    """The record of scene ``name`` (its entry checked, in canonical key order): its Scene over the box, the
+    distributions of its uncertain angles, and the wave speeds it runs at (none for an erosion scene)."""
+    scene, angles = _scene_and_angles(name, entry)
+    speeds = None if scene.regime == "erosion" else tuple(wave_speed)
+    return StudyScene(name, frozen_mapping(entry), scene, MappingProxyType(angles), speeds)
+
+
+def _scene_and_angles(name: str, spec: Mapping) -> tuple[Scene, dict[str, Distribution]]:
+    """The Scene of a scene entry over its angle box and its uncertain angles' distributions (design order)."""
     where = f"scenes.{name}"
     if not isinstance(spec, Mapping):
         raise ConfigError(f"{where} must be a mapping with kind, phi0, phi1; got {spec!r}")
-    unknown = set(spec) - set(SCENE_KEYS)
+    unknown = set(spec) - set(SCENE_KEY_ORDER)
     if unknown:
         key = sorted(unknown)[0]
-        raise ConfigError(unknown_key(f"{where}.{key!r}", key, SCENE_KEYS))
+        raise ConfigError(unknown_key(f"{where}.{key!r}", key, SCENE_KEY_ORDER))
     if not is_safe_name(name):
         raise ConfigError(f"scenes: {name!r} is not a valid scene name: {NAME_RULE}")
     kind = spec.get("kind", "step")
@@ -473,61 +466,38 @@ def make_scene(name: str, spec: Mapping, samples=None) -> Scene:
                     f"{where}.phi0: a from_rest scene takes no phi0 (tan phi0 = alpha; if merged from the default"
                     " study, which a study file extends key by key, set phi0 to null)"
                 )
-            phi1 = _angle(spec, "phi1", where)
-            if samples is not None and "phi1" in angle_specs(spec):
-                phi1 = np.asarray(samples["phi1"], dtype=float)
-            return Scene.from_rest(phi1=phi1)
-        phi0, phi1 = _angle(spec, "phi0", where), _angle(spec, "phi1", where)
+            phi1, dist1 = _angle(spec, "phi1", where)
+            return Scene.from_rest(phi1=phi1), {} if dist1 is None else {"phi1": dist1}
+        (phi0, dist0), (phi1, dist1) = _angle(spec, "phi0", where), _angle(spec, "phi1", where)
         _check_one_regime(kind, phi0, phi1, where)
-        if samples is not None:
-            uncertain = angle_specs(spec)
-            phi0 = np.asarray(samples["phi0"], dtype=float) if "phi0" in uncertain else phi0
-            phi1 = np.asarray(samples["phi1"], dtype=float) if "phi1" in uncertain else phi1
-        elif np.ndim(phi0) and np.ndim(phi1):
+        if np.ndim(phi0) and np.ndim(phi1):
             # every combination of the two ranges' ends: the regime must hold over the whole box
             phi0, phi1 = (np.array(x) for x in np.meshgrid(phi0, phi1, indexing="ij"))
             phi0, phi1 = phi0.ravel(), phi1.ravel()
-        return getattr(Scene, kind)(phi0=phi0, phi1=phi1)
+        angles = {k: d for k, d in zip(ANGLE_ORDER, (dist0, dist1), strict=True) if d is not None}
+        return getattr(Scene, kind)(phi0=phi0, phi1=phi1), angles
     except ValueError as err:
         if isinstance(err, ConfigError):
             raise
         raise ConfigError(f"{where}: {err}") from err
 
 
-def angle_specs(spec: Mapping) -> dict[str, dict]:
-    """The uncertain angles of a scene entry, ``{"phi0": dist, "phi1": dist}`` (design order; constants excluded)."""
-    return {
-        key: dict(spec[key])
-        for key in ANGLES
-        if isinstance(spec.get(key), Mapping) and spec[key].get("distribution") != "constant"
-    }
-
-
-def _uncertain_angles(cfg: Mapping, scene_name: str) -> list[str]:
-    """The names of a scene's uncertain angles (``phi0``, ``phi1``) in design order."""
-    return list(angle_specs(cfg["scenes"][scene_name]))
-
-
-def _uncertain_inputs(cfg: Mapping, scene_name: str | None = None) -> list[str]:
-    """The uncertain inputs of a scene: the uncertain parameters, then its uncertain angles."""
-    return _uncertain_names(cfg) + ([] if scene_name is None else _uncertain_angles(cfg, scene_name))
-
-
-def _angle(spec, key, where):
-    """A fixed angle as a float; an uncertain one as the array (lower, upper) of its range."""
+def _angle(spec, key, where) -> tuple[float | np.ndarray, Distribution | None]:
+    """A fixed angle as a float; an uncertain one as the array (lower, upper) of its range, with its
+    distribution."""
     if key not in spec:
         raise ConfigError(f"{where}.{key} is missing (an angle in degrees)")
     v = spec[key]
     if isinstance(v, Mapping):
         dist = check_angle_distribution(v, f"{where}.{key}")
-        if dist == "constant":
-            return float(v["value"])
-        return np.array([float(v["lower"]), float(v["upper"])])
+        if dist.constant:
+            return float(dist.value), None
+        return np.array([float(dist.lower), float(dist.upper)]), dist
     if not isinstance(v, int | float) or isinstance(v, bool):
         raise ConfigError(
             f"{where}.{key} = {v!r} must be an angle in degrees or a distribution ({', '.join(ANGLE_DISTRIBUTIONS)})"
         )
-    return float(v)
+    return float(v), None
 
 
 def _check_one_regime(kind, phi0, phi1, where) -> None:
@@ -546,30 +516,21 @@ def _check_one_regime(kind, phi0, phi1, where) -> None:
     )
 
 
-def check_parameter(name: str, spec) -> None:
-    """Check ``parameters.<name>``: a known parameter, a known distribution with its keys, finite bounds inside the model."""
+def check_parameter(name: str, spec) -> Distribution:
+    """The distribution of ``parameters.<name>``, checked: a known parameter, a known distribution with its
+    keys, finite bounds inside the model."""
     where = f"parameters.{name}"
     if name not in Parameters.names():
         known = Parameters.names()
         raise ConfigError(f"unknown parameter {where}{_nearest(name, known)}parameters: {', '.join(known)}")
-    bounds = check_distribution(spec, where)
-    for key, v in bounds.items():
+    dist = check_distribution(spec, where)
+    ends = {"value": dist.value} if dist.constant else {"lower": dist.lower, "upper": dist.upper}
+    for key, v in ends.items():
         try:
             Parameters.check(name, v)
         except ValueError as err:
             raise ConfigError(f"{where}.{key}: {err}") from err
-
-
-def _uncertain_names(cfg: Mapping) -> list[str]:
-    """Names of the uncertain parameters of a config dict in its order (constants and dummy excluded)."""
-    return [n for n, s in cfg["parameters"].items() if s["distribution"] != "constant"]
-
-
-def parameter_box(study: Study | Mapping) -> dict[str, dict]:
-    """The uncertain parameters' distributions ``{name: spec}`` of a study (or of a config it resolves
-    to), in canonical order: the box the study samples. The accuracy study and the benchmark use the
-    same box; map unit-cube points with :func:`granular.study.transform`."""
-    return resolve_config(study).parameter_box()
+    return dist
 
 
 #: The default study: config/config.yaml of the repository (the workflow's configfile), shipped
@@ -583,15 +544,3 @@ def default_study_text() -> str:
     from importlib import resources
 
     return resources.files("granular.study").joinpath(DEFAULT_STUDY_FILE).read_text()
-
-
-def default_study(path: str | Path | None = None) -> Study:
-    """The default study (the package's copy of config/config.yaml), or the study file at ``path``."""
-    import yaml
-
-    if path is None:
-        return resolve_config(yaml.safe_load(default_study_text()) or {})
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"study file {path} not found")
-    return resolve_config(yaml.safe_load(path.read_text()) or {})

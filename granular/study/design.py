@@ -19,8 +19,9 @@ import xarray as xr
 from .. import cf, units
 from ..parameters import Parameters
 from .attrs import DUMMY, SAMPLER, VARIABLES
-from .distributions import transform
-from .spec import ConfigError, Study
+from .blocks import rows_per_block
+from .errors import ConfigError
+from .spec import Study
 
 #: Peak memory of a scene's job, measured in one process (the one-job shape, reduced fidelity, the
 #: ease scene: 379, 552 and 782 MB at N = 2^14, 2^16, 2^17 and 730 MB at 2^16 with S2, ru_maxrss):
@@ -130,7 +131,7 @@ def unit_columns(
     if blocks is not None:
         base = base[blocks]
     n = len(base)
-    step = 2 * D + 2 if second_order else D + 2
+    step = rows_per_block(D, second_order)
     for j in range(D):
         a, b = base[:, j], base[:, D + j]
         col = np.empty((n, step))
@@ -232,10 +233,10 @@ def _inputs(study: Study, scene_name: str | None, names, columns, rows: np.ndarr
         if name == DUMMY:
             ds[name] = cf.var(name, "sample", u, VARIABLES)
             continue
-        spec = study.input_spec(scene_name, name)
+        dist = study.input_distribution(scene_name, name)
         # an uncertain angle (degrees) of the study's table, else a parameter (in its scale)
         variable = VARIABLES[name] if name in ("phi0", "phi1") else _parameter_variable(name)
-        ds[name] = ("sample", transform(spec, u), variable.attrs(distribution=_dist(spec)))
+        ds[name] = ("sample", dist.ppf(u), variable.attrs(distribution=_dist(dist.entry())))
     return ds
 
 

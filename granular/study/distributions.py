@@ -1,4 +1,5 @@
-"""The distributions a study input may take: their keys, their checks, and their inverse CDFs.
+"""The distributions a study input may take: their keys and their checks, which build the
+:class:`~granular.study.records.Distribution` records (and their inverse CDFs).
 
 Every distribution is bounded (``constant`` by its value): the study checks the model's validity
 limits over the whole box before it samples (:mod:`granular.study.validity`).
@@ -12,7 +13,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .spec import ConfigError
+from .errors import ConfigError
+from .records import Distribution
 
 DISTRIBUTIONS = ("uniform", "loguniform", "truncnormal", "lognormal", "constant")
 #: The keys each distribution takes (besides ``distribution``).
@@ -68,8 +70,8 @@ def did_you_mean(dist, allowed, cutoff: float = 0.75) -> str:
     return f"; did you mean {close[0]}?" if close else ""
 
 
-def check_angle_distribution(spec: Mapping, where: str) -> str:
-    """Check a scene angle given as a distribution (degrees, inside 0..90); returns its name."""
+def check_angle_distribution(spec: Mapping, where: str) -> Distribution:
+    """The distribution of a scene angle (degrees, inside 0..90), checked."""
     dist = spec.get("distribution")
     if dist not in ANGLE_DISTRIBUTIONS:
         raise ConfigError(
@@ -84,12 +86,12 @@ def check_angle_distribution(spec: Mapping, where: str) -> str:
         raise ConfigError(f"{where}: lower = {spec['lower']!r} must be below upper = {spec['upper']!r}")
     if dist == "truncnormal" and spec["sd"] <= 0:
         raise ConfigError(f"{where}.sd = {spec['sd']!r} must be > 0")
-    return dist
+    return Distribution.from_entry(spec)
 
 
-def check_distribution(spec, where: str) -> dict[str, float]:
-    """Check a parameter's distribution at ``where``: a known name with its keys, ordered bounds, positive
-    scales. Returns the values the parameter takes at the box's ends (``lower``/``upper`` or ``value``)."""
+def check_distribution(spec, where: str) -> Distribution:
+    """The distribution of a parameter at ``where``, checked: a known name with its keys, ordered bounds,
+    positive scales."""
     if not isinstance(spec, Mapping) or "distribution" not in spec:
         raise ConfigError(f"{where} must be a mapping with a 'distribution' ({', '.join(DISTRIBUTIONS)})")
     dist = spec["distribution"]
@@ -99,7 +101,7 @@ def check_distribution(spec, where: str) -> dict[str, float]:
         )
     check_keys(spec, dist, where)
     if dist == "constant":
-        return {"value": spec["value"]}
+        return Distribution.from_entry(spec)
     if not spec["lower"] < spec["upper"]:
         raise ConfigError(f"{where}: lower = {spec['lower']!r} must be below upper = {spec['upper']!r}")
     if dist in ("loguniform", "lognormal") and spec["lower"] <= 0:
@@ -107,31 +109,12 @@ def check_distribution(spec, where: str) -> dict[str, float]:
     for key in ("sd", "sigma", "median"):
         if key in spec and spec[key] <= 0:
             raise ConfigError(f"{where}.{key} = {spec[key]!r} must be > 0")
-    return {"lower": spec["lower"], "upper": spec["upper"]}
+    return Distribution.from_entry(spec)
 
 
-def transform(spec: Mapping, u: np.ndarray) -> np.ndarray:
-    """Map unit-interval values ``u`` to a parameter's distribution by its inverse CDF."""
-    dist = spec["distribution"]
-    if dist == "uniform":
-        return spec["lower"] + u * (spec["upper"] - spec["lower"])
-    if dist == "loguniform":
-        lo, hi = math.log10(spec["lower"]), math.log10(spec["upper"])
-        return 10.0 ** (lo + u * (hi - lo))
-    if dist == "truncnormal":
-        from scipy import stats  # imported here: scipy.stats alone costs ~0.6 s of every job's start
-
-        a = (spec["lower"] - spec["mean"]) / spec["sd"]
-        b = (spec["upper"] - spec["mean"]) / spec["sd"]
-        x = stats.truncnorm.ppf(u, a, b, loc=spec["mean"], scale=spec["sd"])
-        return np.clip(x, spec["lower"], spec["upper"])
-    if dist == "lognormal":
-        from scipy import stats
-
-        # ln x is a normal of mean ln(median) and sd sigma, truncated to [ln lower, ln upper]
-        mu, sigma = math.log(spec["median"]), spec["sigma"]
-        a = (math.log(spec["lower"]) - mu) / sigma
-        b = (math.log(spec["upper"]) - mu) / sigma
-        x = np.exp(stats.truncnorm.ppf(u, a, b, loc=mu, scale=sigma))
-        return np.clip(x, spec["lower"], spec["upper"])
-    raise ConfigError(f"distribution {dist!r} cannot be sampled")
+def transform(spec: Mapping | Distribution, u: np.ndarray) -> np.ndarray:
+    """Map unit-interval values ``u`` to an input's distribution (a record or a config entry) by its inverse CDF."""
+    dist = spec if isinstance(spec, Distribution) else Distribution.from_entry(spec)
+    if dist.constant or dist.name not in DISTRIBUTIONS:
+        raise ConfigError(f"distribution {dist.name!r} cannot be sampled")
+    return dist.ppf(u)

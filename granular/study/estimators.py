@@ -11,7 +11,7 @@ from functools import partial
 
 import numpy as np
 
-from .attrs import t_quantile
+from .blocks import rows_per_block
 
 #: Relative accuracy assumed of an output computed in closed form: a few hundred roundings of eps / 2,
 #: accumulated in the worst case. The round-off floor of an index scales with it (see
@@ -38,6 +38,15 @@ def bootstrap_seed(seed: int) -> np.random.Generator:
     so a config seed of 0 would give unreproducible confidence intervals; a Generator derived
     from the config seed (0 included) is always truthy and always seeds."""
     return np.random.default_rng(np.random.SeedSequence([seed, 0xB007]))
+
+
+def t_quantile(p: float, df: int) -> float:
+    """The ``p`` quantile of Student's t with ``df`` degrees of freedom: ``scipy.stats.t.ppf(p, df)``
+    bit for bit (it is ``scipy.special.stdtrit`` behind argument checks), without importing
+    scipy.stats (~0.6 s of CPU in a job that needs one number from it)."""
+    from scipy.special import stdtrit
+
+    return float(stdtrit(df, p))
 
 
 # The estimator core (as SALib's analyze/sobol.py): each numerator is a reduction over the rows of the
@@ -133,7 +142,7 @@ def _fast_indices(Y, D, second_order, R, conf, rng, chunk_elements: int = 2**21)
     """
     from statistics import NormalDist
 
-    step = 2 * D + 2 if second_order else D + 2
+    step = rows_per_block(D, second_order)
     if Y.size % step:
         raise ValueError(f"{Y.size} outputs are not whole blocks of {step}")
     N = Y.size // step
@@ -216,7 +225,7 @@ def replicate_indices(
     ``variance_replicate`` (R,) and ``constant``. ``moments``: the mean and variance of the kept
     rows, ``Y.reshape(N, step)[keep]`` as ``.mean()`` and ``.var()`` give them, when the caller has them.
     """
-    step = 2 * D + 2 if second_order else D + 2
+    step = rows_per_block(D, second_order)
     R = replicates
     Y = np.asarray(Y, dtype=float)
     if Y.size % (step * R):

@@ -6,7 +6,7 @@ import math
 import re
 from dataclasses import dataclass
 
-from .spec import ConfigError
+from .errors import ConfigError
 
 #: Study and scene names become directories of results/ and Snakemake wildcard values: letters,
 #: digits, '_', '-' and '.', not starting with '.', so no name can escape results/ ('..', '/x')

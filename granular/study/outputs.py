@@ -9,12 +9,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import xarray as xr
 
 from ..scenes import Scene
 from .attrs import effect_order
-from .spec import ConfigError, Study
+from .errors import ConfigError
+
+if TYPE_CHECKING:
+    from .spec import Study
 
 
 @dataclass(frozen=True)

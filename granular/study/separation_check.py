@@ -9,8 +9,9 @@ import xarray as xr
 
 from .. import cf
 from ..codes import Fidelity, Reason
-from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text, t_quantile
+from .attrs import BLOCK_TEXT, FULL_REASONS, VARIABLES, design_attrs, dropped_text
 from .attrs import PER_PARAMETER as _PER_PARAMETER
+from .estimators import t_quantile
 from .failure_region import decided_text, failure_region, input_units, region_dataset, region_text
 from .outputs import Output, per_wave_speed
 from .spec import Study

@@ -21,19 +21,22 @@ every look as a fixed-N run at that N decides it.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
 from .attrs import DUMMY, transformed
+from .blocks import block_rows, rows_per_block
 from .design import sample, samples_from_unit, unit_design
 from .evaluation import evaluate as evaluate_samples
 from .outputs import scene_outputs, target_outputs
+from .records import Target
 from .sobol import indices_dataset, sobol_indices, sobol_variables
-from .spec import Study, Target
+from .spec import Study
 from .targets import check_target
 
 #: Why a sequential run stopped (the ``stop_reason`` attribute of sobol.nc).
@@ -95,11 +98,6 @@ def new_blocks(N_prev: int, N: int, R: int) -> np.ndarray:
 def old_blocks(N_prev: int, N: int, R: int) -> np.ndarray:
     """Where the base rows of the design at ``N_prev`` sit in the design at ``N``, in their order."""
     return (np.arange(R)[:, None] * (N // R) + np.arange(N_prev // R)[None, :]).ravel()
-
-
-def block_rows(blocks: np.ndarray, step: int) -> np.ndarray:
-    """The design rows of some base rows (whole blocks of ``step`` rows)."""
-    return (np.asarray(blocks)[:, None] * step + np.arange(step)[None, :]).ravel()
 
 
 def judged_halfwidths(ds: xr.Dataset, kinds, outputs) -> tuple[np.ndarray, np.ndarray]:
@@ -184,6 +182,20 @@ def extend(old: np.ndarray | None, new: np.ndarray, N_prev: int, N: int, R: int)
     return out
 
 
+def until_stopped(looks: Iterator[tuple[object, Look, str | None]], target: Target, log=None):
+    """The one loop of a sequential run: take looks (N doubling from one to the next) until one gives a
+    reason to stop. ``looks`` yields ``(result, look, stop reason or None)``; returns the last look's
+    result, every look and the reason. ``log`` gets a :func:`progress_line` per look."""
+    seen: list[Look] = []
+    for result, look, reason in looks:
+        seen.append(look)
+        if log is not None:
+            log(progress_line(look, target, reason))
+        if reason is not None:
+            return result, tuple(seen), reason
+    raise ValueError("the looks ended before a stop reason")
+
+
 def sequential_indices(
     evaluate: Callable[[np.ndarray], Mapping[str, np.ndarray]],
     names: list[str],
@@ -204,38 +216,33 @@ def sequential_indices(
     output is analysed; ``target.outputs`` other than ``("all",)`` names those judged.
     """
     check_target(dataclasses.replace(target, outputs=("all",)), N0, second_order=second_order)  # before any run
-    D, R = len(names), replicates
-    step = 2 * D + 2 if second_order else D + 2
+    design = dict(second_order=second_order, seed=seed, replicates=replicates)
+    indices = dict(confidence_level=confidence_level, output_rtol=output_rtol)
+    looks = _function_looks(evaluate, names, N0, target, design, indices)
+    return Sequential(*until_stopped(looks, target, log))
+
+
+def _function_looks(evaluate, names, N0, target, design, indices) -> Iterator[tuple[xr.Dataset, Look, str | None]]:
+    """The looks of :func:`sequential_indices`: each the indices at N = N0 2^k, the model run on the new blocks."""
+    D, R, second_order = len(names), design["replicates"], design["second_order"]
+    step = rows_per_block(D, second_order)
     t0 = time.perf_counter()
     Y: dict[str, np.ndarray] = {}
-    looks: list[Look] = []
-    N, N_prev, prev, runs = N0, 0, None, 0
-    while True:
-        U = unit_design(names, N, second_order=second_order, seed=seed, replicates=R).reshape(N, step, D)
+    N_prev, prev, runs = 0, None, 0
+    for look_number in itertools.count():
+        N = N0 * 2**look_number
+        U = unit_design(names, N, **design).reshape(N, step, D)
         out = evaluate(U[new_blocks(N_prev, N, R)].reshape(-1, D))
         if N_prev == 0:
             check_target(target, N0, second_order=second_order, outputs=tuple(out))
         runs += (N - N_prev) * step
         Y = {k: extend(Y.get(k), np.asarray(v, dtype=float).reshape(-1, step), N_prev, N, R) for k, v in out.items()}
-        ds = indices_dataset(
-            {k: y.ravel() for k, y in Y.items()},
-            names,
-            N,
-            second_order=second_order,
-            confidence_level=confidence_level,
-            interval="replicates",
-            replicates=R,
-            output_rtol=output_rtol,
-        )
+        flat = {k: y.ravel() for k, y in Y.items()}
+        ds = indices_dataset(flat, names, N, second_order=second_order, interval="replicates", replicates=R, **indices)
         judged = list(Y) if "all" in target.outputs else list(target.outputs)
         look = _look(ds, prev, target, judged, N, runs, time.perf_counter() - t0)
-        looks.append(look)
-        reason = stop_reason(look, target, look.seconds)
-        if log is not None:
-            log(progress_line(look, target, reason))
-        if reason is not None:
-            return Sequential(ds, tuple(looks), reason)
-        N_prev, N, prev = N, 2 * N, ds
+        yield ds, look, stop_reason(look, target, look.seconds)
+        N_prev, prev = N, ds
 
 
 def _look(ds, prev, target, outputs, N, runs, seconds) -> Look:
@@ -392,30 +399,59 @@ def judge_look(
     return ds, look, stop_reason(look, target, seconds)
 
 
+def look_design(study: Study, scene_name: str, look: int, before: xr.Dataset | None):
+    """Look ``look`` of a scene: the study at its N (:func:`look_study`), its design, and the design's
+    rows the look runs the model on (:func:`blocks_to_run`; ``before``: the previous look's design)."""
+    at_N = look_study(study, look)
+    samples = sample(at_N, scene_name)
+    todo = blocks_to_run(at_N, scene_name, samples, before)
+    return at_N, samples, samples.isel(sample=block_rows(todo, at_N.block_size(scene_name)))
+
+
+def look_result(
+    at_N: Study,
+    scene_name: str,
+    samples: xr.Dataset,
+    part: xr.Dataset,
+    earlier: tuple[xr.Dataset | None, xr.Dataset | None, xr.Dataset | None, int],
+    elapsed: Callable[[], float],
+    log: Callable[[str], None],
+) -> tuple[xr.Dataset, xr.Dataset, Look, str | None]:
+    """A look's ensemble (:func:`look_ensemble`), its indices, the look and why to stop (:func:`judge_look`).
+    ``part``: the model on the look's rows; ``earlier``: the previous look's design, ensemble and indices
+    (None at the first look) and the model runs so far; ``elapsed()``: the run's wall time so far."""
+    before, old, prev, runs = earlier
+    ens, again = look_ensemble(at_N, scene_name, samples, before, old, part, log)
+    ds, look, reason = judge_look(at_N, scene_name, ens, prev, runs + part.sizes["sample"] + again, elapsed())
+    return ens, ds, look, reason
+
+
 def sequential_scene(study: Study, scene_name: str, log: Callable[[str], None] = print) -> SequentialScene:
     """One scene of a study with ``sobol.target`` in one process: the design, the model and the indices
     at N = study.N, 2 N, ... until :func:`stop_reason`, each look running the model on
     :func:`blocks_to_run` only (on every block if the audit's verdict changes). So the files at the N
     reached hold the numbers of a fixed-N run at that N."""
+    looks = _scene_looks(study, scene_name, log)
+    (at_N, samples, ens, ds), seen, reason = until_stopped(looks, study.sobol.target, _prefixed(log, scene_name))
+    return SequentialScene(at_N, samples, ens, ds, Record(seen, reason, study.N))
+
+
+def _scene_looks(study: Study, scene_name: str, log: Callable[[str], None]) -> Iterator:
+    """The looks of :func:`sequential_scene`, each yielding its (study, design, ensemble, indices)."""
     t0 = time.perf_counter()
-    before = ens = prev = None
-    looks: list[Look] = []
-    runs, k = 0, 0
-    while True:
-        at_N = look_study(study, k)
-        samples = sample(at_N, scene_name)
-        todo = blocks_to_run(at_N, scene_name, samples, before)
-        step = at_N.block_size(scene_name)
-        rows = samples.isel(sample=block_rows(todo, step))
+    earlier = (None, None, None, 0)
+    for look_number in itertools.count():
+        at_N, samples, rows = look_design(study, scene_name, look_number, earlier[0])
         part = evaluate_samples(at_N, scene_name, rows, audit_samples=samples, progress=log, label=f"{scene_name}: ")
-        ens, again = look_ensemble(at_N, scene_name, samples, before, ens, part, log)
-        runs += todo.size * step + again
-        ds, look, reason = judge_look(at_N, scene_name, ens, prev, runs, time.perf_counter() - t0)
-        looks.append(look)
-        log(f"{scene_name}: {progress_line(look, study.sobol.target, reason)}")
-        if reason is not None:
-            return SequentialScene(at_N, samples, ens, ds, Record(tuple(looks), reason, study.N))
-        before, prev, k = samples, ds, k + 1
+        ens, ds, look, reason = look_result(
+            at_N, scene_name, samples, part, earlier, lambda: time.perf_counter() - t0, log
+        )
+        yield (at_N, samples, ens, ds), look, reason
+        earlier = (samples, ens, ds, look.runs)
+
+
+def _prefixed(log: Callable[[str], None], scene_name: str) -> Callable[[str], None]:
+    return lambda line: log(f"{scene_name}: {line}")
 
 
 def looks_dataset(record: Record, target: Target) -> xr.Dataset:

@@ -16,6 +16,7 @@ import xarray as xr
 
 from ..model import STATUS
 from .attrs import BLOCK_TEXT, DROPPED_BIAS_THRESHOLD, DUMMY, ESTIMATOR, INDEX_TEXT, design_attrs, transformed
+from .blocks import rows_per_block
 from .estimators import ROUNDOFF_RTOL, replicate_indices, salib_indices
 from .outputs import Output, per_wave_speed, scene_outputs
 from .spec import Study
@@ -268,7 +269,7 @@ class IndexDesign:
 
     @property
     def step(self) -> int:
-        return 2 * self.D + 2 if self.second_order else self.D + 2
+        return rows_per_block(self.D, self.second_order)
 
     def indices(self, y: np.ndarray, keep: np.ndarray, second_order: bool, moments=None) -> dict:
         """The indices of the rows ``y`` (rows, block) with blocks ``keep``, by the design's interval

@@ -1,15 +1,16 @@
 """``sobol.target``: its options, and the rules a single option cannot state, for the config and the
 Python API alike (:func:`check_target_section` for a config, :func:`check_target` for a
-:class:`~granular.study.spec.Target` given to :func:`granular.study.sequential_indices`)."""
+:class:`~granular.study.records.Target` given to :func:`granular.study.sequential_indices`)."""
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
 
+from .errors import ConfigError
 from .options import Option
 from .outputs import OUTPUT_CHOICES
-from .spec import ConfigError, Target
+from .records import Target
 
 #: The index kinds ``sobol.target.indices`` may judge.
 TARGET_INDICES = ("S1", "ST", "S2")

@@ -9,12 +9,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import checks, closures
 from ..parameters import Parameters
-from .spec import Study
+from .records import Distribution
+
+if TYPE_CHECKING:
+    from .spec import Study
 
 
 def parameter_range(cfg: Mapping, name: str) -> tuple[float, float]:
@@ -23,16 +27,14 @@ def parameter_range(cfg: Mapping, name: str) -> tuple[float, float]:
     if spec is None:
         v = getattr(Parameters(), name)
         return v, v
-    if spec["distribution"] == "constant":
-        return spec["value"], spec["value"]
-    return spec["lower"], spec["upper"]
+    return Distribution.from_entry(spec).bounds
 
 
 def _bound_key(cfg, name, side):
     spec = cfg["parameters"].get(name)
     if spec is None:
         return f"parameters.{name} (paper value {getattr(Parameters(), name):g}, not in the config)"
-    if spec["distribution"] == "constant":
+    if Distribution.from_entry(spec).constant:
         return f"parameters.{name}.value"
     return f"parameters.{name}.{side}"
 
@@ -43,9 +45,10 @@ def _angle_end(cfg, scene_name, key, side) -> tuple[float, str]:
     v = cfg["scenes"][scene_name][key]
     where = f"scenes.{scene_name}.{key}"
     if isinstance(v, Mapping):
-        if v["distribution"] == "constant":
-            return float(v["value"]), f"{where}.value"
-        return float(v[side]), f"{where}.{side}"
+        dist = Distribution.from_entry(v)
+        if dist.constant:
+            return float(dist.value), f"{where}.value"
+        return float(getattr(dist, side)), f"{where}.{side}"
     return float(v), ""
 
 
@@ -63,7 +66,7 @@ def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
     after a step (tan phi1 > alpha) or an arrest for an arrest scene (tan phi1 <= alpha). Where an
     angle is uncertain the message also names ``scenes.<name>.phi1.upper`` (or the end concerned).
     """
-    if isinstance(cfg, Study):
+    if not isinstance(cfg, Mapping):  # a Study
         cfg = cfg.config()
     kind = cfg["scenes"][scene_name].get("kind", "step")
     e_lo, e_hi = parameter_range(cfg, "e")

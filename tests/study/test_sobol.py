@@ -205,4 +205,4 @@ def test_per_wave_speed_concatenates_and_joins_attributes():
 def test_t_quantile_is_scipy_stats_t_ppf(p, df):
     from scipy import stats
 
-    assert study.attrs.t_quantile(p, df) == stats.t.ppf(p, df)
+    assert study.estimators.t_quantile(p, df) == stats.t.ppf(p, df)
