@@ -9,7 +9,6 @@ Snakemake run of the same study, bit for bit.
 
 from __future__ import annotations
 
-import copy
 import difflib
 import os
 import tempfile
@@ -24,6 +23,7 @@ import yaml
 from . import io, steps
 from . import study as st
 from .study import ConfigError, Study
+from .study.config import merge_onto
 
 #: The figures of a scene, in drawing order; ``second_order`` only in studies with second-order indices.
 FIGURES = (
@@ -42,18 +42,6 @@ SCENE_FILES = ("samples", "ensemble", "sobol", "separation")
 def figure_names(study: Study) -> list[str]:
     """The figures the workflow draws for each scene of ``study``."""
     return [f for f in FIGURES if f != "second_order" or study.second_order]
-
-
-def merge_onto(default: Mapping, given: Mapping) -> dict:
-    """``given`` merged onto ``default`` key by key at every depth, as Snakemake merges ``--configfile``
-    (a mapping updates a mapping; anything else, ``null`` included, replaces what was there)."""
-    out = copy.deepcopy(dict(default))
-    for key, value in given.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = merge_onto(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
 
 
 def load_study(source: str | os.PathLike | Mapping | Study | None = None) -> Study:

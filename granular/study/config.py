@@ -49,6 +49,8 @@ from .targets import TARGET_OPTIONS, check_target_section, target_from
 from .validity import validity_problems
 
 STUDY_FIDELITIES = (*FIDELITIES, "adaptive")
+#: The config's sections: mappings of options (a study file or :meth:`Study.replace` changes them key by key).
+SECTIONS = ("sobol", "separation", "figures", "adaptive")
 
 #: Fewest base rows per replicate: the convergence record's N/4 prefix keeps 2 rows in each.
 MIN_REPLICATE_ROWS = 8
@@ -279,7 +281,7 @@ def study_fields(config: Mapping) -> dict:
                 + "; ".join(problems)
                 + ". Change the bound named, or set invalid_samples: drop to drop the Sobol' blocks affected"
             )
-    sec = {k: cfg[k] for k in ("sobol", "separation", "figures", "adaptive")}
+    sec = {k: cfg[k] for k in SECTIONS}
     return dict(
         name=cfg["study"],
         seed=cfg["seed"],
@@ -307,7 +309,7 @@ def study_fields(config: Mapping) -> dict:
 def checked_options(config: Mapping) -> dict:
     """``config`` merged onto :data:`DEFAULTS` with every option checked, its scene and parameter entries
     cleaned of null keys (:func:`_entry`); the entries themselves are checked by :func:`study_fields`."""
-    cfg = _merge(DEFAULTS, config, "")
+    cfg = merge_onto(DEFAULTS, _known_keys(DEFAULTS, config, ""))
     base_N = OPTION["N_base"].check(cfg.pop("N_base"))
     if base_N is not None:  # the command line's spelling of N: not kept, so both spellings give one study
         cfg["N"] = base_N
@@ -394,21 +396,34 @@ def _entry(entry, where: str):
     return out
 
 
-def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
+def merge_onto(default: Mapping, given: Mapping) -> dict:
+    """``given`` merged onto ``default`` key by key at every depth, as Snakemake merges ``--configfile``
+    (a mapping updates a mapping; anything else, ``null`` included, replaces what was there)."""
+    out = copy.deepcopy(dict(default))
+    for key, value in given.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merge_onto(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _known_keys(defaults: Mapping, given: Mapping, where: str) -> dict:
+    """``given`` with every key known to ``defaults`` (ConfigError naming the first unknown one), its
+    sections mappings, and a section set to null left out (so it keeps its defaults)."""
     if not isinstance(given, Mapping):
         raise ConfigError(f"{where.rstrip('.') or 'config'} must be a mapping, got {given!r}")
     unknown = set(given) - set(defaults)
     if unknown:
         key = sorted(unknown)[0]
         raise ConfigError(unknown_key(f"{where}{key!r}", key, defaults))
-    out = copy.deepcopy(dict(defaults))
+    out = {}
     for key, value in given.items():
-        if isinstance(defaults[key], dict) and defaults[key] and value is not None:
-            out[key] = _merge(defaults[key], value, f"{where}{key}.")
-        elif isinstance(defaults[key], dict) and value is None:
-            out[key] = copy.deepcopy(defaults[key])
-        else:
-            out[key] = copy.deepcopy(value)
+        if isinstance(defaults[key], dict) and value is None:
+            continue
+        if isinstance(defaults[key], dict) and defaults[key]:  # a section: its keys are known too
+            value = _known_keys(defaults[key], value, f"{where}{key}.")
+        out[key] = value
     return out
 
 

@@ -17,7 +17,7 @@ from types import MappingProxyType
 
 from .attrs import DUMMY
 from .blocks import rows_per_block
-from .config import default_study_text, study_fields
+from .config import SECTIONS, default_study_text, merge_onto, study_fields
 from .outputs import check_outputs
 from .records import (
     ANGLE_ORDER,
@@ -64,15 +64,11 @@ class Study:
         return isinstance(other, Study) and self.config() == other.config()
 
     def replace(self, **changes) -> Study:
-        """A study with some options changed (sections such as ``sobol={"replicates": 2}`` updated key by
-        key), checked again like any config."""
-        cfg = self.config()
-        for key, value in changes.items():
-            if key in ("sobol", "separation", "figures", "adaptive") and isinstance(value, Mapping):
-                cfg[key].update(plain(value))
-            else:
-                cfg[key] = plain(value)
-        return resolve_config(cfg)
+        """A study with some options changed, checked again like any config. Sections such as
+        ``sobol={"replicates": 2}`` are updated key by key at every depth, as a study file is merged."""
+        sections = {k: v for k, v in changes.items() if k in SECTIONS and isinstance(v, Mapping)}
+        others = {k: plain(v) for k, v in changes.items() if k not in sections}
+        return resolve_config({**merge_onto(self.config(), plain(sections)), **others})
 
     def config(self) -> dict:
         """The resolved config as plain data in canonical order (Snakemake's ``config``, provenance)."""
