@@ -447,7 +447,7 @@ def make_scene(name: str, spec: Mapping) -> Scene:
 
     An angle is a number or a distribution (as under ``parameters:``, in degrees). An uncertain angle
     is represented by the corners of the scene's angle box, so the scene's regime and label cover the
-    whole box (:meth:`StudyScene.sampled` gives the scene of some samples).
+    whole box (:meth:`~granular.study.StudyScene.sampled` gives the scene of some samples).
     """
     return _scene_and_angles(name, spec)[0]
 

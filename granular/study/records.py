@@ -65,7 +65,7 @@ def plain(value):
 @dataclass(frozen=True)
 class Distribution:
     """An input's distribution: its name and the keys it takes, the numbers as the study file gives
-    them (checked by :func:`granular.study.distributions.check_distribution`, which builds it).
+    them (checked by ``granular.study.distributions.check_distribution``, which builds it).
 
     Every distribution is bounded: ``truncnormal`` and ``lognormal`` are truncated to [lower, upper],
     ``constant`` is its value.
@@ -87,6 +87,7 @@ class Distribution:
 
     @property
     def constant(self) -> bool:
+        """Whether the input is fixed at its value."""
         return self.name == "constant"
 
     @property
@@ -126,16 +127,17 @@ class Target:
     """``sobol.target``: accuracy on demand. N doubles (each replicate's scrambled Sobol' sequence
     extended, no model run repeated) until every requested index above the noise has a half-width at
     or below ``halfwidth``, or the budget (``N_max`` base rows, ``wall_seconds``) is spent
-    (:mod:`granular.study.sequential`)."""
+    (``granular.study.sequential``)."""
 
     halfwidth: float
-    #: index kinds judged: S1, ST (and S2 with second_order)
+    #: The index kinds judged: S1, ST (and S2 with second_order).
     indices: tuple[str, ...] = ("S1", "ST")
-    #: the outputs judged, in the vocabulary of ``sobol.outputs``; ("all",) judges every analysed output
+    #: The outputs judged, in the vocabulary of ``sobol.outputs``; ("all",) judges every analysed output.
     outputs: tuple[str, ...] = ("all",)
     N_max: int = 65536
     wall_seconds: float | None = None
-    #: the two-look rule against optional stopping (docs/study.md): the previous look, halved, must agree
+    #: The two-look rule against optional stopping (docs/howto/accuracy_on_demand.md): the previous look,
+    #: halved, must agree.
     correction: bool = True
 
 
@@ -199,6 +201,7 @@ class StudyScene:
 
     @property
     def regime(self) -> str:
+        """The scene's regime, ``erosion`` or ``deposition``."""
         return self.scene.regime
 
     @property

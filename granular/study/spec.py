@@ -1,8 +1,8 @@
 """The study as one typed, frozen object: what :func:`resolve_config` returns.
 
 A :class:`Study` holds every option of a resolved config as a typed field, the uncertain inputs in
-one canonical order that does not depend on how the study file was written (:data:`PARAMETER_ORDER`,
-then a scene's angles, then the dummy), as :class:`~granular.study.records.Distribution` records,
+one canonical order that does not depend on how the study file was written (:data:`~granular.study.PARAMETER_ORDER`,
+then a scene's angles, then the dummy), as :class:`~granular.study.Distribution` records,
 the scenes as :class:`StudyScene` records built once, and each scene's effective options
 (:meth:`Study.effective`): what a change of the config can change in that scene's files. The config
 dict lives only at the Snakemake boundary (:meth:`Study.config`).
@@ -53,11 +53,12 @@ class Study:
     separation: SeparationOptions
     figures: FigureOptions
     adaptive: AdaptiveOptions
-    #: the distribution of every parameter the study sets (constants included), in :data:`PARAMETER_ORDER`
+    #: The distribution of every parameter the study sets (constants included), in
+    #: :data:`~granular.study.PARAMETER_ORDER`.
     distributions: Mapping[str, Distribution]
-    #: the scenes, by name in sorted order
+    #: The scenes, by name in sorted order.
     scenes: Mapping[str, StudyScene]
-    #: the resolved config in canonical order (plain data; :meth:`config` returns a copy)
+    #: The resolved config in canonical order (plain data; :meth:`config` returns a copy).
     resolved: Mapping
 
     def __eq__(self, other) -> bool:
@@ -75,6 +76,7 @@ class Study:
         return plain(self.resolved)
 
     def scene(self, name: str) -> StudyScene:
+        """The scene called ``name``; a KeyError names the study's scenes."""
         try:
             return self.scenes[name]
         except KeyError:
@@ -118,7 +120,7 @@ class Study:
         return {name: self.distributions[name].entry() for name in self.uncertain_parameters}
 
     def block_size(self, scene_name: str | None = None) -> int:
-        """Rows per Sobol' block (:func:`~granular.study.blocks.rows_per_block`)."""
+        """Rows per Sobol' block (``granular.study.blocks.rows_per_block``)."""
         return rows_per_block(len(self.design_names(scene_name)), self.second_order)
 
     def effective(self, scene_name: str, stage: str = "scene") -> dict:
