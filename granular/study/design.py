@@ -19,8 +19,9 @@ import xarray as xr
 from .. import cf
 from ..parameters import Parameters
 from .attrs import DUMMY, SAMPLER, VARIABLES, input_attrs
-from .distributions import transform
-from .spec import ConfigError, Study
+from .blocks import rows_per_block
+from .errors import ConfigError
+from .spec import Study
 
 #: Peak memory of a scene's job, measured in one process (the one-job shape, reduced fidelity, the
 #: ease scene: 379, 552 and 782 MB at N = 2^14, 2^16, 2^17 and 730 MB at 2^16 with S2, ru_maxrss):
@@ -131,7 +132,7 @@ def unit_columns(
     if blocks is not None:
         base = base[blocks]
     n = len(base)
-    step = 2 * D + 2 if second_order else D + 2
+    step = rows_per_block(D, second_order)
     for j in range(D):
         a, b = base[:, j], base[:, D + j]
         col = np.empty((n, step))
@@ -233,8 +234,8 @@ def _inputs(study: Study, scene_name: str | None, names, columns, rows: np.ndarr
         if name == DUMMY:
             ds[name] = cf.var(name, "sample", u, VARIABLES)
             continue
-        spec = study.input_spec(scene_name, name)
-        ds[name] = ("sample", transform(spec, u), input_attrs(name, spec))
+        dist = study.input_distribution(scene_name, name)
+        ds[name] = ("sample", dist.ppf(u), input_attrs(name, dist.entry()))
     return ds
 
 

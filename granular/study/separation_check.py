@@ -9,7 +9,8 @@ import xarray as xr
 
 from .. import cf
 from ..codes import Fidelity, Reason
-from .attrs import FULL_REASONS, SEPARATION_VARIABLES, VARIABLES, design_attrs, dropped_text, t_quantile
+from .attrs import FULL_REASONS, SEPARATION_VARIABLES, VARIABLES, design_attrs, dropped_text
+from .estimators import t_quantile
 from .failure_region import decided_text, failure_region, input_units, region_dataset, region_text
 from .outputs import Output, per_wave_speed
 from .spec import Study
