@@ -431,7 +431,7 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
             hi = ds["bin_upper"].sel(parameter=p).values
             mx = ds["max_ratio_in_bin"].sel(parameter=p).values
             ax.step(np.r_[lo, hi[-1]], np.r_[mx, mx[-1]], where="post", color="C0", lw=1.2, label="largest in bin")
-            if samples[p].attrs.get("distribution", "").startswith("distribution = log"):
+            if _log_distributed(samples[p].attrs):
                 ax.set_xscale("log")
                 _log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
             _mark_threshold(ax, thr, lo_r, hi_r, "y")

@@ -94,11 +94,6 @@ def test_masks_and_codes_moved_to_comments(files):
     assert "output_mean" in sobol and "(scale:" not in sobol["output_mean"].attrs["long_name"]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="plotting.worst_ratio still reads the old form (startswith('distribution = log'), plotting.py:449);"
-    " it needs startswith('log')",
-)
 def test_a_loguniform_parameter_is_still_drawn_on_a_log_axis(files):
     from granular import plotting
 
