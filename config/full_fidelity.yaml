@@ -1,8 +1,8 @@
-# What the reduced model cannot see (issue 4): the default study at full fidelity. On the slow manifold
+# What the reduced model cannot see: the default study at full fidelity. On the slow manifold
 # t_flow does not depend on xi, S or Z at all; the full bed-flow model shows how small their indices
 # really are. Run with
 #   snakemake -c2 --configfile config/full_fidelity.yaml
-# (merged onto config/config.yaml; results in results/full_fidelity/). ~0.2 s of model time per scene.
+# (merged onto config/config.yaml; results in results/full_fidelity/).
 study: full_fidelity
 fidelity: full
 # The indices of xi, S, Z on t_flow agree to four digits at rtol 1e-8, 1e-10 and 1e-12; but the output
@@ -11,7 +11,7 @@ fidelity: full
 # 5e-7, against rtol 1e-12) is larger than it.
 rtol: 1.0e-10
 # The paper's two steps only: the scenes that span the slopes (ease, steepen) stay at the default's
-# adaptive fidelity (issue 10); full fidelity over them would run the full model on 18 432 more samples.
+# adaptive fidelity; full fidelity over them would run the full model on 18 432 more samples.
 scenes:
   ease: null
   steepen: null

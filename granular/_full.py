@@ -67,7 +67,7 @@ ENSEMBLE_MAX_STEPS = 200_000
 # the start (start_state writes it), what the events compare against (final flux, flux target of t_flow,
 # the waves allowed as 1/0, arrest floors), the step control (stop_early 1: end on the sliding surface
 # once t_flow and t_bed are known; max_steps exact up to 2**53). An array, not a record: numba passes it
-# by pointer, a namedtuple field by field (the namedtuple version, 80e5261, ran 11-22 % slower).
+# by pointer, a namedtuple field by field.
 CTX_FIELDS = ("t0", "q0", "H0", "mode0", "q_inf", "dq_target", "allow_e", "allow_d", "H_floor", "q_floor",
               "rtol", "t_end", "max_steps", "stop_early")  # fmt: skip
 (CTX_T0, CTX_Q0, CTX_H0, CTX_MODE0, CTX_Q_INF, CTX_DQ_TARGET, CTX_ALLOW_E, CTX_ALLOW_D, CTX_H_FLOOR, CTX_Q_FLOOR,

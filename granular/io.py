@@ -48,24 +48,18 @@ from . import units
 #: Packages whose versions go into every file's ``package_versions`` attribute.
 VERSIONED_PACKAGES = ("granular", "numpy", "scipy", "numba", "SALib", "xarray", "netCDF4", "matplotlib", "snakemake")
 
-#: zlib level. Level 1 writes these files 1.35-1.8x faster than level 4 and 8-14 % larger (2^18 x 14
-#: rows, floats unshuffled: the ensemble 3.9 s and 79 MB against 5.3 s and 73 MB, the design 1.6 s and
-#: 32 MB against 2.9 s and 28 MB); reading costs the same.
+#: zlib level: level 1 writes much faster than higher levels for files a little larger, and reading
+#: costs the same (docs/performance.md, "Choices measured").
 COMPRESSION_LEVEL = 1
 
 #: Whether a variable of this dtype kind goes through HDF5's byte shuffle before zlib. Integers and flags:
-#: yes (a block index compresses 5x better). Floats: no. Their repeats are whole 8-byte values (the
-#: rows of a Sobol' block share most outputs; the design's values have few significant bits) and
-#: shuffling the bytes apart hides them: unshuffled, a 2^18 x 14-row ensemble is 79 MB rather than
-#: 129 MB and writes 1.8x faster.
+#: yes. Floats: no. Their repeats are whole 8-byte values (the rows of a Sobol' block share most outputs;
+#: the design's values have few significant bits), and shuffling the bytes apart hides them.
 SHUFFLE = {"f": False, "i": True, "u": True, "b": True}
 
 #: A float variable is compressed when zlib stores its first :data:`PROBE_VALUES` values in at most this
-#: fraction of their bytes; otherwise it is written raw. zlib's cost grows as its gain shrinks: level 1 runs
-#: at ~150 MB/s on the design's columns (0.16-0.22 of their bytes), ~90 MB/s on t_flow (0.36) and ~32 MB/s
-#: on an erosion scene's t_e / t_flow (0.85): 1.85 s of CPU at 2^19 x 14 rows to save 15 % of 59 MB.
-#: The probe predicts the whole (the repeats it finds are those within a Sobol' block of rows): at 2^19 x 14
-#: rows every variable's whole-column ratio was within 0.003 of its probe's.
+#: fraction of their bytes; otherwise it is written raw: zlib's cost grows as its gain shrinks. The probe
+#: predicts the whole, since the repeats it finds are those within a Sobol' block of rows.
 MAX_COMPRESSED_FRACTION = 0.5
 PROBE_VALUES = 2**14
 
@@ -284,7 +278,7 @@ def write_figure(fig, path, *, dpi: int = 130, close: bool = True) -> Path:
     try:
         return _atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), suffix=f".tmp{path.suffix}")
     finally:
-        # only pyplot's figures need closing (and importing pyplot costs a job ~0.2 s)
+        # only pyplot's figures need closing, and a job that drew none should not import pyplot
         if close and getattr(fig.canvas, "manager", None) is not None:
             import matplotlib.pyplot as plt
 
@@ -362,8 +356,8 @@ def _version(name: str) -> str:
 
 
 #: HDF5 chunk cache per variable of an open file. netCDF's default (64 MiB) keeps the decompressed
-#: chunks of every variable while a file is open: reading a 2^19 x 14-row ensemble then held ~1 GB of
-#: cache beside the data. Every read here takes each chunk once, so a small cache costs nothing.
+#: chunks of every variable while a file is open, a second copy of a large ensemble beside the data.
+#: Every read here takes each chunk once, so a small cache costs nothing.
 CHUNK_CACHE_BYTES = 2**20
 
 

@@ -24,10 +24,7 @@ FAMILIES = {
     "reduced": ("_reduced", ("reduced_kernel", "manifold_time")),
     "full": ("_full", ("full_kernel", "integrate", "start_state")),
 }
-#: First-compile cost of each family on this project's 2-core machines, for the notice and the README:
-#: 16 s and 25 s of CPU (each in a fresh process with an empty NUMBA_CACHE_DIR, load average ~3; the
-#: full model's kernels are the larger). ``python -m granular.precompile`` builds both in parallel and
-#: took 41 s (73 s under heavier load): on a busy 2-core machine they run one after the other.
+#: First-compile cost of each family in seconds, rounded, for the notice (docs/performance.md).
 COMPILE_SECONDS = {"reduced": 15, "full": 25}
 _announced: set[str] = set()
 

@@ -183,7 +183,7 @@ def _ensemble_dataset(values: dict, status: np.ndarray, good: np.ndarray, shape:
     data["status"] = cf.var("status", dims, status.reshape(shape), **flags)
     data["valid"] = cf.var("valid", dims, np.isin(status, VALID_STATUS).reshape(shape))
     # one Dataset of all the variables: assigning them one at a time merges and aligns at each, and a
-    # study builds one per chunk of its rows (8 % of evaluate's CPU at 16384-row chunks)
+    # study builds one per chunk of its rows
     ds = xr.Dataset(data)
     return ds if labels is None else ds.assign_coords(labels.coords)
 

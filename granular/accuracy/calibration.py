@@ -197,14 +197,14 @@ def pooled(cal: xr.Dataset) -> dict:
     }
 
 
-#: The cases and N of issue 9's table: (case, N).
+#: The cases and N of the calibration table (docs: the intervals and their calibration): (case, N).
 TABLE_CASES = (("physics", 2048), ("physics", 8192), ("ishigami", 2048), ("ishigami", 16384), ("G", 16384))
 
 
 def calibration_table(
     cases=TABLE_CASES, *, seeds=range(1, 41), replicates: int = 4, bootstrap: int = 100, reference_N: int = 2**17
 ) -> list[str]:
-    """Markdown rows of issue 9's calibration table for the replicate interval and the bootstrap.
+    """Markdown rows of the calibration table for the replicate interval and the bootstrap.
 
     Per case and N: the real RMS error of the largest ST, pooled coverage, and the range and mean of
     mean half-width / (1.96 x RMS error) over the indices not estimated exactly. The physics is the

@@ -19,7 +19,7 @@ KINDS = {
     "steps": curve_builders.step_curves,  # Figs. 1 and 2
     "timescales": curve_builders.timescale_curves,  # Fig. 3
     "from_rest": curve_builders.from_rest_curves,  # Fig. 4
-    "frontier": curve_builders.frontier_curves,  # where the separation claim stops holding (issue 10)
+    "frontier": curve_builders.frontier_curves,  # where the separation claim stops holding
 }
 #: figure name -> the function that draws it from its curves
 FIGURES = {

@@ -1,4 +1,4 @@
-# The default study (issue 3): are t_e and t_d much shorter than the flux relaxation time t_flow
+# The default study: are t_e and t_d much shorter than the flux relaxation time t_flow
 # across the parameter space? Run with `snakemake -c2`; write your own study as a file of the same
 # shape and run `snakemake -c2 --configfile my_study.yaml` (it is merged onto this one: set an entry
 # to null to remove it, or a key inside an entry: `xi: {distribution: constant, value: 0.0, lower: null,
@@ -12,7 +12,7 @@ fidelity: adaptive        # closed_form | reduced | full | adaptive (reduced eve
 rtol: 1.0e-8              # relative tolerance of the full model's integrator (full and adaptive)
 wave_speed: isothermal    # isothermal | isentropic | [isothermal, isentropic] (deposition scenes only)
 shards: 1                 # evaluation jobs per scene. 1: a scene is one job; more: sample, the shards, gather
-                          # and analyse (for a cluster or large N: locally every job pays ~1 s of imports)
+                          # and analyse (for a cluster or large N: locally every job pays its imports)
 invalid_samples: refuse   # refuse a box that crosses the validity limit tan(phi1) < k(e), or drop blocks
 dummy_parameter: true     # a parameter the model ignores; its index is the noise floor
 progress_seconds: 10.0    # a shard logs its progress this often
@@ -50,7 +50,7 @@ adaptive:                 # fidelity adaptive (threshold also judges the full mo
 scenes:                   # the paper's two steps (Sec. III, Figs. 1-2)
   erosion: {kind: step, phi0: 28.0, phi1: 29.0}
   deposition: {kind: step, phi0: 28.0, phi1: 27.0}
-  # and two that span the slopes (issue 10; Fig. 3 is a scan over phi1): the slope phi1 is an uncertain
+  # and two that span the slopes (Fig. 3 is a scan over phi1): the slope phi1 is an uncertain
   # input. Deposition from 28 deg down to just above the angle of repose (tan 21.80 deg = alpha = 0.4),
   # where the flow left is thin and t_d / t_flow is largest ...
   ease: {kind: step, phi0: 28.0, phi1: {distribution: uniform, lower: 22.0, upper: 27.5}}

@@ -23,13 +23,11 @@ from .blocks import rows_per_block
 from .errors import ConfigError
 from .spec import Study
 
-#: Peak memory of a scene's job, measured in one process (the one-job shape, reduced fidelity, the
-#: ease scene: 379, 552 and 782 MB at N = 2^14, 2^16, 2^17 and 730 MB at 2^16 with S2, ru_maxrss):
-#: about 320 MB of imports and fixed cost and 390 bytes per row of the design and wave speed. The
-#: sharded jobs hold less (gather at 2^20 with S2: 130 bytes per row).
+#: Peak memory of a scene's job: a fixed cost (imports) and bytes per row of the design and wave speed,
+#: fitted to measured peaks (docs/performance.md); the sharded jobs hold less per row.
 MEMORY_BASE_BYTES = 350e6
 MEMORY_PER_ROW_BYTES = 400
-#: Sharded, the largest job is gather or analyse: 1.95 GB at 2^19 x 14 rows (analyse), 1.9 GB at 2^20 x 14.
+#: Sharded, the largest job is gather or analyse.
 MEMORY_PER_ROW_BYTES_SHARDED = 270
 
 

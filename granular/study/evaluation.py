@@ -57,9 +57,8 @@ def evaluate(
     n = samples.sizes["sample"]  # not params.size: a study whose only uncertain input is a slope has scalar parameters
     # chunks of whole blocks: the full model runs on whole Sobol' blocks
     step = study.block_size(scene_name)
-    # each chunk pays the datasets built around the kernels, and holds its temporaries: at 32768 rows a 2^19 x
-    # 14-row shard's model took 1.69 s of CPU rather than 1.82 s, but its peak rose by 3-23 MB (65536: 1.64 s,
-    # 11-41 MB), so 16384 stays
+    # each chunk pays the datasets built around the kernels and holds its temporaries: larger chunks
+    # save little CPU and raise the peak (docs/performance.md)
     chunk = max(1, chunk // step) * step
     t0 = last = time.perf_counter()
     total = n * (len(speeds) if speeds else 1)
@@ -174,7 +173,7 @@ def check_cover(shards: list[xr.Dataset], n_samples: int) -> None:
     if not shards:
         raise ValueError("gather: no shards")
     start = 0
-    for sh in shards:  # one shard's coordinate at a time: at 2^20 x 14 rows all of them are 117 MB
+    for sh in shards:  # one shard's coordinate at a time, not all of them at once
         got = sh["sample"].values
         if start + got.size > n_samples or not np.array_equal(got, np.arange(start, start + got.size)):
             break

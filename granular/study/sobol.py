@@ -304,7 +304,7 @@ def _analyse_output(name: str, values, design: IndexDesign) -> OutputIndices:
     moments = (float(kept.mean()), float(kept.var()))  # also the full design's normalisation
     del kept
     # S1 and ST use only the rows A, AB_j and B of each block: the convergence record drops BA_j
-    first = np.take(y, [*range(D + 1), step - 1], axis=1) if design.second_order else y  # take: 3 x a fancy index
+    first = np.take(y, [*range(D + 1), step - 1], axis=1) if design.second_order else y
     conv = []
     for n, rows in design.prefix_rows.items():
         if keep[rows].sum() < 4:

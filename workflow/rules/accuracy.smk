@@ -1,4 +1,4 @@
-# What accuracy costs (issue 5): `snakemake -c2 accuracy` writes results/accuracy/ (netCDF, PNG,
+# What accuracy costs: `snakemake -c2 accuracy` writes results/accuracy/ (netCDF, PNG,
 # accuracy.md, benchmark.json). Not part of the default target. Each rule's script is one call of
 # granular.accuracy.steps. The benchmark declares two threads, a fixed number (not workflow.cores,
 # which is unset under --report, --lint and cluster executors): with -c2 on the two-core machine it
@@ -73,7 +73,7 @@ rule accuracy_ladder:
         "../scripts/accuracy_ladder.py"
 
 
-# The Sobol' estimation cost (issue 9): the real error of the indices against an independent design
+# The Sobol' estimation cost: the real error of the indices against an independent design
 # of 2^reference_exponent base rows and the reported half-width, over n_seeds independent estimates
 # at each N, for SALib's bootstrap and for R = 2, 4, 8, 16 replicates (granular.accuracy.cost_ladder).
 # About 2.5 min of CPU per scene.

@@ -1,8 +1,8 @@
-# The study (issue 3): config -> samples (in shards) -> ensemble -> Sobol' indices and the separation
+# The study: config -> samples (in shards) -> ensemble -> Sobol' indices and the separation
 # check -> figures and the verdict. Each rule's script is one call of granular.steps.
 
-# A scene is one job unless the model runs are sharded: every job pays ~1 s of imports, against a
-# fraction of a second of work per stage at the default N (granular.steps).
+# A scene is one job unless the model runs are sharded: every job pays its imports, more than the work
+# of a stage at the default N (granular.steps).
 if STUDY.shards == 1:
 
     rule scene:
@@ -19,7 +19,6 @@ if STUDY.shards == 1:
         conda:
             "../envs/granular.yaml"
         resources:
-            # full fidelity costs up to ~4 ms per sample; reduced ~1 us
             mem_mb=2500,
             runtime=60,
         params:
