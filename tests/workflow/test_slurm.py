@@ -1,7 +1,9 @@
 """The workflow on a real SLURM cluster: the documented command (docs/workflow.md) through the shipped
-profile workflow/profiles/slurm and snakemake-executor-plugin-slurm, on a tiny study; the results equal a
-local run's, and a job that fails on the cluster fails the run, names the job and keeps the other jobs'
-outputs. Skipped where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
+profile workflow/profiles/slurm (Snakemake's cluster-generic executor with the profile's sbatch submit and
+sacct status scripts), on small studies: the results equal a local run's; a job that fails on the cluster
+fails the run, names the job and keeps the other jobs' outputs; a job cancelled with scancel while it runs
+is retried and the study still equals a local run; a run told to stop (SIGINT, SIGTERM) stops. Skipped
+where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
 
 The account and partition come from GRANULAR_SLURM_ACCOUNT (default ``ci``, the account .ci/slurm-up
 creates) and GRANULAR_SLURM_PARTITION (default: the cluster's default partition)."""
@@ -9,8 +11,10 @@ creates) and GRANULAR_SLURM_PARTITION (default: the cluster's default partition)
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -22,7 +26,16 @@ TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
 # two of the default scenes (null drops the others): erosion and ease, a step and an uncertain slope
 STUDY = {**TINY, "scenes": {"deposition": None, "steepen": None}}
 NC_FILES = ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc")
-FIRST_POLL_SECONDS = 5  # the plugin's default 40 s would be most of the run's time at this size
+# one scene whose two shards run for several seconds each on the cluster (full fidelity), time to cancel one
+SHARDED = {
+    **TINY,
+    "study": "cancel",
+    "N": 8192,
+    "fidelity": "full",
+    "progress_seconds": 0.5,
+    "scenes": {"deposition": None, "ease": None, "steepen": None},
+}
+SHARD_FILES = ("design/000.nc", "design/001.nc", "shards/000.nc", "shards/001.nc")
 
 
 def _sinfo(*args) -> subprocess.CompletedProcess:
@@ -55,40 +68,93 @@ def partition() -> str:
     return default[0].rstrip("*") if default else ""
 
 
-def snakemake(workdir: Path, *args, config=STUDY, check=True) -> subprocess.CompletedProcess:
+def command(workdir: Path, *args, config=STUDY) -> tuple[list[str], dict]:
     """Snakemake on ``workdir`` with this checkout's code in every job (sbatch exports the environment)."""
     (workdir / "study.yaml").write_text(yaml.safe_dump(config))
     pythonpath = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
     env = {**os.environ, "PYTHONWARNINGS": "", "PYTHONPATH": pythonpath}
-    cmd = [*SNAKEMAKE, "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")]
+    return [*SNAKEMAKE, "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")], env
+
+
+def snakemake(workdir: Path, *args, config=STUDY, check=True) -> subprocess.CompletedProcess:
+    cmd, env = command(workdir, *args, config=config)
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=1200)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc
 
 
-def on_slurm(workdir: Path, *targets, config=STUDY, check=True) -> subprocess.CompletedProcess:
-    """The documented command, with a short first status poll."""
+def slurm_args(*targets) -> list[str]:
+    """The documented command's arguments."""
     account = os.environ.get("GRANULAR_SLURM_ACCOUNT", "ci")
-    return snakemake(
-        workdir,
+    return [
         *targets,
         "--workflow-profile",
         str(ROOT / "workflow" / "profiles" / "slurm"),
-        "--slurm-init-seconds-before-status-checks",
-        str(FIRST_POLL_SECONDS),
         "--default-resources",
         f"slurm_account={account}",
         f"slurm_partition={partition()}",
         "runtime=30",
         "mem_mb=2000",
-        config=config,
-        check=check,
-    )
+    ]
+
+
+def on_slurm(workdir: Path, *targets, config=STUDY, check=True) -> subprocess.CompletedProcess:
+    return snakemake(workdir, *slurm_args(*targets), config=config, check=check)
+
+
+def start_on_slurm(workdir: Path, config) -> tuple[subprocess.Popen, Path]:
+    """The documented command in the background, its output in a file."""
+    cmd, env = command(workdir, *slurm_args(), config=config)
+    log = workdir / "snakemake.out"
+    with log.open("w") as out:
+        return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env), log
 
 
 def slurm_job_ids(proc) -> list[str]:
-    return re.findall(r"has been submitted with SLURM jobid (\d+)", proc.stdout + proc.stderr)
+    return re.findall(r"Submitted job \d+ with external jobid '(\d+)'", proc.stdout + proc.stderr)
+
+
+def jobs_of(workdir: Path) -> dict[str, tuple[str, str]]:
+    """{SLURM job id: (job name, state)} of the jobs the controller holds for ``workdir``."""
+    out = subprocess.run(["squeue", "-h", "-o", "%i|%j|%T|%Z"], capture_output=True, text=True, timeout=60).stdout
+    rows = [line.split("|") for line in out.splitlines() if line.count("|") == 3]
+    return {job: (name, state) for job, name, state, where in rows if Path(where) == workdir}
+
+
+def accounted_states(job_ids) -> dict[str, str]:
+    """{SLURM job id: state} as sacct reports it."""
+    out = subprocess.run(
+        ["sacct", "-X", "-n", "-P", "-j", ",".join(job_ids), "-o", "JobIDRaw,State"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    ).stdout
+    return dict(line.split("|", 1) for line in out.splitlines() if "|" in line)
+
+
+def wait_for_a_running_shard(workdir: Path, proc: subprocess.Popen, timeout: float = 180.0) -> str:
+    """The SLURM job id of an evaluate_shard job of ``workdir`` once it is computing (its rule log has
+    progress in it), not merely starting."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        assert proc.poll() is None, f"snakemake ended ({proc.returncode}) before a shard ran"
+        for job, (name, state) in jobs_of(workdir).items():
+            if name.startswith("evaluate_shard.") and state == "RUNNING":
+                shard = name.rsplit(".", 1)[1]
+                log = workdir / f"results/{SHARDED['study']}/erosion/logs/shard-{shard}.log"
+                if log.exists() and log.stat().st_size > 0:
+                    return job
+        time.sleep(0.5)
+    raise AssertionError(f"no evaluate_shard job ran within {timeout} s: {jobs_of(workdir)}")
+
+
+@pytest.fixture(scope="module")
+def sharded_local_run(tmp_path_factory) -> Path:
+    """The sharded study run locally: what the cluster's runs must equal."""
+    local = tmp_path_factory.mktemp("local")
+    snakemake(local, "-c2", config=SHARDED)
+    return local
 
 
 def test_a_study_on_slurm_equals_the_local_run(tmp_path, same_variables):
@@ -123,13 +189,18 @@ def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, 
     proc = on_slurm(cluster, check=False)
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0, out[-3000:]
-    # each error: the rule, the plugin's message, then jobid, input, output, and the rule's log first
-    errors = re.findall(r"Error in rule (\w+):\n\s+message: (.*)\n(?:\s+(?!log:)\w+: .*\n)*\s+log: ([^,\s]+)", out)
-    assert len(errors) == 2, out[-5000:]  # one job, two tries
-    for rule, message, log in errors:
-        assert rule == "analyse" and re.match(r"SLURM-job '\d+' failed, SLURM status is: 'FAILED'", message)
-        assert log == "results/tiny/ease/logs/analyse.log"
+    # each failed try: the status script's line (state, exit code, the job's output on the node), then
+    # Snakemake's error block: the rule, then jobid, input, output, the rule's log, the SLURM job id
+    ended = dict(re.findall(r"status\.py: SLURM job (\d+) ended FAILED, exit code 1:0; its output: (\S+)", out))
+    errors = re.findall(
+        r"Error in rule (\w+):\n(?:\s+(?!log:)\w+: .*\n)*\s+log: (\S+) .*\n\s+external_jobid: (\d+)", out
+    )
+    assert len(errors) == 2 and len(ended) == 2, out[-5000:]  # one job, two tries
+    for rule, log, job in errors:
+        assert rule == "analyse" and log == "results/tiny/ease/logs/analyse.log"
         assert f"NetCDF: Unknown file format: '{damaged}'" in (cluster / log).read_text()  # why, in the rule's log
+        assert ended[job] == f"{cluster}/.snakemake/slurm_logs/analyse.ease/{job}.log"
+        assert "Error in rule analyse" in Path(ended[job]).read_text()  # the job's whole output on the node
     assert "At least one job did not complete successfully" in out
     assert not (cluster / "results/tiny/ease/sobol.nc").exists() and not (cluster / "results/tiny/verdict.txt").exists()
     snakemake(local, "-c2", "results/tiny/erosion/separation.nc")
@@ -140,3 +211,71 @@ def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, 
     plan = dry.stdout + dry.stderr
     counts = dict(line.split() for line in plan.splitlines() if len(line.split()) == 2 and line.split()[1].isdigit())
     assert counts == {"gather": "1", "analyse": "1", "verdict": "1", "all": "1", "total": "4"}, plan
+
+
+def test_a_cancelled_job_is_retried_and_the_study_equals_a_local_run(tmp_path, sharded_local_run, same_variables):
+    """A shard job cancelled with scancel while it computes ("CANCELLED by 0" in sacct) fails, the
+    profile's retries: 1 submits it again, and the study finishes with every file as run locally."""
+    cluster = tmp_path / "slurm"
+    cluster.mkdir()
+    proc, log = start_on_slurm(cluster, SHARDED)
+    try:
+        cancelled = wait_for_a_running_shard(cluster, proc)
+        subprocess.run(["scancel", cancelled], check=True, timeout=60)
+        proc.wait(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)  # a hang: Snakemake cancels its jobs
+            proc.wait(timeout=120)
+    out = log.read_text()
+    assert proc.returncode == 0, out[-5000:]
+    assert re.search(rf"status\.py: SLURM job {cancelled} ended CANCELLED by \d+", out), out[-5000:]
+    assert re.search(
+        rf"Error in rule evaluate_shard:\n(?:\s+\w+: .*\n)*\s+external_jobid: {cancelled}\nTrying to restart job", out
+    )
+    submitted = slurm_job_ids(subprocess.CompletedProcess([], 0, out, ""))
+    states = accounted_states(submitted)
+    assert states.pop(cancelled).startswith("CANCELLED")
+    assert set(states.values()) == {"COMPLETED"} and len(states) == 5, states  # 2 shards, gather, analyse, verdict
+    compared = 0
+    for name in (*NC_FILES, *SHARD_FILES):
+        compared += same_variables(
+            cluster / "results/cancel/erosion" / name, sharded_local_run / "results/cancel/erosion" / name
+        )
+    assert compared > 40
+    assert (cluster / "results/cancel/verdict.txt").read_text() == (
+        sharded_local_run / "results/cancel/verdict.txt"
+    ).read_text()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_run_told_to_stop_stops(tmp_path, sig):
+    """SIGINT (Ctrl-C): Snakemake cancels its jobs with scancel and exits within a status poll (10 s).
+    SIGTERM: no new job is submitted, and the run exits once its running jobs have ended."""
+    proc, log = start_on_slurm(tmp_path, SHARDED)
+    try:
+        running = wait_for_a_running_shard(tmp_path, proc)
+        proc.send_signal(sig)
+        t0 = time.monotonic()
+        proc.wait(timeout=120)
+        seconds = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    out = log.read_text()
+    submitted = slurm_job_ids(subprocess.CompletedProcess([], 0, out, ""))
+    assert running in submitted and proc.returncode != 0, out[-3000:]
+    for _ in range(20):  # nothing left on the cluster (a cancelled job takes a moment to leave squeue)
+        left = {job: state for job, (_, state) in jobs_of(tmp_path).items() if state not in ("CANCELLED", "COMPLETED")}
+        if not left:
+            break
+        time.sleep(0.5)
+    assert not left, left
+    states = accounted_states(submitted)
+    assert not (tmp_path / "results/cancel/erosion/samples.nc").exists()  # gather never ran
+    if sig == signal.SIGINT:
+        assert "Terminating processes on user request" in out, out[-3000:]
+        assert seconds < 30 and states[running].startswith("CANCELLED"), (seconds, states)
+    else:
+        assert "Will exit after finishing currently running jobs" in out, out[-3000:]
+        assert states[running] == "COMPLETED" and len(submitted) == 2, states  # the shards ran to the end

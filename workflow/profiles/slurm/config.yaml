@@ -1,4 +1,5 @@
-# SLURM profile (snakemake-executor-plugin-slurm, installed with `pip install -e ".[workflow]"`):
+# SLURM profile: Snakemake's cluster-generic executor (snakemake-executor-plugin-cluster-generic,
+# installed with `pip install -e ".[workflow]"`) with this folder's sbatch submit and sacct status scripts:
 #   snakemake --workflow-profile workflow/profiles/slurm
 # or, for your account and partition (the command line's default-resources replace these below as a
 # whole, so repeat runtime and mem_mb; a target such as `paper` goes before the option),
@@ -8,16 +9,19 @@
 # for N = 2^16 at full fidelity) and each shard becomes one SLURM job (with `shards: 1` a scene is
 # one job, `scene`). Every rule declares
 # mem_mb and runtime (minutes) in workflow/rules/study.smk; override per rule below.
-executor: slurm
+# status.py maps every SLURM state: a cancelled, preempted, timed-out, out-of-memory, node-failed or
+# lost job fails and is retried (docs/workflow.md, "When a job is cancelled, preempted or lost").
+executor: cluster-generic
+cluster-generic-submit-cmd: submit.py    # sbatch with the rule's resources; prints the job id
+cluster-generic-status-cmd: status.py    # running | success | failed, from sacct (else squeue)
+cluster-generic-cancel-cmd: scancel      # on Ctrl-C (SIGINT) Snakemake cancels its running jobs
+cluster-generic-cancel-nargs: 50
 jobs: 100                  # at most this many jobs queued or running at once
 latency-wait: 60           # shared file systems can be slow to show a finished file
-retries: 1                 # one more try for a job that fails (node failure, preemption)
+retries: 1                 # one more try for a job that fails (cancelled, preempted, node failure, timeout)
 keep-going: true           # a failed job does not stop the independent ones (other scenes, other shards)
 rerun-incomplete: true
-# first status poll after a submission (the plugin's default is 40 s; it resets after a finished job, then
-# grows by 10 s a poll up to 180 s): a job sacct does not list yet counts as still running, so a short
-# first poll is safe with accounting (slurmdbd), and with --slurm-status-command squeue if MinJobAge >= 30 s
-slurm-init-seconds-before-status-checks: 10
+seconds-between-status-checks: 10
 printshellcmds: true
 default-resources:
   slurm_partition: ""      # your partition, or leave empty for the cluster's default
