@@ -36,6 +36,7 @@ SHARDED = {
     "scenes": {"deposition": None, "ease": None, "steepen": None},
 }
 SHARD_FILES = ("design/000.nc", "design/001.nc", "shards/000.nc", "shards/001.nc")
+URGENT = "ci-urgent"  # .ci/slurm-up's partition whose jobs preempt the default partition's
 
 
 def _sinfo(*args) -> subprocess.CompletedProcess:
@@ -213,15 +214,32 @@ def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, 
     assert counts == {"gather": "1", "analyse": "1", "verdict": "1", "all": "1", "total": "4"}, plan
 
 
-def test_a_cancelled_job_is_retried_and_the_study_equals_a_local_run(tmp_path, sharded_local_run, same_variables):
-    """A shard job cancelled with scancel while it computes ("CANCELLED by 0" in sacct) fails, the
-    profile's retries: 1 submits it again, and the study finishes with every file as run locally."""
+def preempt(account: str) -> None:
+    """A job in the urgent partition that needs every CPU of the node: SLURM preempts (cancels) the
+    default partition's running jobs to start it."""
+    cpus = _sinfo("-p", URGENT, "-o", "%c").stdout.split()[0]
+    wrap = ["--wrap", "sleep 2"]
+    subprocess.run(["sbatch", "-p", URGENT, "-A", account, "-c", cpus, "--mem=500", "-J", "urgent", *wrap], check=True)
+
+
+@pytest.mark.parametrize("fault", ["scancel", "preemption"])
+def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_run(
+    tmp_path, fault, sharded_local_run, same_variables
+):
+    """A shard job cancelled with scancel while it computes ("CANCELLED by 0" in sacct), or preempted by a
+    job of a higher-priority partition ("PREEMPTED"), fails; the profile's retries: 1 submits it again,
+    and the study finishes with every file as run locally."""
+    if fault == "preemption" and not _sinfo("-p", URGENT, "-o", "%P").stdout.strip():
+        pytest.skip(f"no partition {URGENT} to preempt from (.ci/slurm-up makes one)")
     cluster = tmp_path / "slurm"
     cluster.mkdir()
     proc, log = start_on_slurm(cluster, SHARDED)
     try:
-        cancelled = wait_for_a_running_shard(cluster, proc)
-        subprocess.run(["scancel", cancelled], check=True, timeout=60)
+        hit = wait_for_a_running_shard(cluster, proc)
+        if fault == "scancel":
+            subprocess.run(["scancel", hit], check=True, timeout=60)
+        else:
+            preempt(os.environ.get("GRANULAR_SLURM_ACCOUNT", "ci"))
         proc.wait(timeout=300)
     finally:
         if proc.poll() is None:
@@ -229,23 +247,22 @@ def test_a_cancelled_job_is_retried_and_the_study_equals_a_local_run(tmp_path, s
             proc.wait(timeout=120)
     out = log.read_text()
     assert proc.returncode == 0, out[-5000:]
-    assert re.search(rf"status\.py: SLURM job {cancelled} ended CANCELLED by \d+", out), out[-5000:]
-    assert re.search(
-        rf"Error in rule evaluate_shard:\n(?:\s+\w+: .*\n)*\s+external_jobid: {cancelled}\nTrying to restart job", out
-    )
-    submitted = slurm_job_ids(subprocess.CompletedProcess([], 0, out, ""))
-    states = accounted_states(submitted)
-    assert states.pop(cancelled).startswith("CANCELLED")
-    assert set(states.values()) == {"COMPLETED"} and len(states) == 5, states  # 2 shards, gather, analyse, verdict
+    states = accounted_states(slurm_job_ids(subprocess.CompletedProcess([], 0, out, "")))
+    state = "CANCELLED by " if fault == "scancel" else "PREEMPTED"
+    faulted = {job for job, s in states.items() if s.startswith(state)}
+    assert hit in faulted and set(states.values()) - {states[job] for job in faulted} == {"COMPLETED"}, states
+    assert len(states) - len(faulted) == 5, states  # 2 shards, gather, analyse, verdict
+    for job in faulted:
+        assert re.search(rf"status\.py: SLURM job {job} ended {state}", out), out[-5000:]
+        retried = rf"Error in rule evaluate_shard:\n(?:\s+\w+: .*\n)*\s+external_jobid: {job}\nTrying to restart job"
+        assert re.search(retried, out), out[-5000:]
     compared = 0
     for name in (*NC_FILES, *SHARD_FILES):
-        compared += same_variables(
-            cluster / "results/cancel/erosion" / name, sharded_local_run / "results/cancel/erosion" / name
-        )
+        here, there = cluster / "results/cancel/erosion" / name, sharded_local_run / "results/cancel/erosion" / name
+        compared += same_variables(here, there)
     assert compared > 40
-    assert (cluster / "results/cancel/verdict.txt").read_text() == (
-        sharded_local_run / "results/cancel/verdict.txt"
-    ).read_text()
+    verdict = cluster / "results/cancel/verdict.txt"
+    assert verdict.read_text() == (sharded_local_run / "results/cancel/verdict.txt").read_text()
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
