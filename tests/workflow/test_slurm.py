@@ -218,8 +218,9 @@ def preempt(account: str) -> None:
     """A job in the urgent partition that needs every CPU of the node: SLURM preempts (cancels) the
     default partition's running jobs to start it."""
     cpus = _sinfo("-p", URGENT, "-o", "%c").stdout.split()[0]
-    wrap = ["--wrap", "sleep 2"]
-    subprocess.run(["sbatch", "-p", URGENT, "-A", account, "-c", cpus, "--mem=500", "-J", "urgent", *wrap], check=True)
+    where = ["-p", URGENT, "-A", account, "-c", cpus, "--mem=500"]
+    job = ["-J", "urgent", "--output=/dev/null", "--wrap", "sleep 2"]
+    subprocess.run(["sbatch", *where, *job], check=True, capture_output=True, timeout=60)
 
 
 @pytest.mark.parametrize("fault", ["scancel", "preemption"])
