@@ -255,8 +255,12 @@ def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_ru
     assert len(states) - len(faulted) == 5, states  # 2 shards, gather, analyse, verdict
     for job in faulted:
         assert re.search(rf"status\.py: SLURM job {job} ended {state}", out), out[-5000:]
-        retried = rf"Error in rule evaluate_shard:\n(?:\s+\w+: .*\n)*\s+external_jobid: {job}\nTrying to restart job"
-        assert re.search(retried, out), out[-5000:]
+        # the error block names the SLURM job; Snakemake's retry may come after other jobs' lines
+        block = re.search(
+            rf"Error in rule evaluate_shard:\n\s+message: .*\n\s+jobid: (\d+)\n(?:\s+\w+: .*\n)*?\s+external_jobid: {job}\n",
+            out,
+        )
+        assert block and f"Trying to restart job {block[1]}." in out, out[-5000:]
     compared = 0
     for name in (*NC_FILES, *SHARD_FILES):
         here, there = cluster / "results/cancel/erosion" / name, sharded_local_run / "results/cancel/erosion" / name

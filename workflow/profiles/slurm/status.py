@@ -18,7 +18,7 @@ import time
 
 RUNNING, SUCCESS, FAILED = "running", "success", "failed"
 
-# Every state of sacct's and squeue's JOB STATE CODES (SLURM 22.05 to 24.11): what it means for Snakemake
+# Every state of sacct's and squeue's JOB STATE CODES (man pages of SLURM 22.05): what it means for Snakemake
 STATES = {
     "BOOT_FAIL": FAILED,  # launch failure: the node did not boot
     "CANCELLED": FAILED,  # scancel by the user or an administrator (sacct: "CANCELLED by <uid>")
