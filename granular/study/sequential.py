@@ -11,7 +11,7 @@ half-width at or below it. Stopping at the first such look biases coverage (opti
 R = 4 the half-width has 3 degrees of freedom, and a look whose replicates happen to agree closely
 both stops and reports an interval too narrow for its error. The correction (``correction: true``):
 the previous look, halved (the RQMC rate N^-1 of a doubling), must meet the target too, so one
-look's luck does not decide alone. Its price and effect are measured in docs/study.md.
+look's luck does not decide alone. Its price and effect are measured in docs/howto/accuracy_on_demand.md.
 
 :func:`sequential_indices` runs the loop on any function of the unit cube (tested on Ishigami and
 Sobol' G); :func:`sequential_scene` runs a study's scene, with adaptive fidelity's audit decided at
@@ -71,14 +71,17 @@ class Sequential:
 
     @property
     def N(self) -> int:
+        """The N of the last look."""
         return self.looks[-1].N
 
     @property
     def runs(self) -> int:
+        """The model runs of every look so far."""
         return self.looks[-1].runs
 
     @property
     def seconds(self) -> float:
+        """The wall time of every look so far [s]."""
         return self.looks[-1].seconds
 
 
@@ -284,15 +287,17 @@ class Record:
     """What a sequential scene's files keep of its run: its looks, why it stopped, the N it started from."""
 
     looks: tuple[Look, ...]
-    #: a key of STOP_REASONS; None in a sharded look's record when another look follows
+    #: A key of STOP_REASONS; None in a sharded look's record when another look follows.
     stop_reason: str | None
     N_start: int
 
     def to_dict(self) -> dict:
+        """The record as plain data (``looks/k/record.json``)."""
         return {"looks": [vars(lk) for lk in self.looks], "stop_reason": self.stop_reason, "N_start": self.N_start}
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Record:
+        """The record that :meth:`to_dict` wrote."""
         return cls(tuple(Look(**lk) for lk in d["looks"]), d["stop_reason"], int(d["N_start"]))
 
 
@@ -394,7 +399,7 @@ def judge_look(
 
 def sequential_scene(study: Study, scene_name: str, log: Callable[[str], None] = print) -> SequentialScene:
     """One scene of a study with ``sobol.target`` in one process: the design, the model and the indices
-    at N = study.N, 2 N, ... until :func:`stop_reason`, each look running the model on
+    at N = study.N, 2 N, ... until ``stop_reason``, each look running the model on
     :func:`blocks_to_run` only (on every block if the audit's verdict changes). So the files at the N
     reached hold the numbers of a fixed-N run at that N."""
     t0 = time.perf_counter()

@@ -1,4 +1,4 @@
-"""The workflow on a real SLURM cluster: the documented command (docs/workflow.md) through the shipped
+"""The workflow on a real SLURM cluster: the documented command (docs/howto/slurm.md) through the shipped
 profile workflow/profiles/slurm (Snakemake's cluster-generic executor with the profile's sbatch submit and
 sacct status scripts), on small studies: the results equal a local run's; a job that fails on the cluster
 fails the run, names the job and keeps the other jobs' outputs; a job cancelled with scancel while it runs

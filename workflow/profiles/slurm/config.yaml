@@ -10,7 +10,7 @@
 # one job, `scene`). Every rule declares
 # mem_mb and runtime (minutes) in workflow/rules/study.smk; override per rule below.
 # status.py maps every SLURM state: a cancelled, preempted, timed-out, out-of-memory, node-failed or
-# lost job fails and is retried (docs/workflow.md, "When a job is cancelled, preempted or lost").
+# lost job fails and is retried (docs/howto/slurm.md, "When a job is cancelled, preempted or lost").
 executor: cluster-generic
 cluster-generic-submit-cmd: submit.py    # sbatch with the rule's resources; prints the job id
 cluster-generic-status-cmd: status.py    # running | success | failed, from sacct (else squeue)
