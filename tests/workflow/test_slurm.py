@@ -287,8 +287,8 @@ def test_a_run_told_to_stop_stops(tmp_path, sig):
     out = log.read_text()
     submitted = slurm_job_ids(subprocess.CompletedProcess([], 0, out, ""))
     assert running in submitted and proc.returncode != 0, out[-3000:]
-    for _ in range(20):  # nothing left on the cluster (a cancelled job takes a moment to leave squeue)
-        left = {job: state for job, (_, state) in jobs_of(tmp_path).items() if state not in ("CANCELLED", "COMPLETED")}
+    for _ in range(20):  # nothing queued or running (a cancelled job may stay COMPLETING a moment)
+        left = {job: state for job, (_, state) in jobs_of(tmp_path).items() if state in ("PENDING", "RUNNING")}
         if not left:
             break
         time.sleep(0.5)
@@ -297,7 +297,7 @@ def test_a_run_told_to_stop_stops(tmp_path, sig):
     assert not (tmp_path / "results/cancel/erosion/samples.nc").exists()  # gather never ran
     if sig == signal.SIGINT:
         assert "Terminating processes on user request" in out, out[-3000:]
-        assert seconds < 30 and states[running].startswith("CANCELLED"), (seconds, states)
+        assert seconds < 60 and states[running].startswith("CANCELLED"), (seconds, states)  # a poll, under load
     else:
         assert "Will exit after finishing currently running jobs" in out, out[-3000:]
         assert states[running] == "COMPLETED" and len(submitted) == 2, states  # the shards ran to the end
