@@ -1,45 +1,45 @@
-"""How the study figures draw: :class:`StudyFigure`, a matplotlib Figure with the settings that make a
-scene's figures cheap to draw and save (measured by ``python -m granular.bench.figures``).
+"""How the study figures look: :class:`StudyFigure`, a matplotlib Figure with public settings that make a
+scene's figures cheaper to draw and save, and the furniture every figure shares (its fixed layout, titles,
+legend and footer). What the figures show is :mod:`granular.plotting`'s; matplotlib draws the rest its
+own way.
 
-- Text unhinted: FreeType's hinter was a sixth of the drawing (glyphs are hinted for layout and again
-  for rendering); unhinted text looks the same at 130 dpi and does not change with FreeType's version.
-- One mathtext parser for every figure: Agg gives each renderer its own, whose cache then misses on the
-  labels every figure shares.
-- Light ticks: matplotlib makes a Tick (two lines, a grid line and two texts, each with its properties
-  copied from the axis's first tick) for every location a locator returns; ticks were most of a figure's
-  drawing. A light axis draws the same marks, grid lines and labels at the same places from one Line2D
-  of marks, one of grid lines and a Text per label, at the locations in view. Axes whose ticks this does
-  not cover (ticks on the top or right, as a colorbar's; an offset text) keep matplotlib's drawing with
-  their locations cut to the view.
-- PNG at zlib level 3: as small as the default 6 in half the time.
-- :func:`young_garbage_only` while a job draws: the garbage collector's full passes over the heap of
-  a job (numba, xarray, pandas: about a million objects) were ~9 % of a scene's figures.
+- Text unhinted (``text.hinting``): FreeType's hinter runs on every glyph, for its layout and again for
+  its rendering; unhinted text looks the same at 130 dpi and does not change with FreeType's version.
+- PNG at zlib level 3 (``pil_kwargs`` of ``savefig``): about as small as the default 6, encoded faster.
+- :func:`young_garbage_only` while a job draws: the collector's full passes would walk the job's heap
+  (numba, xarray, pandas objects) again and again for the figures' few cycles.
+- The panels laid out by hand, in inches (:func:`panels`): constrained layout was a third of each
+  figure's CPU, and the figures were most of a scene job's time at the default N.
 """
 
 from __future__ import annotations
 
 import contextlib
+import re
 from os import PathLike
 from pathlib import Path
 
 import matplotlib as mpl
 import numpy as np
+import xarray as xr
 from matplotlib.figure import Figure
-from matplotlib.mathtext import MathTextParser
+
+from . import __version__
+from .notation import scene_text, sci
+from .study.attrs import dropped_text
 
 _RC = {"text.hinting": "no_hinting"}
 _PNG = {"compress_level": 3}
-_PARSERS: dict = {}
 
 
 class StudyFigure(Figure):
-    """A Figure drawn with the study's settings (unhinted text, one mathtext parser for every figure,
-    light ticks) and saved as PNG at zlib level 3; otherwise a Figure."""
+    """A Figure drawn with unhinted text and saved as PNG at zlib level 3; otherwise a Figure."""
+
+    #: inches at the bottom that the footer takes (:func:`panels` sets it from the footer's lines)
+    footer_inches = 0.2
 
     def draw(self, renderer):
-        if isinstance(getattr(renderer, "mathtext_parser", None), MathTextParser):
-            renderer.mathtext_parser = _PARSERS.setdefault(type(renderer), renderer.mathtext_parser)
-        with mpl.rc_context(_RC), light_ticks(self):
+        with mpl.rc_context(_RC):
             super().draw(renderer)
 
     def savefig(self, fname, **kwargs):
@@ -65,172 +65,139 @@ def young_garbage_only():
         gc.unfreeze()
 
 
-def in_view(axis, locs):
-    """The locations among ``locs`` that ``axis`` shows (as matplotlib picks the ticks it draws)."""
-    t, locs = axis.get_transform(), np.asarray(locs, float)
-    lo, hi = np.sort(t.transform(np.asarray(axis.get_view_interval(), float)))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        at, tol = t.transform(locs), 1e-10 * (hi - lo)
-    return locs[np.isfinite(at) & (at >= lo - tol) & (at <= hi + tol)]
+def _dropped_note(ds: xr.Dataset) -> str:
+    if "n_blocks_dropped" not in ds:
+        return ""
+    dropped = int(np.atleast_1d(ds["n_blocks_dropped"].values).max())
+    return f"\n{dropped_text(dropped, ds.attrs['N'])}" if dropped else ""
 
 
-def fixed_ticks(axis, locs, labels) -> None:
-    """Ticks at ``locs`` labelled ``labels``, as ``Axis.set_ticks`` sets them but without making a Tick
-    for each (and without widening the view to them: set the limits to include them)."""
-    from matplotlib.ticker import FixedFormatter, FixedLocator
-
-    axis.set_major_locator(FixedLocator(np.asarray(locs, float)))
-    axis.set_major_formatter(FixedFormatter(list(labels)))
+def title(ds: xr.Dataset, what: str) -> str:
+    transform = ds.attrs.get("transform", "none")
+    of = f" of {transform} of each output" if transform != "none" else ""
+    scene = scene_text(str(ds.attrs.get("scene", "")))
+    return f"{what}{of}: {scene}, {ds.attrs.get('fidelity', '')} fidelity{_dropped_note(ds)}"
 
 
-def _side(axis) -> tuple[str, str]:
-    return ("bottom", "top") if axis.axis_name == "x" else ("left", "right")
+#: The attributes of sobol.nc that say how a run to a target (``sobol.target``) ended.
+_TARGET_ATTRS = ("target_halfwidth", "target_N_max", "target_wall_seconds", "N_start", "N_reached", "stop_reason")
 
 
-def is_light(axis) -> bool:
-    """Whether the light drawing covers ``axis``: ticks out, on the bottom or left only, its label there."""
-    one, two = _side(axis)
-    for which in ("major", "minor"):
-        p = axis.get_tick_params(which=which)
-        if p.get(two) or p.get(f"label{two}") or p.get("direction", "out") != "out" or p.get("labelrotation"):
-            return False
-    return axis.get_label_position() == one
-
-
-def _style(axis, which: str) -> dict:
-    """The tick style of ``which`` ticks, as a Tick would resolve it from the axis's params and rcParams."""
-    p, name = axis.get_tick_params(which=which), f"{axis.axis_name}tick"
-    rc = mpl.rcParams
-    color = p.get("color", rc[f"{name}.color"])
-    label_color = p.get("labelcolor", rc[f"{name}.labelcolor"])
-    one = _side(axis)[0]
-    return {
-        "size": p.get("length", p.get("size", rc[f"{name}.{which}.size"])),
-        "width": p.get("width", rc[f"{name}.{which}.width"]),
-        "pad": p.get("pad", rc[f"{name}.{which}.pad"]),
-        "color": color,
-        "labelcolor": color if str(label_color) == "inherit" else label_color,
-        "labelsize": p.get("labelsize", rc[f"{name}.labelsize"]),
-        "tick": p.get(one, True),
-        "label": p.get(f"label{one}", True),
-        "grid": p.get("gridOn", False),
-        "grid_color": p.get("grid_color", rc["grid.color"]),
-        "grid_lw": p.get("grid_lw", p.get("grid_linewidth", rc["grid.linewidth"])),
-        "grid_ls": p.get("grid_ls", p.get("grid_linestyle", rc["grid.linestyle"])),
-        "grid_alpha": p.get("grid_alpha", rc["grid.alpha"]),
-    }
-
-
-def _locations(axis):
-    """(major, minor) locations in view; minor ones on a major one dropped, as matplotlib does."""
-    major = in_view(axis, axis.get_majorticklocs())
-    return major, in_view(axis, axis.get_minorticklocs())
-
-
-def _tick_artists(axis, which: str, locs, labels) -> list:
-    """The marks, grid lines and labels of one kind of tick, as artists to draw with the axis."""
-    from matplotlib.lines import TICKDOWN, TICKLEFT, Line2D
-    from matplotlib.text import Text
-
-    ax, s, x_axis = axis.axes, _style(axis, which), axis.axis_name == "x"
-    fig = ax.get_figure(root=False)
-    out = []
-    if s["grid"] and locs.size:
-        seg = np.c_[locs, locs, np.full(locs.size, np.nan)].ravel()
-        edge = np.tile([0.0, 1.0, np.nan], locs.size)
-        grid = Line2D(*((seg, edge) if x_axis else (edge, seg)), color=s["grid_color"], lw=s["grid_lw"],
-                      ls=s["grid_ls"], alpha=s["grid_alpha"], marker="")  # fmt: skip
-        grid.set_transform(ax.get_xaxis_transform("grid") if x_axis else ax.get_yaxis_transform("grid"))
-        grid.set_clip_path(ax.patch)
-        out.append(grid)
-    if s["tick"] and locs.size and s["size"] > 0:
-        zero = np.zeros(locs.size)
-        marks = Line2D(*((locs, zero) if x_axis else (zero, locs)), ls="none", color=s["color"],
-                       marker=TICKDOWN if x_axis else TICKLEFT, markeredgecolor=s["color"],
-                       markersize=s["size"], markeredgewidth=s["width"])  # fmt: skip
-        marks.set_transform(ax.get_xaxis_transform("tick1") if x_axis else ax.get_yaxis_transform("tick1"))
-        out.append(marks)
-    if s["label"]:
-        pad = s["pad"] + s["size"]
-        trans, va, ha = ax.get_xaxis_text1_transform(pad) if x_axis else ax.get_yaxis_text1_transform(pad)
-        for loc, text in zip(locs, labels, strict=True):  # empty ones too: their place bounds the label's
-            xy = (loc, 0) if x_axis else (0, loc)
-            out.append(Text(*xy, text, fontsize=s["labelsize"], color=s["labelcolor"], va=va, ha=ha, transform=trans))
-    for a in out:
-        a.set_figure(fig)
+def target_attrs(sobol: xr.Dataset) -> dict:
+    """How sobol.nc's run to a target ended (empty for a fixed N), with the largest judged half-width of
+    its last look: for the footers of the figures drawn from the scene's other files, which do not say."""
+    if "target_halfwidth" not in sobol.attrs:
+        return {}
+    out = {k: sobol.attrs[k] for k in _TARGET_ATTRS if k in sobol.attrs}
+    if "look_halfwidth" in sobol:
+        out["largest_halfwidth"] = float(sobol["look_halfwidth"].values[-1])
     return out
 
 
-def _draw_light(axis, renderer) -> None:
-    """An axis's drawing (``Axis.draw``) with light ticks: marks, grid lines, labels, then its label
-    placed clear of the labels as matplotlib places it."""
-    from matplotlib.lines import TICKDOWN, TICKLEFT, Line2D
-    from matplotlib.text import Text
-
-    if not axis.get_visible():
-        return
-    major, minor = _locations(axis)
-    major_labels = axis.major.formatter.format_ticks(major)
-    if axis.major.formatter.get_offset():  # an offset text ("×10⁻⁴"): matplotlib places it
-        with _cut_to_view([axis]):
-            type(axis).draw(axis, renderer)
-        return
-    minor_labels = axis.minor.formatter.format_ticks(minor)
-    renderer.open_group("axis", gid=axis.get_gid())
-    artists = _tick_artists(axis, "major", major, major_labels) + _tick_artists(axis, "minor", minor, minor_labels)
-    for a in artists:
-        a.draw(renderer)
-    # the label clear of the tick labels and marks, as Axis._update_label_position places it (the
-    # spine's own extent would make matplotlib's Ticks again to measure their marks)
-    boxes = [a.get_window_extent(renderer) for a in artists if isinstance(a, Text)]
-    ax, label, dpi = axis.axes, axis.label, axis.get_figure(root=True).dpi
-    marks = [a.get_markersize() for a in artists if isinstance(a, Line2D) and a.get_marker() in (TICKDOWN, TICKLEFT)]
-    out = max(marks, default=0.0) * dpi / 72
-    x, y = label.get_position()
-    if axis.axis_name == "x":
-        edge = min([ax.bbox.y0 - out, *(b.y0 for b in boxes)])
-        label.set_position((x, edge - axis.labelpad * dpi / 72))
-    else:
-        edge = min([ax.bbox.x0 - out, *(b.x0 for b in boxes)])
-        label.set_position((edge - axis.labelpad * dpi / 72, y))
-    label.draw(renderer)
-    renderer.close_group("axis")
-    axis.stale = False
+def _target_text(a) -> str:
+    """The target of a run to one, whether it was met, the N reached and why the run stopped there."""
+    if "target_halfwidth" not in a:
+        return ""
+    largest = f", largest judged {float(a['largest_halfwidth']):.2g}" if "largest_halfwidth" in a else ""
+    head = f"target half-width {float(a['target_halfwidth']):g}"
+    ran = f"N = {a['N_start']} doubled to {a['N_reached']}" if a["N_reached"] != a["N_start"] else f"N = {a['N_start']}"
+    if a["stop_reason"] == "target":
+        return f"{head} met ({ran}{largest})"
+    why = {
+        "N_max": f"the budget N_max = {a.get('target_N_max')}",
+        "wall": f"the wall-time budget {a.get('target_wall_seconds')} s",
+    }
+    return f"{head} NOT met: {ran}, stopped by {why.get(a['stop_reason'], a['stop_reason'])}{largest}"
 
 
-@contextlib.contextmanager
-def _cut_to_view(axes):
-    """Each axis's tick locators replaced by its in-view locations, then given back: matplotlib makes a
-    Tick for every location a locator returns, drawn or not."""
-    from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
-
-    saved = []
-    for axis in axes:
-        for ticker in (axis.major, axis.minor):  # shared axes share these
-            loc = ticker.locator
-            if isinstance(loc, FixedLocator | NullLocator) or isinstance(ticker.formatter, FixedFormatter):
-                continue
-            saved.append((ticker, loc))
-            ticker.locator = FixedLocator(in_view(axis, loc()))
-            ticker.locator.set_axis(axis)
-    try:
-        yield
-    finally:
-        for ticker, loc in reversed(saved):
-            ticker.locator = loc
+def footer_lines(ds: xr.Dataset | None) -> list[str]:
+    """The footer's lines: the design (study, N, intervals, seed, version), then a run to a target's end."""
+    a = {**ds.attrs, **target_attrs(ds)} if ds is not None else {}
+    design = f"N = {a['N']} base rows" if "N" in a else ""
+    if a.get("interval") == "bootstrap":
+        design += f", bootstrap intervals ({a.get('bootstrap_resamples')} resamples)"
+    elif a.get("replicates"):
+        design += f" in {a['replicates']} scramblings"
+    parts = [
+        f"study {a['study']}" if a.get("study") else "",
+        design,
+        f"{100 * float(a['confidence_level']):g} % intervals" if "confidence_level" in a else "",
+        f"seed {a['seed']}" if "seed" in a else "",
+        f"granular {__version__}",
+    ]
+    target = _target_text(a)
+    return [", ".join(p for p in parts if p), *([target] if target else [])]
 
 
-@contextlib.contextmanager
-def light_ticks(fig: Figure):
-    """While ``fig`` draws, each axis the light drawing covers draws light ticks (:func:`_draw_light`),
-    every other one matplotlib's ticks at the locations in view; afterwards each axis is as it was."""
-    axes = [a for ax in fig.axes if ax.get_visible() for a in (ax.xaxis, ax.yaxis)]
-    light = [a for a in axes if is_light(a)]
-    for axis in light:
-        axis.draw = _draw_light.__get__(axis)  # this axis's draw only, not the class's
-    try:
-        with _cut_to_view([a for a in axes if a not in light]):
-            yield
-    finally:
-        for axis in light:
-            del axis.draw
+_FOOTER_LINE = 0.1  # in: a line of the footer's 6 pt text
+
+
+def footer(fig: Figure, ds: xr.Dataset) -> None:
+    """The design under the figure, as the paper's figures print their parameters (what the file says)."""
+    text = "\n".join(footer_lines(ds))
+    fig.text(0.5, 0.1 / fig.get_figheight(), text, ha="center", va="bottom", fontsize=6, color="0.35")
+
+
+def panels(rows, cols, panel=(2.6, 2.0), margins=(0.75, 0.2, 0.6, 0.75), gaps=(0.3, 0.6), footer=None, **kw):
+    """A Figure of ``rows`` x ``cols`` panels of ``panel`` inches, ``margins`` (left, right, top, bottom) and
+    ``gaps`` (between columns, rows) in inches: the layout is fixed, so no layout engine runs on draw.
+    ``footer``: the dataset whose footer the figure prints; each line past the first widens the bottom
+    margin, and :func:`bottom_legend` sits above them (``fig.footer_inches``)."""
+    (pw, ph), (left, right, top, bottom), (gw, gh) = panel, margins, gaps
+    extra = _FOOTER_LINE * (len(footer_lines(footer)) - 1)
+    bottom += extra
+    # whole tenths of an inch: whole pixels at the usual dpi (130, 100, 300)
+    w = round(left + right + cols * pw + (cols - 1) * gw, 1)
+    h = round(top + bottom + rows * ph + (rows - 1) * gh, 1)
+    fig = StudyFigure(figsize=(w, h))
+    fig.footer_inches = 0.2 + extra
+    grid = dict(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h, wspace=gw / pw, hspace=gh / ph)
+    axes = fig.subplots(rows, cols, squeeze=False, gridspec_kw=grid, **kw)
+    return fig, axes
+
+
+def grid_of(variants, names, cols):
+    """[(variant label, dataset, name, row, col)] laying ``names`` out ``cols`` to a row, per variant."""
+    per = -(-len(names) // cols)
+    return [
+        (lab, ds, n, v * per + i // cols, i % cols) for v, (lab, ds) in enumerate(variants) for i, n in enumerate(names)
+    ]
+
+
+def hide_unused(axes, used) -> None:
+    for ax in axes.flat:
+        if ax not in used:
+            ax.set_visible(False)
+
+
+def log_ticks(axis, span: float) -> None:
+    """Ticks of a log axis spanning ``span`` (a factor): decades, plus 2 and 5 (labelled) within two
+    decades; every tick is objects matplotlib lays out on each draw."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
+
+    axis.set_major_locator(LogLocator(numticks=8))
+    axis.set_major_formatter(FuncFormatter(sci))
+    axis.set_minor_locator(NullLocator() if span >= 100 else LogLocator(subs=(2.0, 5.0)))
+    axis.set_minor_formatter(FuncFormatter(sci) if span < 10 else NullFormatter())
+
+
+def panel_title(ax, text: str, size: float = 9) -> None:
+    """A title at a fixed height: matplotlib would otherwise lay out the tick labels an extra time to
+    place it above them."""
+    ax.set_title(text, fontsize=size, y=1.0, pad=3)
+
+
+def suptitle(fig: Figure, text: str) -> None:
+    """The figure's title, wrapped at the figure's edges where a long scene name would run past them.
+    Only a title that may be that long is wrapped (at 0.5 em a character, about the font's mean; a
+    mathtext symbol as two): matplotlib measures every word of a wrapped text on each draw, parsing its
+    mathtext again."""
+    longest = max(len(re.sub(r"\$[^$]*\$", "xx", line)) for line in text.split("\n"))
+    wrap = longest * 0.5 * 9 > 0.92 * 72 * fig.get_figwidth()
+    fig.suptitle(text, fontsize=9, y=1 - 0.08 / fig.get_figheight(), va="top", wrap=wrap)
+
+
+def bottom_legend(fig: Figure, handles, labels, ncol=None) -> None:
+    """One legend under the panels, above the footer."""
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, fig.footer_inches / fig.get_figheight()),
+               ncol=ncol or len(labels), fontsize=8, frameon=False, handlelength=1.8)  # fmt: skip

@@ -18,8 +18,9 @@ The model core knows nothing of files; everything that reaches the disk goes thr
 * :func:`provenance` builds the provenance attributes (creation time, package versions, and
   whatever the caller adds: resolved config, seed, sampler, ...).
 
-Files open with ``xarray.open_dataset`` (then :func:`index_labels` to select by label) and with plain
-``netCDF4.Dataset``. Booleans are stored
+Files open with ``xarray.open_dataset(path, engine="granular")`` (``granular.xarray_backend``: the
+labels as indexed dimensions), with plain ``xarray.open_dataset`` (then :func:`index_labels`, or the
+``swap_dims`` call the file's ``how_to_open`` attribute gives) and with plain ``netCDF4.Dataset``. Booleans are stored
 as int8 (xarray restores them), nested attributes (dicts, lists of strings) as YAML text.
 """
 
@@ -47,24 +48,18 @@ from . import units
 #: Packages whose versions go into every file's ``package_versions`` attribute.
 VERSIONED_PACKAGES = ("granular", "numpy", "scipy", "numba", "SALib", "xarray", "netCDF4", "matplotlib", "snakemake")
 
-#: zlib level. Level 1 writes these files 1.35-1.8x faster than level 4 and 8-14 % larger (2^18 x 14
-#: rows, floats unshuffled: the ensemble 3.9 s and 79 MB against 5.3 s and 73 MB, the design 1.6 s and
-#: 32 MB against 2.9 s and 28 MB); reading costs the same.
+#: zlib level: level 1 writes much faster than higher levels for files a little larger, and reading
+#: costs the same (docs/performance.md, "Choices measured").
 COMPRESSION_LEVEL = 1
 
 #: Whether a variable of this dtype kind goes through HDF5's byte shuffle before zlib. Integers and flags:
-#: yes (a block index compresses 5x better). Floats: no. Their repeats are whole 8-byte values (the
-#: rows of a Sobol' block share most outputs; the design's values have few significant bits) and
-#: shuffling the bytes apart hides them: unshuffled, a 2^18 x 14-row ensemble is 79 MB rather than
-#: 129 MB and writes 1.8x faster.
+#: yes. Floats: no. Their repeats are whole 8-byte values (the rows of a Sobol' block share most outputs;
+#: the design's values have few significant bits), and shuffling the bytes apart hides them.
 SHUFFLE = {"f": False, "i": True, "u": True, "b": True}
 
 #: A float variable is compressed when zlib stores its first :data:`PROBE_VALUES` values in at most this
-#: fraction of their bytes; otherwise it is written raw. zlib's cost grows as its gain shrinks: level 1 runs
-#: at ~150 MB/s on the design's columns (0.16-0.22 of their bytes), ~90 MB/s on t_flow (0.36) and ~32 MB/s
-#: on an erosion scene's t_e / t_flow (0.85): 1.85 s of CPU at 2^19 x 14 rows to save 15 % of 59 MB.
-#: The probe predicts the whole (the repeats it finds are those within a Sobol' block of rows): at 2^19 x 14
-#: rows every variable's whole-column ratio was within 0.003 of its probe's.
+#: fraction of their bytes; otherwise it is written raw: zlib's cost grows as its gain shrinks. The probe
+#: predicts the whole, since the repeats it finds are those within a Sobol' block of rows.
 MAX_COMPRESSED_FRACTION = 0.5
 PROBE_VALUES = 2**14
 
@@ -123,7 +118,7 @@ def write_netcdf(ds: xr.Dataset, path, provenance: Mapping | None = None, *, com
             f"write_netcdf({path.name}): every data variable needs units and long_name: {'; '.join(missing)}"
         )
     out = units.name_scales(labels_to_cf(ds).copy())  # a copy: the caller's attributes stay as they are
-    out.attrs = _global_attrs(ds.attrs, provenance, path)
+    out.attrs = _global_attrs(ds.attrs, provenance, path, _label_names(out))
     for name in list(out.variables):
         out[name].attrs = _netcdf_attrs(out[name].attrs)
     encoding = {}
@@ -155,10 +150,24 @@ def _compresses(values: np.ndarray) -> bool:
     return len(zlib.compress(probe, COMPRESSION_LEVEL)) <= MAX_COMPRESSED_FRACTION * len(probe)
 
 
-def _global_attrs(attrs: Mapping, provenance: Mapping | None, path: Path) -> dict:
-    """A file's global attributes as :func:`write_netcdf` writes them: its own, provenance, then CF's."""
+def _global_attrs(attrs: Mapping, provenance: Mapping | None, path: Path, labels: Sequence[str]) -> dict:
+    """A file's global attributes as :func:`write_netcdf` writes them: CF's, its own, provenance, and
+    how to open it (:func:`how_to_open`, of the file's ``labels``)."""
     out = {**_netcdf_attrs(attrs), **_netcdf_attrs(dict(provenance or {}))}
-    return {**cf_global_attrs(out, path), **out}
+    return {**cf_global_attrs(out, path), **out, "how_to_open": how_to_open(labels)}
+
+
+def how_to_open(labels: Sequence[str]) -> str:
+    """The ``how_to_open`` global attribute: the call that gives a file's ``labels`` (``parameter``,
+    ``output``, ...) as indexed dimensions, with granular installed and with plain xarray."""
+    if not labels:
+        return 'xarray.open_dataset(path), or with granular installed xarray.open_dataset(path, engine="granular")'
+    swaps = ", ".join(f'{name}{INDEX_SUFFIX}="{name}"' for name in labels)
+    return (
+        'with granular installed: xarray.open_dataset(path, engine="granular"); with plain xarray:'
+        f" xarray.open_dataset(path).swap_dims({swaps}). Either gives {', '.join(labels)} as indexed"
+        f' dimensions: ds.sel({labels[0]}=...) and ds.mean("{labels[0]}") then work'
+    )
 
 
 #: On disk, a dimension labelled by strings (``parameter``, ``output``, ``reason``, ...) is ``parameter_index``
@@ -175,6 +184,16 @@ def _is_string(var) -> bool:
 def _is_label(name, var) -> bool:
     """Whether ``var`` is the labels of a dimension as the file stores them (``name(name_index)``)."""
     return var.dims == (f"{name}{INDEX_SUFFIX}",) and _is_string(var)
+
+
+def _label_names(ds: xr.Dataset) -> list[str]:
+    """The labels of a dataset in the file's layout (``x(x_index)``, strings), by name."""
+    return [name for name, var in ds.variables.items() if _is_label(name, var)]
+
+
+def _file_label_names(f) -> list[str]:
+    """:func:`_label_names` of a file open as a ``netCDF4.Dataset`` (labels as fixed-length chars)."""
+    return [n for n, v in f.variables.items() if v.dimensions[:1] == (f"{n}{INDEX_SUFFIX}",) and v.dtype.kind == "S"]
 
 
 def labels_to_cf(ds: xr.Dataset) -> xr.Dataset:
@@ -259,7 +278,7 @@ def write_figure(fig, path, *, dpi: int = 130, close: bool = True) -> Path:
     try:
         return _atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), suffix=f".tmp{path.suffix}")
     finally:
-        # only pyplot's figures need closing (and importing pyplot costs a job ~0.2 s)
+        # only pyplot's figures need closing, and a job that drew none should not import pyplot
         if close and getattr(fig.canvas, "manager", None) is not None:
             import matplotlib.pyplot as plt
 
@@ -337,16 +356,29 @@ def _version(name: str) -> str:
 
 
 #: HDF5 chunk cache per variable of an open file. netCDF's default (64 MiB) keeps the decompressed
-#: chunks of every variable while a file is open: reading a 2^19 x 14-row ensemble then held ~1 GB of
-#: cache beside the data. Every read here takes each chunk once, so a small cache costs nothing.
+#: chunks of every variable while a file is open, a second copy of a large ensemble beside the data.
+#: Every read here takes each chunk once, so a small cache costs nothing.
 CHUNK_CACHE_BYTES = 2**20
 
 
 def _open(path, **kwargs) -> xr.Dataset:
+    set_chunk_cache()
+    return xr.open_dataset(path, engine="netcdf4", **kwargs)
+
+
+def set_chunk_cache() -> None:
+    """:data:`CHUNK_CACHE_BYTES` for the files netCDF4 opens from now on, in this process."""
     import netCDF4
 
-    netCDF4.set_chunk_cache(CHUNK_CACHE_BYTES)  # for the files opened from now on, in this process
-    return xr.open_dataset(path, engine="netcdf4", **kwargs)
+    netCDF4.set_chunk_cache(CHUNK_CACHE_BYTES)
+
+
+def with_labels(ds: xr.Dataset) -> xr.Dataset:
+    """:func:`index_labels` of a lazily opened file, closing the file when the result is closed."""
+    out = index_labels(ds)
+    if out is not ds:
+        out.set_close(ds.close)  # the new dataset closes the file (at the end of a with block)
+    return out
 
 
 def read_netcdf(path, variables=None, rows: Mapping[str, slice] | None = None, *, index: bool = True) -> xr.Dataset:
@@ -400,11 +432,7 @@ def open_netcdf(path, drop: Sequence[str] = ()) -> xr.Dataset:
         The file, open; its labels indexed dimensions again (:func:`index_labels`). Closing it closes
         the file.
     """
-    ds = _open(path, cache=False, drop_variables=list(drop) or None)
-    out = index_labels(ds)
-    if out is not ds:
-        out.set_close(ds.close)  # the new dataset closes the file at the end of the with block
-    return out
+    return with_labels(_open(path, cache=False, drop_variables=list(drop) or None))
 
 
 def config_from_attrs(ds: xr.Dataset) -> dict:
@@ -469,7 +497,7 @@ def concat_netcdf(paths, out_path, attrs: Mapping, provenance: Mapping | None = 
 
     def write(tmp):
         with netCDF4.Dataset(paths[0]) as src, netCDF4.Dataset(tmp, "w", format="NETCDF4") as out:
-            for key, value in _global_attrs(attrs, provenance, out_path).items():
+            for key, value in _global_attrs(attrs, provenance, out_path, _file_label_names(src)).items():
                 out.setncattr(key, value)
             _mirror_structure(src, out, dim, plan)
         _copy_chunks(paths, tmp, plan)

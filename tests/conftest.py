@@ -78,22 +78,6 @@ def tiny_config():
     return make
 
 
-#: The tiers (registered in pyproject.toml): a test under tests/workflow runs Snakemake end to end or
-#: builds, installs or lints the package, so it must say which, or it would join the quick loop.
-OUT_OF_THE_QUICK_LOOP = {"slow", "packaging"}
-
-
-def pytest_collection_modifyitems(config, items):
-    """A test of tests/workflow without ``slow`` or ``packaging`` is an error, not a quick test."""
-    unmarked = [
-        item.nodeid
-        for item in items
-        if item.path.parent.name == "workflow" and not OUT_OF_THE_QUICK_LOOP & {m.name for m in item.iter_markers()}
-    ]
-    if unmarked:
-        raise pytest.UsageError(f"tests/workflow tests marked neither slow nor packaging: {unmarked}")
-
-
 def assert_same_variables(path_a, path_b) -> int:
     """Every variable (data and coordinates) of two netCDF files is the same array, NaN equal to NaN
     in float variables; returns how many were compared."""
@@ -171,6 +155,31 @@ def cf_problems(path) -> list[str]:
                 out.append(f"{var.name}: units {u!r} parse as a dimensional unit ({unit.definition})")
             if var.name in nc.dimensions and "_FillValue" in attrs:
                 out.append(f"{var.name}: coordinate variable with a _FillValue")
+    return out
+
+
+#: The longest long_name (its scale included) a file may hold.
+LONG_NAME_MAX = 70
+#: What a long_name must not hold (it names a quantity and its scale), each with where that text belongs.
+NOT_A_NAME = {
+    "a comparison (a rule: valid_min/valid_max, allowed_range or comment)": r"[<>]",
+    "a mask (comment or ancillary_variables)": r"\b(NaN|where)\b",
+    "an unbounded range (valid_min, allowed_range)": r"\b(inf|finite)\b",
+    "an explanation after a colon or semicolon (comment, definition)": r"[:;]",
+    "a remark in parentheses, two or more words (comment)": r"\([^()]*\b[A-Za-z]{2,}\b[^()]*\b[A-Za-z]{2,}\b[^()]*\)",
+}
+
+
+def long_name_problems(long_name: str) -> list[str]:
+    """Why ``long_name`` is more than a quantity's name and scale (:data:`NOT_A_NAME`, at most
+    :data:`LONG_NAME_MAX` characters); empty if it is just that. Formulas and equation numbers are names
+    (``t_e / t_flow``, ``Eq. (24)``, ``(d/g)^(1/2)``); ``(0 < S < inf (finite))``, ``(NaN where valid
+    is 0)``, ``(0: it did not)`` and ``(scale: ...)`` are not."""
+    import re
+
+    out = [f"{why}: {m.group(0)!r}" for why, rx in NOT_A_NAME.items() if (m := re.search(rx, long_name))]
+    if len(long_name) > LONG_NAME_MAX:
+        out.append(f"{len(long_name)} characters, more than {LONG_NAME_MAX}")
     return out
 
 

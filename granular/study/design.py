@@ -16,19 +16,18 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from .. import cf, units
+from .. import cf
 from ..parameters import Parameters
-from .attrs import DUMMY, SAMPLER, VARIABLES
-from .distributions import transform
-from .spec import ConfigError, Study
+from .attrs import DUMMY, SAMPLER, VARIABLES, input_attrs
+from .blocks import rows_per_block
+from .errors import ConfigError
+from .spec import Study
 
-#: Peak memory of a scene's job, measured in one process (the one-job shape, reduced fidelity, the
-#: ease scene: 379, 552 and 782 MB at N = 2^14, 2^16, 2^17 and 730 MB at 2^16 with S2, ru_maxrss):
-#: about 320 MB of imports and fixed cost and 390 bytes per row of the design and wave speed. The
-#: sharded jobs hold less (gather at 2^20 with S2: 130 bytes per row).
+#: Peak memory of a scene's job: a fixed cost (imports) and bytes per row of the design and wave speed,
+#: fitted to measured peaks (docs/performance.md); the sharded jobs hold less per row.
 MEMORY_BASE_BYTES = 350e6
 MEMORY_PER_ROW_BYTES = 400
-#: Sharded, the largest job is gather or analyse: 1.95 GB at 2^19 x 14 rows (analyse), 1.9 GB at 2^20 x 14.
+#: Sharded, the largest job is gather or analyse.
 MEMORY_PER_ROW_BYTES_SHARDED = 270
 
 
@@ -131,7 +130,7 @@ def unit_columns(
     if blocks is not None:
         base = base[blocks]
     n = len(base)
-    step = 2 * D + 2 if second_order else D + 2
+    step = rows_per_block(D, second_order)
     for j in range(D):
         a, b = base[:, j], base[:, D + j]
         col = np.empty((n, step))
@@ -233,10 +232,8 @@ def _inputs(study: Study, scene_name: str | None, names, columns, rows: np.ndarr
         if name == DUMMY:
             ds[name] = cf.var(name, "sample", u, VARIABLES)
             continue
-        spec = study.input_spec(scene_name, name)
-        # an uncertain angle (degrees) of the study's table, else a parameter (in its scale)
-        variable = VARIABLES[name] if name in ("phi0", "phi1") else _parameter_variable(name)
-        ds[name] = ("sample", transform(spec, u), variable.attrs(distribution=_dist(spec)))
+        dist = study.input_distribution(scene_name, name)
+        ds[name] = ("sample", dist.ppf(u), input_attrs(name, dist.entry()))
     return ds
 
 
@@ -257,15 +254,6 @@ def samples_from_unit(study: Study, scene_name: str, U: np.ndarray) -> xr.Datase
     ds["column"] = cf.var("column", "sample", np.tile(np.arange(step), n // step).astype(np.int16), VARIABLES)
     ds["audit"] = cf.var("audit", "sample", np.zeros(n, dtype=bool), VARIABLES)
     return ds
-
-
-def _parameter_variable(name: str) -> cf.Variable:
-    """A model parameter's CF metadata: its description and its scale (S, W) or the pure number 1."""
-    return cf.Variable(Parameters.description(name), units.PARAMETER_SCALE.get(name, "1"))
-
-
-def _dist(spec):
-    return ", ".join(f"{k} = {v}" for k, v in spec.items())
 
 
 def model_parameters(study: Study, samples: xr.Dataset) -> Parameters:
