@@ -201,20 +201,10 @@ def indices_dataset(
         when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim ``n_base``), the
         dummy's noise floors, the round-off floors and the ``*_above_noise`` flags.
     """
-    keep = np.ones(N, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
-    if keep.shape != (N,):
-        raise ValueError(f"keep has shape {keep.shape}, expected ({N},)")
-    if keep.sum() < 4:
-        raise ValueError(f"only {int(keep.sum())} of {N} Sobol' blocks are valid; no indices")
-    if interval not in ("bootstrap", "replicates"):
-        raise ValueError(f"interval = {interval!r} is not one of ('bootstrap', 'replicates')")
-    R = replicates if interval == "replicates" else 1
-    if interval == "replicates" and (R < 2 or N % R):
-        raise ValueError(f"replicates = {R} must be >= 2 and divide N = {N}")
+    keep, R = _checked_design(N, keep, interval, replicates)
     prefixes = [N // 4, N // 2, N]
     # a prefix of n base rows: the first n / R rows of every replicate (nested nets of each scrambling)
-    order = np.arange(N).reshape(R, N // R)
-    prefix_rows = {n: order[:, : n // R].ravel() for n in prefixes}
+    prefix_rows = {n: np.arange(N).reshape(R, N // R)[:, : n // R].ravel() for n in prefixes}
     outputs = list(values)
     design = IndexDesign(
         tuple(names), N, second_order, keep, prefix_rows, interval, R, confidence_level, bootstrap, seed
@@ -245,6 +235,21 @@ def indices_dataset(
     ds.attrs["n_blocks_dropped"] = int(N - keep.sum())
     ds.attrs["n_blocks_used"] = int(keep.sum())
     return ds
+
+
+def _checked_design(N: int, keep, interval: str, replicates: int) -> tuple[np.ndarray, int]:
+    """``keep`` as booleans (N,) and the number of replicates R, refusing a design no estimate comes from."""
+    keep = np.ones(N, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
+    if keep.shape != (N,):
+        raise ValueError(f"keep has shape {keep.shape}, expected ({N},)")
+    if keep.sum() < 4:
+        raise ValueError(f"only {int(keep.sum())} of {N} Sobol' blocks are valid; no indices")
+    if interval not in ("bootstrap", "replicates"):
+        raise ValueError(f"interval = {interval!r} is not one of ('bootstrap', 'replicates')")
+    R = replicates if interval == "replicates" else 1
+    if interval == "replicates" and (R < 2 or N % R):
+        raise ValueError(f"replicates = {R} must be >= 2 and divide N = {N}")
+    return keep, R
 
 
 @dataclass(frozen=True)
