@@ -58,18 +58,19 @@ def test_tiny_study_writes_every_result(tiny):
                     assert "units" in var.attrs and "long_name" in var.attrs, (name, var.name)
             with netCDF4.Dataset(path) as nc:
                 assert "package_versions" in nc.ncattrs() and "config" in nc.ncattrs()
-        for fig in ("indices", "convergence", "ratio_distribution", "worst_ratio", "ratio_angle"):
+        for fig in TINY_FIGURES:
             assert (res / scene / "figures" / f"{fig}.png").stat().st_size > 10_000
         assert not list((res / scene).glob("**/*.tmp"))
     verdict = (res / "verdict.txt").read_text()
     assert "claim HOLDS" in verdict and "erosion" in verdict and "deposition" in verdict
     # the slopes the default study spans: the claim fails towards a thin deposit (separation.fail is false)
     lines = dict(zip(("deposition", "ease", "erosion", "steepen"), verdict.splitlines(), strict=False))  # by name
-    assert "claim FAILS: fails for phi1 in [22" in lines["ease"] and "claim HOLDS" in lines["steepen"]
+    assert "claim FAILS: fails where phi1 < 23." in lines["ease"] and "claim HOLDS" in lines["steepen"]
+    assert "failure decided by phi1 (ST " in lines["ease"]
     assert "separation claim FAILS in some scene" in proc.stdout + proc.stderr
 
 
-TINY_FIGURES = ("indices", "convergence", "ratio_distribution", "worst_ratio", "ratio_angle")
+TINY_FIGURES = ("indices", "convergence", "ratio_distribution", "worst_ratio", "ratio_angle", "failure_region")
 # a report item: its path, then (after its caption and job properties) the file as a base64 data URI
 REPORT_IMAGE = re.compile(
     r'"(results/[^"]+\.png)": \{"name".*?"data_uri": "data:image/png;[^"]*?base64,([A-Za-z0-9+/=]+)"', re.S
