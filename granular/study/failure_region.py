@@ -221,7 +221,7 @@ def region_text(ds: xr.Dataset, names, units) -> str:
             condition_text(n, lo[j], hi[j], units[j]) for j, n in enumerate(names) if np.isfinite([lo[j], hi[j]]).any()
         ]
         stats = f"the box holds {100 * cov:.0f} % of the failures; {100 * dens:.0f} % of its samples fail"
-        parts.append(f"where {' and '.join(where) or 'anywhere in the box'} ({stats})")
+        parts.append(f"where {' and '.join(where)} ({stats})" if where else f"across the whole box ({stats})")
     return "fails " + " or ".join(parts)
 
 

@@ -239,3 +239,18 @@ def test_a_lognormal_stiffness_is_not_named_where_the_ease_scene_fails(seed):
     assert restricted(bounds) == {"phi1"} and cov > 0.95 and dens > 0.95
     verdict = sep.attrs["verdict"]
     assert "S in" not in verdict and "S <" not in verdict and "S >" not in verdict and "S (" not in verdict
+
+
+def test_a_failure_almost_everywhere_that_no_input_decides_is_said_so():
+    """90 % of the rows fail at random, a function of no input (the dummy's floor then as high as any
+    index): no input is peeled, and the one box is the whole box, said as such."""
+    cfg = config(N=256)
+    rng = np.random.default_rng(5)
+    _, fails, sep = synthetic(cfg, lambda s: rng.random(s.sizes["sample"]) < 0.9)
+    assert not bool(sep["failure_ST_above_noise"].any())
+    assert "failure decided by no input above the noise" in sep.attrs["verdict"]
+    share = 100 * fails.mean()
+    assert (
+        f"fails across the whole box (the box holds 100 % of the failures; {share:.0f} % of its samples fail)"
+        in (sep.attrs["verdict"])
+    )
