@@ -5,13 +5,13 @@ rho_s g d. Angles are in degrees at the public boundary (``Scene``).
 """
 
 from . import closures
+from ._version import __version__ as __version__  # the package version, public as granular.__version__
 from .model import STATUS, timescales
 from .parameters import Parameters
 from .scenes import EFFECTS, Scene
 from .simulate import simulate
 
 __all__ = ["EFFECTS", "STATUS", "Parameters", "Scene", "closures", "run_study", "simulate", "timescales"]
-__version__ = "0.1.0"
 
 
 def __getattr__(name):

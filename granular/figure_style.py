@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from . import __version__
+from ._version import __version__
 from .notation import scene_text, sci
 from .study.attrs import dropped_text
 

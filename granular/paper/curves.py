@@ -19,8 +19,8 @@ import math
 import numpy as np
 import xarray as xr
 
-from .. import __version__
 from .. import closures as cl
+from .._version import __version__
 from ..cf import DEFINITIONS, Variable, defined, var
 from ..model import FLUX_UNITS, LENGTH_UNITS, TIME_UNITS, timescales
 from ..parameters import Parameters

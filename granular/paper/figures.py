@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .. import __version__  # noqa: E402
+from .._version import __version__  # noqa: E402
 from ..parameters import Parameters  # noqa: E402
 from .curves import FIDELITIES, GLASS_BEAD_TIME_UNIT  # noqa: E402
 
