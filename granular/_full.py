@@ -83,7 +83,7 @@ N_RES = len(KERNEL_OUTPUTS)
 # rows of a trajectory's output array (the mode as -1.0, 0.0, 1.0), its columns the output times
 TRAJ_Q, TRAJ_H, TRAJ_MODE = range(3)
 
-# Step-size control of the Dormand-Prince pair, as scipy.integrate._ivp.rk (same values):
+# Step-size control of the Dormand-Prince pair, with the constants of SciPy's RK45 (same values):
 SAFETY = 0.9  # aim a little below the step the error estimate allows, so the next one is rarely rejected
 MIN_FACTOR = 0.2  # shrink a rejected step at most this much (and by this much when it left the domain)
 MAX_FACTOR = 10.0  # grow an accepted step at most this much, so one lucky error estimate cannot run away

@@ -15,16 +15,8 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-# the furniture every figure shares, under the private names the figures here call it by
-from .figure_style import bottom_legend as _bottom_legend
-from .figure_style import footer as _footer
-from .figure_style import grid_of as _grid_of
-from .figure_style import hide_unused as _hide_unused
-from .figure_style import log_ticks as _log_ticks
-from .figure_style import panel_title as _panel_title
-from .figure_style import panels as _panels
-from .figure_style import suptitle as _suptitle
-from .figure_style import title as _title
+# the furniture every figure shares
+from .figure_style import bottom_legend, footer, grid_of, hide_unused, log_ticks, panel_title, panels, suptitle, title
 from .notation import SYMBOLS, UNITS, axis_label, label, power, scene_text, sci  # noqa: F401 (the notation here too)
 
 _INDEX_COLORS = {"S1": "C0", "ST": "C1"}
@@ -63,7 +55,7 @@ def _index_legend(fig: Figure, floor: float, drawn: set[str]) -> None:
     handles = [mark("S1", False, text="S1 (first order)"), mark("ST", False, text="ST (total)")]
     handles += [mark("S1" if k == "open" else "ST", True, _MARKS[k], texts[k]) for k in _MARKS if k in drawn]
     ncol = len(handles) if len(handles) <= 4 else 3
-    _bottom_legend(fig, handles, [h.get_label() for h in handles], ncol=ncol)
+    bottom_legend(fig, handles, [h.get_label() for h in handles], ncol=ncol)
 
 
 def _structural_zero(ds: xr.Dataset, name: str) -> np.ndarray:
@@ -131,12 +123,12 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
     outputs = sobol["output"].values.tolist()
     params = sobol["parameter"].values.tolist()
     cols = min(len(outputs), 2)
-    cells = _grid_of(variants, outputs, cols)
+    cells = grid_of(variants, outputs, cols)
     pw = max(2.9, 0.42 * len(params))
     floor = _index_floor(sobol)
     drawn = {k for n in ("S1", "ST") for k, where in _index_kinds(sobol, n, floor).items() if k and where.any()}
     bottom = 0.8 if len(drawn) < 3 else 0.95  # five legend entries take two rows
-    fig, axes = _panels(cells[-1][3] + 1, cols, (pw, 1.9), (0.7, 0.15, 0.55, bottom), (0.25, 0.55), footer=sobol)
+    fig, axes = panels(cells[-1][3] + 1, cols, (pw, 1.9), (0.7, 0.15, 0.55, bottom), (0.25, 0.55), footer=sobol)
     level = f"{100 * float(sobol.attrs.get('confidence_level', 0.95)):g} %"
     used = []
     for lab, ds, out, row, col in cells:
@@ -145,7 +137,7 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
         _draw_indices(ax, ds, out, floor)
         ax.set_yscale("log")
         ax.set_ylim(floor, 1.6)
-        _log_ticks(ax.yaxis, 1e6)
+        log_ticks(ax.yaxis, 1e6)
         ax.yaxis.grid(True, color="0.9", lw=0.6)
         ax.set_axisbelow(True)
         ax.set_xlim(-0.6, len(params) - 0.4)
@@ -153,15 +145,15 @@ def sobol_indices(sobol: xr.Dataset) -> Figure:
         ax.set_xticks(np.arange(len(params)), [label(p) for p in params])
         ax.tick_params(axis="x", labelsize=8)
         ax.tick_params(axis="y", labelsize=7.5)
-        _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
+        panel_title(ax, label(out) + (f", {lab}" if lab else ""))
         if col == 0:
             ax.set_ylabel(f"Sobol' index ({level} interval)", fontsize=8)
         else:
             ax.tick_params(labelleft=False)
-    _hide_unused(axes, used)
+    hide_unused(axes, used)
     _index_legend(fig, floor, drawn)
-    _suptitle(fig, _title(sobol, "Sobol' indices"))
-    _footer(fig, sobol)
+    suptitle(fig, title(sobol, "Sobol' indices"))
+    footer(fig, sobol)
     return fig
 
 
@@ -198,9 +190,9 @@ def second_order(sobol: xr.Dataset) -> Figure:
     params = sobol["parameter"].values.tolist()
     D = len(params)
     cols = min(len(outputs), 2)
-    cells = _grid_of(variants, outputs, cols)
+    cells = grid_of(variants, outputs, cols)
     side = max(2.2, 0.45 * (D - 1))  # rows: the first D - 1 inputs, columns: the last D - 1 (the triangle only)
-    fig, axes = _panels(cells[-1][3] + 1, cols, (side, side), (0.75, 1.0, 0.6, 0.7), (0.5, 0.75), footer=sobol)
+    fig, axes = panels(cells[-1][3] + 1, cols, (side, side), (0.75, 1.0, 0.6, 0.7), (0.5, 0.75), footer=sobol)
     s2 = sobol["S2"].values
     vmax = max(float(np.nanmax(np.abs(s2))) if np.isfinite(s2).any() else 0.0, 1e-3)
     norm, cmap = TwoSlopeNorm(vcenter=0.0, vmin=-vmax, vmax=vmax), colormaps["RdBu_r"]
@@ -222,15 +214,15 @@ def second_order(sobol: xr.Dataset) -> Figure:
         ax.set_xticks(range(D - 1), names[1:])
         ax.set_yticks(range(D - 1), names[:-1])
         ax.tick_params(length=0, labelsize=8)
-        _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
-    _hide_unused(axes, used)
+        panel_title(ax, label(out) + (f", {lab}" if lab else ""))
+    hide_unused(axes, used)
     bar = fig.add_axes((1 - 0.8 / fig.get_figwidth(), 0.25, 0.12 / fig.get_figwidth(), 0.5))
     fig.colorbar(ScalarMappable(norm, cmap), cax=bar).set_label("S2", fontsize=8)
     bar.tick_params(labelsize=7.5)
     grey = Patch(facecolor=(0.88, 0.88, 0.88), edgecolor="none", label="grey: not distinguishable from zero")
-    _bottom_legend(fig, [grey], [grey.get_label()])
-    _suptitle(fig, _title(sobol, "Second-order Sobol' indices"))
-    _footer(fig, sobol)
+    bottom_legend(fig, [grey], [grey.get_label()])
+    suptitle(fig, title(sobol, "Second-order Sobol' indices"))
+    footer(fig, sobol)
     return fig
 
 
@@ -271,8 +263,8 @@ def convergence(sobol: xr.Dataset) -> Figure:
     outputs = sobol["output"].values.tolist()
     params = sobol["parameter"].values.tolist()
     cols = min(len(outputs), 2)
-    cells = _grid_of(variants, outputs, cols)
-    fig, axes = _panels(cells[-1][3] + 1, cols, (3.0, 1.8), (0.7, 0.15, 0.55, 0.95), (0.25, 0.65), sobol, sharey=True)
+    cells = grid_of(variants, outputs, cols)
+    fig, axes = panels(cells[-1][3] + 1, cols, (3.0, 1.8), (0.7, 0.15, 0.55, 0.95), (0.25, 0.65), sobol, sharey=True)
     n = sobol["n_base"].values
     colors = [f"C{i % 10}" for i in range(len(params))]
     floor = _index_floor(sobol)
@@ -286,7 +278,7 @@ def convergence(sobol: xr.Dataset) -> Figure:
         _convergence_lines(ax, n, st, ci, s1, colors, floor)
         ax.set_yscale("log")
         ax.set_ylim(floor, 1.6)
-        _log_ticks(ax.yaxis, 1e6)
+        log_ticks(ax.yaxis, 1e6)
         ax.yaxis.grid(True, color="0.9", lw=0.6)
         ax.set_axisbelow(True)
         ax.set_xscale("log", base=2)
@@ -294,17 +286,17 @@ def convergence(sobol: xr.Dataset) -> Figure:
         ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlim(n[0] / 1.25, n[-1] * 1.25)
         ax.tick_params(labelsize=7.5)
-        _panel_title(ax, label(out) + (f", {lab}" if lab else ""))
+        panel_title(ax, label(out) + (f", {lab}" if lab else ""))
         if col == 0:
             ax.set_ylabel("ST (solid), S1 (dashed)", fontsize=8)
         if row == cells[-1][3] or (row + 1) * cols + col >= len(outputs) * len(variants):
             ax.set_xlabel("base sample size N", fontsize=8)
-    _hide_unused(axes, used)
+    hide_unused(axes, used)
     handles = [Line2D([], [], color=c, marker="o", ms=3, label=label(p)) for p, c in zip(params, colors, strict=True)]
     handles.append(Line2D([], [], ls="none", label=f"(below {power(10, int(round(np.log10(floor))))}: not drawn)"))
-    _bottom_legend(fig, handles, [h.get_label() for h in handles])
-    _suptitle(fig, _title(sobol, "Convergence on nested prefixes N/4, N/2, N"))
-    _footer(fig, sobol)
+    bottom_legend(fig, handles, [h.get_label() for h in handles])
+    suptitle(fig, title(sobol, "Convergence on nested prefixes N/4, N/2, N"))
+    footer(fig, sobol)
     return fig
 
 
@@ -345,7 +337,7 @@ def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -
                 label=text, gid=_GID)  # fmt: skip
     if log:
         (ax.set_xscale if axis == "x" else ax.set_yscale)("log")
-        _log_ticks(ax.xaxis if axis == "x" else ax.yaxis, data_hi / data_lo)
+        log_ticks(ax.xaxis if axis == "x" else ax.yaxis, data_hi / data_lo)
     else:
         from matplotlib.ticker import MaxNLocator
 
@@ -357,7 +349,7 @@ def _mark_threshold(ax, thr: float, data_lo: float, data_hi: float, axis: str) -
 def ratio_distribution(separation: xr.Dataset) -> Figure:
     """Histogram of t_wave / t_flow over the valid samples (log axis zoomed to the data), with the threshold."""
     variants = _variants(separation)
-    fig, axes = _panels(len(variants), 1, (4.8, 2.3), (0.75, 0.35, 0.55, 0.75), (0.3, 0.75), separation)
+    fig, axes = panels(len(variants), 1, (4.8, 2.3), (0.75, 0.35, 0.55, 0.75), (0.3, 0.75), separation)
     thr = float(separation["threshold"].values.ravel()[0])
     for ax, (lab, ds) in zip(axes[:, 0], variants, strict=True):
         r = ds["ratio"].values[ds["valid"].values.astype(bool)]
@@ -375,10 +367,10 @@ def ratio_distribution(separation: xr.Dataset) -> Figure:
         ax.tick_params(labelsize=7.5)
         n_inv = int(ds["n_invalid"])
         extra = f", {n_inv} invalid samples excluded" if n_inv else ""
-        _panel_title(ax, f"{lab + ': ' if lab else ''}{100 * frac:.2f} % above the threshold{extra}", 8.5)
+        panel_title(ax, f"{lab + ': ' if lab else ''}{100 * frac:.2f} % above the threshold{extra}", 8.5)
         ax.legend(fontsize=7, loc="upper left", frameon=False)
-    _suptitle(fig, _title(separation, "Separation of time scales"))
-    _footer(fig, separation)
+    suptitle(fig, title(separation, "Separation of time scales"))
+    footer(fig, separation)
     return fig
 
 
@@ -404,7 +396,7 @@ def _ratio_legend(fig: Figure, axes, ncol=None) -> None:
                 dot = Line2D([], [], ls="none", marker="o", ms=3, color="0.6")
                 handles.append(dot if isinstance(h, PathCollection) else h)
                 labels.append(t)
-    _bottom_legend(fig, handles, labels, ncol)
+    bottom_legend(fig, handles, labels, ncol)
 
 
 def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
@@ -412,8 +404,8 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
     variants = _variants(separation)
     params = separation["parameter"].values.tolist()
     cols = min(len(params), 3)
-    cells = _grid_of(variants, params, cols)
-    fig, axes = _panels(
+    cells = grid_of(variants, params, cols)
+    fig, axes = panels(
         cells[-1][3] + 1, cols, (2.5, 1.75), (0.75, 0.15, 0.55, 0.8), (0.2, 0.6), separation, sharey="row"
     )
     thr = float(separation["threshold"].values.ravel()[0])
@@ -433,16 +425,16 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
             ax.step(np.r_[lo, hi[-1]], np.r_[mx, mx[-1]], where="post", color="C0", lw=1.2, label="largest in bin")
             if _log_distributed(samples[p].attrs):
                 ax.set_xscale("log")
-                _log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
+                log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
             _mark_threshold(ax, thr, lo_r, hi_r, "y")
             ax.set_xlabel(axis_label(p, samples[p].attrs), fontsize=8, labelpad=1)
             ax.tick_params(labelsize=7.5)
             if col == 0:
                 ax.set_ylabel(_ratio_label(ds) + (f"\n{lab_}" if lab_ else ""), fontsize=9)
-    _hide_unused(axes, used)
+    hide_unused(axes, used)
     _ratio_legend(fig, used)
-    _suptitle(fig, _title(separation, "Largest ratio against each parameter"))
-    _footer(fig, separation)
+    suptitle(fig, title(separation, "Largest ratio against each parameter"))
+    footer(fig, separation)
     return fig
 
 
@@ -477,7 +469,7 @@ def ratio_against_angle(separation: xr.Dataset) -> Figure:
         return ratio_at_fixed_slope(separation)
     variants = _variants(separation)
     # 0.9 in below: at 0.8 the slope's label touched the legend under it (ease, at report size)
-    fig, axes = _panels(
+    fig, axes = panels(
         len(variants), len(angles), (4.2, 2.4), (0.8, 0.2, 0.55, 0.9), (0.3, 0.7), separation, sharey="row"
     )
     thr = float(separation["threshold"].values.ravel()[0])
@@ -492,10 +484,10 @@ def ratio_against_angle(separation: xr.Dataset) -> Figure:
             if col == 0:
                 ax.set_ylabel(_ratio_label(ds) + (f"\n{lab}" if lab else ""), fontsize=9)
         frac = float(ds["fraction_above_threshold"])
-        _panel_title(axes[row, 0], f"{lab + ': ' if lab else ''}{100 * frac:.2f} % above the threshold", 8.5)
+        panel_title(axes[row, 0], f"{lab + ': ' if lab else ''}{100 * frac:.2f} % above the threshold", 8.5)
     _ratio_legend(fig, axes.flat)
-    _suptitle(fig, _title(separation, "Ratio against the slope"))
-    _footer(fig, separation)
+    suptitle(fig, title(separation, "Ratio against the slope"))
+    footer(fig, separation)
     return fig
 
 
@@ -504,7 +496,7 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
     largest value), the threshold (on the axis, or an arrow towards it) and the margin, threshold / largest."""
     variants = _variants(separation)
     # the legend in two rows: its five entries in one were wider than the figure
-    fig, axes = _panels(1, 1, (5.2, 0.55 + 0.5 * len(variants)), (1.3, 0.25, 0.55, 1.05), footer=separation)
+    fig, axes = panels(1, 1, (5.2, 0.55 + 0.5 * len(variants)), (1.3, 0.25, 0.55, 1.05), footer=separation)
     ax = axes[0, 0]
     thr = float(separation["threshold"].values.ravel()[0])
     rng = np.random.default_rng(0)  # only thins and jitters the strip for drawing
@@ -534,8 +526,8 @@ def ratio_at_fixed_slope(separation: xr.Dataset) -> Figure:
     fixed = ", ".join(
         f"{label(a)} = {float(np.nanmean(separation[a].values)):g}°" for a in ("phi0", "phi1") if a in separation
     )
-    _suptitle(fig, _title(separation, f"Ratio at the scene's fixed slope ({fixed})"))
-    _footer(fig, separation)
+    suptitle(fig, title(separation, f"Ratio at the scene's fixed slope ({fixed})"))
+    footer(fig, separation)
     return fig
 
 
@@ -581,7 +573,7 @@ def failure_region(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
     from matplotlib.lines import Line2D
 
     variants = _variants(separation)
-    fig, axes = _panels(len(variants), 1, (4.4, 3.0), (0.85, 0.25, 0.55, 1.0), (0.3, 0.75), separation)
+    fig, axes = panels(len(variants), 1, (4.4, 3.0), (0.85, 0.25, 0.55, 1.0), (0.3, 0.75), separation)
     rng = np.random.default_rng(0)  # only thins the scatter for drawing
     handles = {}
     for row, (lab, ds) in enumerate(variants):
@@ -607,7 +599,7 @@ def failure_region(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
         for axis, p in ((ax.xaxis, xs), (ax.yaxis, ys)):
             if p and _log_distributed(samples[p].attrs):
                 (ax.set_xscale if axis is ax.xaxis else ax.set_yscale)("log")
-                _log_ticks(axis, float(np.nanmax(samples[p].values) / np.nanmin(samples[p].values)))
+                log_ticks(axis, float(np.nanmax(samples[p].values) / np.nanmin(samples[p].values)))
         if not ys:
             ax.set_yscale("log")
             _mark_threshold(ax, thr, limits[1][0], limits[1][1], "y")
@@ -620,9 +612,9 @@ def failure_region(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
         ranked = ", ".join(f"{label(p)} {float(st.sel(parameter=p)):.2f}" for p in top)
         frac = float(ds["fraction_above_threshold"])
         head = f"{100 * frac:.2f} % fail; failure's total index: {ranked}" if frac > 0 else "no sample fails"
-        _panel_title(ax, head, 8.5)
-    _bottom_legend(fig, list(handles.values()), list(handles), ncol=2 if len(handles) > 2 else None)
+        panel_title(ax, head, 8.5)
+    bottom_legend(fig, list(handles.values()), list(handles), ncol=2 if len(handles) > 2 else None)
     holds = bool(np.all(separation["claim_holds"].values))
-    _suptitle(fig, _title(separation, "The claim holds in every sample" if holds else "Where the claim fails"))
-    _footer(fig, separation)
+    suptitle(fig, title(separation, "The claim holds in every sample" if holds else "Where the claim fails"))
+    footer(fig, separation)
     return fig
