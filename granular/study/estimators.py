@@ -244,7 +244,7 @@ def replicate_indices(
     mu, sd = (sel.mean(), sel.std()) if moments is None else (moments[0], np.sqrt(np.float64(moments[1])))
     constant = is_constant(sel)
     del sel
-    js, ks = np.triu_indices(D, 1) if second_order else (np.zeros(0, int), np.zeros(0, int))
+    js, ks = pairs(D, second_order)
     num = {"S1": np.zeros((R, D)), "ST": np.zeros((R, D)), "S2": np.zeros((R, len(js)))}
     den = np.zeros(R)
     if not constant:
@@ -252,6 +252,21 @@ def replicate_indices(
             y = np.subtract(Yb[r] if kept[r].all() else Yb[r][kept[r]], mu)
             y /= sd  # in place: the same quotients as (Y - mu) / sd, one temporary fewer
             den[r], num["S1"][r], num["ST"][r], num["S2"][r] = _numerators(y, D, js, ks, second_order)
+    return replicate_summary(num, den, sd, constant, D, second_order, conf)
+
+
+def pairs(D: int, second_order: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The (j, k) pairs j < k of the S2 numerators, in their order (none without S2)."""
+    return np.triu_indices(D, 1) if second_order else (np.zeros(0, int), np.zeros(0, int))
+
+
+def replicate_summary(num: dict, den: np.ndarray, sd, constant: bool, D: int, second_order: bool, conf: float) -> dict:
+    """:func:`replicate_indices`' result from each replicate's numerators ``num`` (``S1``, ``ST`` (R, D),
+    ``S2`` (R, pairs)) and denominators ``den`` (R,) of the output normalised by its standard deviation
+    ``sd``: the estimate, its Student-t half-width and the per-replicate indices. The one place these
+    follow from the sums, for the one-pass estimator and the shards' partial sums alike."""
+    R = len(den)
+    js, ks = pairs(D, second_order)
     t = t_quantile(0.5 + conf / 2, R - 1) if R > 1 else np.nan
     dbar = den.mean()
     out = {"constant": constant, "variance_replicate": den * sd**2}

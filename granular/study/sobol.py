@@ -59,11 +59,15 @@ def sobol_indices(study: Study, scene_name: str, ensemble: xr.Dataset, progress=
     dummy's upper confidence bound of the same kind (S1, ST or S2).
     """
     scene = study.scene(scene_name).scene
-    ds = per_wave_speed(
-        ensemble,
-        lambda ens, _: _sobol_1d(study, scene, scene_name, ens, progress),
-        joined={"n_blocks_dropped": list, "n_blocks_used": list},
-    )
+    return scene_indices(study, scene_name, ensemble, lambda ens, _: _sobol_1d(study, scene, scene_name, ens, progress))
+
+
+def scene_indices(study: Study, scene_name: str, source: xr.Dataset, one) -> xr.Dataset:
+    """sobol.nc's dataset: ``one(source_1d, wave_speed)`` (the indices at one wave speed, from an ensemble
+    or from the shards' partial sums) at each of the scene's wave speeds, with the study's attributes."""
+    scene = study.scene(scene_name).scene
+    ds = per_wave_speed(source, one, joined={"n_blocks_dropped": list, "n_blocks_used": list})
+    ensemble = source
     dropped = ds.attrs["n_blocks_dropped"]
     dims = "wave_speed" if "wave_speed" in ensemble.dims else ()
     n_dropped = np.asarray(dropped)
@@ -201,8 +205,8 @@ def indices_dataset(
         when ``second_order``, the convergence record on prefixes N/4, N/2, N (dim ``n_base``), the
         dummy's noise floors, the round-off floors and the ``*_above_noise`` flags.
     """
-    keep, R = _checked_design(N, keep, interval, replicates)
-    prefixes = [N // 4, N // 2, N]
+    keep, R = checked_design(N, keep, interval, replicates)
+    prefixes = prefix_sizes(N)
     # a prefix of n base rows: the first n / R rows of every replicate (nested nets of each scrambling)
     prefix_rows = {n: np.arange(N).reshape(R, N // R)[:, : n // R].ravel() for n in prefixes}
     outputs = list(values)
@@ -214,6 +218,20 @@ def indices_dataset(
         results.append(_analyse_output(name, values[name], design))
         if progress is not None:
             progress(f"Sobol' indices of {name} ({i_out + 1}/{len(outputs)} outputs)")
+    used = [int(keep[prefix_rows[n]].sum()) for n in prefixes]
+    return results_dataset(results, design, used, output_rtol)
+
+
+def prefix_sizes(N: int) -> list[int]:
+    """The base sizes of the convergence record's nested prefixes: N/4, N/2, N."""
+    return [N // 4, N // 2, N]
+
+
+def results_dataset(results: list[OutputIndices], design: IndexDesign, used: list[int], output_rtol=None) -> xr.Dataset:
+    """The Dataset of :func:`indices_dataset` from its per-output results (``used``: the blocks kept in
+    each prefix), however they were computed: in one pass over the rows or from the shards' partial sums."""
+    outputs, names, N, n_used = [r.name for r in results], list(design.names), design.N, used[-1]
+    prefixes, second_order, interval, R = prefix_sizes(N), design.second_order, design.interval, design.R
     coords = {
         name: _var(name, name, values)
         for name, values in (("output", outputs), ("parameter", names), ("n_base", prefixes))
@@ -222,7 +240,6 @@ def indices_dataset(
     ds = _index_variables(ds, results, design)
     if interval == "replicates":
         ds = _replicate_variables(ds, results, design)
-    used = [int(keep[prefix_rows[n]].sum()) for n in prefixes]
     ds["n_base_used"] = _var("n_base_used", "n_base", used)
     ds["constant_output"] = _var("constant_output", "output", np.array([r.full["constant"] for r in results]))
     _output_moments(ds, results)
@@ -232,12 +249,12 @@ def indices_dataset(
     ds.attrs["output_rtol"] = rtol
     ds.attrs["interval"] = interval
     ds.attrs["replicates"] = R
-    ds.attrs["n_blocks_dropped"] = int(N - keep.sum())
-    ds.attrs["n_blocks_used"] = int(keep.sum())
+    ds.attrs["n_blocks_dropped"] = int(N - n_used)
+    ds.attrs["n_blocks_used"] = int(n_used)
     return ds
 
 
-def _checked_design(N: int, keep, interval: str, replicates: int) -> tuple[np.ndarray, int]:
+def checked_design(N: int, keep, interval: str, replicates: int) -> tuple[np.ndarray, int]:
     """``keep`` as booleans (N,) and the number of replicates R, refusing a design no estimate comes from."""
     keep = np.ones(N, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
     if keep.shape != (N,):
