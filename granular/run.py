@@ -9,6 +9,7 @@ Snakemake run of the same study, bit for bit.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import os
 import tempfile
@@ -263,8 +264,9 @@ def run_scene(
         return []
     designs = [str(where / "design" / f"{i:03d}.nc") for i in range(study.shards)]
     shards = [str(where / "shards" / f"{i:03d}.nc") for i in range(study.shards)]
+    partials = tuple(str(where / "partials" / f"{i:03d}.nc") for i in range(study.shards))
     for i, (design, shard) in enumerate(zip(designs, shards, strict=True)):
-        steps.evaluate_shard(study, name, i, design, shard, log=log)
+        steps.evaluate_shard(study, name, i, design, shard, log=log, partials_path=partials[i])
     steps.gather(study, name, designs, shards, files.samples, files.ensemble, log=log)
-    steps.analyse(study, name, files, log=log)
-    return [Path(p) for p in (*designs, *shards)]
+    steps.analyse(study, name, dataclasses.replace(files, partials=partials), log=log)
+    return [Path(p) for p in (*designs, *shards, *partials)]

@@ -34,6 +34,8 @@ class SceneFiles:
     sobol: str
     separation: str
     figures: Mapping[str, str] = field(default_factory=dict)
+    #: the shards' partial results (partials/NNN.nc): analyse computes sobol.nc from them where they reduce
+    partials: tuple[str, ...] = ()
 
 
 def sample(study: Study, scene: str, out_path: str, log: Log = print) -> xr.Dataset:
@@ -50,7 +52,9 @@ def write_samples(study: Study, scene: str, ds: xr.Dataset, path: str) -> None:
     io.write_netcdf(ds, path, provenance=st.provenance(study, scene))
 
 
-def evaluate_shard(study: Study, scene: str, shard: int, design_path: str, out_path: str, log: Log = print) -> None:
+def evaluate_shard(
+    study: Study, scene: str, shard: int, design_path: str, out_path: str, log: Log = print, partials_path=None
+) -> None:
     """One shard of a scene: its rows of the design, built here from the config (-> design/NNN.nc), and
     the model over them (-> shards/NNN.nc). The shard builds its own rows, so no job writes the whole
     design before the model runs: :func:`gather` joins the shards' rows into samples.nc, chunk by chunk."""
@@ -60,6 +64,11 @@ def evaluate_shard(study: Study, scene: str, shard: int, design_path: str, out_p
     ds = _evaluate(study, scene, shard, samples, log, rows=st.shard_slice(study, shard, scene), audit_samples=audit)
     io.write_netcdf(ds, out_path, provenance=st.provenance(study, scene))
     log(f"{scene} shard {shard + 1}/{study.shards} -> {design_path}, {out_path}")
+    if partials_path is not None:  # the shard's sums beside its runs (granular.study.shard_partials)
+        io.write_netcdf(
+            st.shard_partials(study, scene, ds, shard), partials_path, provenance=st.provenance(study, scene)
+        )
+        log(f"{scene} shard {shard + 1}/{study.shards}: partial results -> {partials_path}")
 
 
 def gather(
@@ -132,7 +141,8 @@ def analyse(
     (of a sequential run, ``sobol.target``), sobol.nc also records its looks and the verdict its accuracy;
     ``indices``: that run's last look's Sobol' indices, computed on this ensemble already."""
     t0 = time.perf_counter()
-    for_sobol = st.sobol_variables(study, scene)
+    from_partials = bool(files.partials) and indices is None and st.partials_reduce(study)
+    for_sobol = [] if from_partials else st.sobol_variables(study, scene)
     # the ensemble's sample coordinate is not used: the design's (read with the inputs) labels the rows
     with io.open_netcdf(files.ensemble, drop=["sample"]) as lazy:
         wanted = st.separation_variables(study, scene, lazy.data_vars)
@@ -142,7 +152,10 @@ def analyse(
     def progress(line):
         log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
 
-    ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress) if indices is None else indices
+    if from_partials:
+        ds = st.partial_indices(study, scene, [io.read_netcdf(p) for p in files.partials], progress=progress)
+    else:
+        ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress) if indices is None else indices
     if record is not None:
         looks = st.looks_dataset(record, study.sobol.target)
         ds = ds.merge(looks, combine_attrs="no_conflicts")

@@ -61,6 +61,8 @@ from .sequential import (
     sequential_indices,
     sequential_scene,
 )
+from .shard_partials import partial_indices, shard_partials
+from .shard_partials import reduces as partials_reduce
 from .sobol import indices_dataset, kept_blocks, sobol_indices, sobol_variables
 from .spec import Study, default_study, parameter_box, resolve_config
 from .validity import validity_problems
@@ -108,6 +110,8 @@ __all__ = [
     "make_scene",
     "memory_estimate",
     "model_parameters",
+    "partial_indices",
+    "partials_reduce",
     "parameter_box",
     "problem",
     "provenance",
@@ -126,6 +130,7 @@ __all__ = [
     "sequential_indices",
     "sequential_scene",
     "shard_blocks",
+    "shard_partials",
     "shard_slice",
     "audit_sample",
     "check_cover",

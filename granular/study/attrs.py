@@ -188,6 +188,38 @@ SOBOL_VARIABLES = {
     ),
 }
 
+#: The variables of a shard's partial results (partials/NNN.nc, :mod:`granular.study.shard_partials`):
+#: per output, replicate and quarter of it, the sums :mod:`granular.study.partials` combines.
+_CELL = "the shard's kept blocks in the replicate's quarter"
+PARTIAL_VARIABLES = {
+    "output": SOBOL_VARIABLES["output"],
+    "replicate": SOBOL_VARIABLES["replicate"],
+    "quarter": Variable("quarter of the replicate's base rows", comment="prefix N/4: quarter 0, N/2: 0 and 1"),
+    "column": Variable("row of a Saltelli block", comment="A, AB_1..AB_D, (BA_1..BA_D with S2), B"),
+    "parameter": SOBOL_VARIABLES["parameter"],
+    "pair": Variable("pair j < k of parameters", comment="the upper triangle of (parameter, parameter_2), by rows"),
+    "status": Variable("status code of a sample", comment="granular.codes.Status"),
+    "n_kept": Variable("Sobol' blocks kept", comment=_CELL),
+    "centre": Variable("centre c of the cell's sums", PER_OUTPUT, definition="mean of its A, AB_j and B rows"),
+    "first_mean": Variable("mean of the A, AB_j and B rows", PER_OUTPUT, comment=_CELL),
+    "first_m2": Variable("sum of squared deviations of the A, AB_j, B rows", PER_OUTPUT_SQUARED, comment=_CELL),
+    "first_min": Variable("smallest of the A, AB_j and B rows", PER_OUTPUT, comment=_CELL),
+    "first_max": Variable("largest of the A, AB_j and B rows", PER_OUTPUT, comment=_CELL),
+    "ba_mean": Variable("mean of the BA_j rows", PER_OUTPUT, comment=_CELL),
+    "ba_m2": Variable("sum of squared deviations of the BA_j rows", PER_OUTPUT_SQUARED, comment=_CELL),
+    "ba_min": Variable("smallest of the BA_j rows", PER_OUTPUT, comment=_CELL),
+    "ba_max": Variable("largest of the BA_j rows", PER_OUTPUT, comment=_CELL),
+    "ab_mean": Variable("mean of the A and B rows", PER_OUTPUT, comment=_CELL),
+    "ab_m2": Variable("sum of squared deviations of the A and B rows", PER_OUTPUT_SQUARED, comment=_CELL),
+    "ab_product": Variable("sum of (A - c)(B - c)", PER_OUTPUT_SQUARED, comment=_CELL),
+    "column_sum": Variable("sum of y - c in each row of the block", PER_OUTPUT, comment=_CELL),
+    "first_order_sum": Variable("sum of (B - c)(AB_j - A)", PER_OUTPUT_SQUARED, comment=_CELL),
+    "total_order_sum": Variable("sum of (A - AB_j)^2", PER_OUTPUT_SQUARED, comment=_CELL),
+    "second_order_sum": Variable("sum of (BA_j - c)(AB_k - c)", PER_OUTPUT_SQUARED, comment=_CELL),
+    "n_nonfinite": Variable("transformed outputs not finite in kept blocks"),
+    "invalid_status_count": Variable("invalid samples with the status", comment="rows of the shard"),
+}
+
 #: The variables of separation.nc (:func:`granular.study.separation`) beside the audit's (:data:`VARIABLES`)
 #: and the failure region's. ``{ratio}`` is the scene's ``t_e / t_flow`` or ``t_d / t_flow``.
 SEPARATION_VARIABLES = {

@@ -155,8 +155,13 @@ def study_indices(
         interval=study.sobol.interval,
         replicates=study.sobol.R,
         progress=progress,
-        output_rtol=study.rtol if study.fidelity in ("full", "adaptive") else None,
+        output_rtol=study_rtol(study),
     )
+
+
+def study_rtol(study: Study) -> float | None:
+    """The relative accuracy of the study's outputs: the integrator's ``rtol`` where the full model runs."""
+    return study.rtol if study.fidelity in ("full", "adaptive") else None
 
 
 def indices_dataset(
@@ -276,7 +281,7 @@ class IndexDesign:
     names: tuple[str, ...]
     N: int
     second_order: bool
-    keep: np.ndarray  # (N,) blocks used
+    keep: np.ndarray | None  # (N,) blocks used (None: indices from the shards' partial sums)
     prefix_rows: Mapping[int, np.ndarray]  # base rows of each nested prefix, by its size
     interval: str
     R: int
