@@ -130,6 +130,8 @@ else:
         output:
             design=f"{RESULTS}/{{scene}}/design/{{shard}}.nc",
             ensemble=f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
+            # the shard's partial sums (granular.study.shard_partials): analyse combines them
+            partials=f"{RESULTS}/{{scene}}/partials/{{shard}}.nc",
         log:
             f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
         benchmark:
@@ -169,6 +171,7 @@ else:
         input:
             samples=f"{RESULTS}/{{scene}}/samples.nc",
             ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+            partials=expand(f"{RESULTS}/{{{{scene}}}}/partials/{{shard}}.nc", shard=SHARDS),
         output:
             **figure_outputs(),
             sobol=f"{RESULTS}/{{scene}}/sobol.nc",

@@ -1,5 +1,5 @@
 """Rule analyse (sharded studies): Sobol' indices, separation check and figures of one scene
-(samples.nc, ensemble.nc -> sobol.nc, separation.nc, figures/*)."""
+(samples.nc, ensemble.nc, partials/*.nc -> sobol.nc, separation.nc, figures/*)."""
 
 import matplotlib
 
@@ -11,5 +11,8 @@ if "snakemake" in globals():
     sm = snakemake  # noqa: F821
     with io.rule_log(sm) as log:
         figures = {name: sm.output[name] for name in sm.params.figures}
-        files = steps.SceneFiles(sm.input.samples, sm.input.ensemble, sm.output.sobol, sm.output.separation, figures)
+        i = sm.input
+        files = steps.SceneFiles(
+            i.samples, i.ensemble, sm.output.sobol, sm.output.separation, figures, tuple(i.partials)
+        )
         steps.analyse(study.resolve_config(sm.config), sm.wildcards.scene, files, log=log)

@@ -1,5 +1,5 @@
 """Rule evaluate_shard (sharded studies): one shard's rows of the design and the model over them
-(config -> design/NNN.nc, shards/NNN.nc)."""
+(config -> design/NNN.nc, shards/NNN.nc, partials/NNN.nc)."""
 
 from granular import io, steps, study
 
@@ -8,4 +8,7 @@ if "snakemake" in globals():
     with io.rule_log(sm) as log:
         cfg = study.resolve_config(sm.config)
         shard = int(sm.wildcards.shard)
-        steps.evaluate_shard(cfg, sm.wildcards.scene, shard, sm.output.design, sm.output.ensemble, log=log)
+        out = sm.output
+        steps.evaluate_shard(
+            cfg, sm.wildcards.scene, shard, out.design, out.ensemble, log=log, partials_path=out.partials
+        )
