@@ -81,7 +81,13 @@ def failure_indices(study: Study, scene_name: str, failing: np.ndarray, valid: n
     D = len(names)
     # S1 and ST read the rows A, AB_j, B of each block: with S2 the rows BA_j are left out (no S2 is stored)
     y = y[:, [*range(D + 1), y.shape[1] - 1]] if study.second_order else y
-    ds = study_indices(study, {"failure": y.ravel()}, names, keep, second_order=False)
+    return indicator_indices(
+        study, scene_name, study_indices(study, {"failure": y.ravel()}, names, keep, second_order=False)
+    )
+
+
+def indicator_indices(study: Study, scene_name: str, ds: xr.Dataset) -> xr.Dataset:
+    """The failure_* variables of the indicator's sobol.nc-shaped indices ``ds`` (output ``failure``)."""
     ds = ds.sel(output="failure", parameter=list(study.inputs(scene_name)), drop=True)
     return xr.Dataset(
         {

@@ -29,8 +29,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import partials as pt
+from .failure_region import indicator_indices
 from .outputs import Output
 from .separation_check import worst_rows
+from .sobol import IndexDesign, OutputIndices, results_dataset, study_rtol
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -169,3 +172,30 @@ def scene_shard_separation(study: Study, scene_name: str, samples: xr.Dataset, e
         replicates=study.sobol.R,
         step=step,
     )
+
+
+def indicator_sums(study: Study, scene_name: str, ratio: np.ndarray, valid: np.ndarray, first_block: int) -> dict:
+    """The partial sums (:func:`granular.study.partials.shard_sums`) of the failure indicator
+    1{ratio > threshold} over a shard's rows, on the rows A, AB_j, B of its blocks, blocks with an invalid
+    sample dropped: what :func:`granular.study.failure_region.failure_indices` analyses."""
+    step, D = study.block_size(scene_name), len(study.design_names(scene_name))
+    valid = np.asarray(valid, dtype=bool) & np.isfinite(ratio)
+    y = (valid & (ratio > study.separation.threshold)).astype(float).reshape(-1, step)
+    keep = valid.reshape(-1, step).all(axis=1)
+    y = y[:, pt.first_columns(D, study.second_order)]
+    return pt.shard_sums(y, keep, first_block, study.N, study.sobol.R, D, False)
+
+
+def partial_failure_indices(study: Study, scene_name: str, parts: Sequence[dict]) -> xr.Dataset:
+    """The failure indicator's Sobol' indices (failure_S1, failure_ST, ...) from the shards' :func:`indicator_sums`."""
+    names = tuple(study.design_names(scene_name))
+    s, conf = pt.stack(parts), study.sobol.confidence_level
+    pt.check_counts(s, study.N)
+    full, conv, mean, variance = pt.output_indices(s, study.N, len(names), False, conf)
+    n_kept = s["n_kept"]
+    used = [int(n_kept[:, :, :q].sum()) for q in (1, 2, pt.QUARTERS)]
+    design = IndexDesign(
+        names, study.N, False, None, {}, "replicates", study.sobol.R, conf, study.sobol.bootstrap, study.seed
+    )
+    ds = results_dataset([OutputIndices("failure", full, tuple(conv), mean, variance)], design, used, study_rtol(study))
+    return indicator_indices(study, scene_name, ds)

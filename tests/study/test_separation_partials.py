@@ -25,13 +25,17 @@ def sharded(request, tmp_path_factory):
     study = st.resolve_config(cfg)
     files = steps.SceneFiles(*(str(out / f"{n}.nc") for n in run.SCENE_FILES))
     run.run_scene(study, scene, files, out, log=lambda line: None)
-    parts = []
+    parts, indicator = [], []
     for i in range(shards):
         design, ens = (io.read_netcdf(out / d / f"{i:03d}.nc") for d in ("design", "shards"))
-        parts.append(sp.scene_shard_separation(study, scene, design, one_speed(ens)))
+        ens = one_speed(ens)
+        parts.append(sp.scene_shard_separation(study, scene, design, ens))
+        ratio = (ens[study.scene(scene).scene.wave_time] / ens["t_flow"]).values
+        first = st.shard_blocks(study, i).start
+        indicator.append(sp.indicator_sums(study, scene, ratio, ens["valid"].values, first))
     whole = [io.read_netcdf(p) for p in (files.samples, files.ensemble, files.separation)]
     whole = [whole[0], *(one_speed(ds) for ds in whole[1:])]
-    return study, scene, sp.combine(parts, study.separation.n_worst), whole
+    return study, scene, sp.combine(parts, study.separation.n_worst), whole, indicator
 
 
 def one_speed(ds):
@@ -40,7 +44,7 @@ def one_speed(ds):
 
 
 def test_counts_extremes_and_worst_cases_are_exact(sharded):
-    study, scene, s, (_, _, sep) = sharded
+    study, scene, s, (_, _, sep), _ = sharded
     assert s.n_blocks_dropped == int(sep["n_blocks_dropped"])
     assert s.n_blocks_dropped > 0 or scene == "deposition"  # e up to 0.65 crosses k(e) = tan 29 deg only
     assert 0 < s.above_per_replicate.sum() < s.n_valid  # the claim fails in part of the box
@@ -55,7 +59,7 @@ def test_counts_extremes_and_worst_cases_are_exact(sharded):
 
 
 def test_the_fraction_above_and_its_interval_are_the_one_pass_ones(sharded):
-    study, _, s, (_, _, sep) = sharded
+    study, _, s, (_, _, sep), _ = sharded
     t = t_quantile(0.5 + study.sobol.confidence_level / 2, study.sobol.R - 1)
     frac, half = sp.fraction_above(s, t)
     assert frac == float(sep["fraction_above_threshold"])
@@ -63,7 +67,7 @@ def test_the_fraction_above_and_its_interval_are_the_one_pass_ones(sharded):
 
 
 def test_per_bin_maxima_on_distribution_bins_are_those_of_the_whole_columns(sharded):
-    study, scene, s, (samples, ens, sep) = sharded
+    study, scene, s, (samples, ens, sep), _ = sharded
     edges = sp.study_bin_edges(study, scene)
     valid = sep["valid"].values
     ratio = sep["ratio"].values
@@ -76,3 +80,16 @@ def test_per_bin_maxima_on_distribution_bins_are_those_of_the_whole_columns(shar
         assert np.array_equal(s.bin_max[i], expect), name
     # the whole-column maximum is in some bin either way
     assert s.bin_max.max() == float(sep["max_ratio_in_bin"].max()) == float(sep["max_ratio"])
+
+
+def test_the_failure_indicator_indices_from_partial_sums(sharded):
+    """failure_S1, failure_ST and their intervals from the shards' sums: the one-pass ones to round-off,
+    the noise flags exactly."""
+    study, scene, _, (_, _, sep), indicator = sharded
+    ds = sp.partial_failure_indices(study, scene, indicator)
+    for name in ds.data_vars:
+        a, b = sep[name].values, ds[name].values
+        if a.dtype.kind == "f":
+            np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * np.abs(a).max())
+        else:
+            assert np.array_equal(a, b), name
