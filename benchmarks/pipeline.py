@@ -22,6 +22,7 @@ its load, the ratios and their growth with N much less.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import multiprocessing as mp
 import resource
@@ -55,11 +56,13 @@ def study_for(N: int, *, shards: int = 4, fidelity: str = "reduced", second_orde
     )
 
 
-def _files(out: Path, study) -> dict:
+def files_of(out: Path, study) -> dict:
+    """The files of one scene's stages under ``out``."""
     return {
         "samples": str(out / "samples.nc"),
         "design": [str(out / "design" / f"{i:03d}.nc") for i in range(study.shards)],
         "shards": [str(out / "shards" / f"{i:03d}.nc") for i in range(study.shards)],
+        "partials": [str(out / "partials" / f"{i:03d}.nc") for i in range(study.shards)],
         "ensemble": str(out / "ensemble.nc"),
         "sobol": str(out / "sobol.nc"),
         "separation": str(out / "separation.nc"),
@@ -72,7 +75,7 @@ def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
     from granular import full, reduced
     from granular import study as st
 
-    files = _files(Path(out), study)
+    files = files_of(Path(out), study)
     timers = {"model_cpu": [0.0], "kernel_cpu": [0.0]}
     # granular.steps calls st.evaluate (the model's share of the shard); the model calls the kernels'
     # entries reduced.evaluate and full.evaluate (the numerical work alone, without building datasets)
@@ -89,7 +92,7 @@ def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
     finally:
         for (mod, name, _), fn in zip(wrapped, originals, strict=True):
             setattr(mod, name, fn)
-    return {"cpu": cpu, **{k: v[0] for k, v in timers.items()}, "maxrss_MB": _maxrss_mb()}
+    return {"cpu": cpu, **{k: v[0] for k, v in timers.items()}, "maxrss_MB": maxrss_mb()}
 
 
 def _timed(fn, total: list):
@@ -108,11 +111,13 @@ def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None
 
     quiet = lambda line: None  # noqa: E731
     if stage == "shard":
-        steps.evaluate_shard(study, scene, shard, files["design"][shard], files["shards"][shard], log=quiet)
+        design, runs, partials = (files[k][shard] for k in ("design", "shards", "partials"))
+        steps.evaluate_shard(study, scene, shard, design, runs, log=quiet, partials_path=partials)
     elif stage == "gather":
         steps.gather(study, scene, files["design"], files["shards"], files["samples"], files["ensemble"], log=quiet)
     elif stage == "analyse":
-        sf = steps.SceneFiles(files["samples"], files["ensemble"], files["sobol"], files["separation"])
+        sf = steps.SceneFiles(*(files[k] for k in ("samples", "ensemble", "sobol", "separation")))
+        sf = dataclasses.replace(sf, partials=tuple(files["partials"]))  # as the workflow's analyse
         steps.analyse(study, scene, sf, log=quiet)
     else:
         raise ValueError(f"stage {stage!r} is not one of shard, gather, analyse")
@@ -126,7 +131,8 @@ def _warm_model(study, scene: str) -> None:
     st.evaluate(small, scene, st.sample(small, scene))
 
 
-def _maxrss_mb() -> float:
+def maxrss_mb() -> float:
+    """This process's peak resident memory, MB."""
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak / 2**20 if sys.platform == "darwin" else peak / 2**10  # bytes on macOS, kB on Linux
 

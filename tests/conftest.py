@@ -92,6 +92,31 @@ def assert_same_variables(path_a, path_b) -> int:
         return len(a.variables)
 
 
+def assert_close_variables(path_a, path_b, rtol: float = 1e-12) -> int:
+    """As :func:`assert_same_variables`, but float variables equal to ``rtol`` of each variable's largest
+    magnitude (the shards' partial sums add in another order than one pass over the rows)."""
+    import numpy as np
+    import xarray as xr
+
+    with xr.open_dataset(path_a) as a, xr.open_dataset(path_b) as b:
+        assert set(a.variables) == set(b.variables), f"{path_a} and {path_b} hold different variables"
+        for name in a.variables:
+            x, y = a[name].values, b[name].values
+            if x.dtype.kind != "f":
+                assert np.array_equal(x, y), f"{Path(path_a).name}: {name} differs"
+                continue
+            assert np.array_equal(np.isnan(x), np.isnan(y)), f"{Path(path_a).name}: {name} differs in its NaNs"
+            scale = np.nanmax(np.abs(x)) if np.isfinite(x).any() else 0.0
+            assert np.allclose(x, y, rtol=0, atol=rtol * scale, equal_nan=True), f"{Path(path_a).name}: {name} differs"
+        return len(a.variables)
+
+
+@pytest.fixture(scope="session")
+def close_variables():
+    """``close_variables(a, b)``: :func:`assert_close_variables`."""
+    return assert_close_variables
+
+
 @pytest.fixture(scope="session")
 def same_variables():
     """``same_variables(a, b)``: assert two netCDF files hold the same arrays (:func:`assert_same_variables`)."""

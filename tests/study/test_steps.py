@@ -15,15 +15,16 @@ def both(tmp_path_factory, tiny_config, scene_steps):
     return one, sharded, figures
 
 
-def test_one_job_and_shards_write_identical_variables(both, same_variables):
+def test_one_job_and_shards_write_identical_variables(both, same_variables, close_variables):
+    """The same numbers, sobol.nc's floats to round-off: sharded, they come from the shards' partial sums."""
     one, sharded, _ = both
-    # samples, ensemble, sobol, separation (+ 3 shards' rows of the design and 3 of the model's)
-    assert len(one) == 4 and len(sharded) == 4 + 3 + 3
+    # samples, ensemble, sobol, separation (+ 3 shards' rows of the design, 3 of the model's, 3 partial sums)
+    assert len(one) == 4 and len(sharded) == 4 + 3 + 3 + 3
     pairs = list(zip(one, [sharded[0], *sharded[-3:]], strict=True))
     compared = 0
     for a, b in pairs:
         assert a.name == b.name
-        compared += same_variables(a, b)
+        compared += (close_variables if a.name == "sobol.nc" else same_variables)(a, b)
     assert compared > 50
 
 

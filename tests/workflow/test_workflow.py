@@ -215,10 +215,11 @@ def test_slurm_profile_sets_resources_of_rules_that_exist(tmp_path):
     assert named <= rules, f"the profile names rules the workflow lacks: {sorted(named - rules)}"
 
 
-def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_path, same_variables):
+def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_path, same_variables, close_variables):
     """The default shape (shards: 1, rule scene) through Snakemake: every file, no shards, and the
     same variables as the sharded run of the same study (the tiny run; two of the scenes, to keep it
-    short: a scene's numbers do not depend on the others)."""
+    short: a scene's numbers do not depend on the others); sobol.nc to round-off, its sharded indices
+    coming from the shards' partial sums (granular.study.partials)."""
     two_scenes = {**TINY, "scenes": {"deposition": None, "steepen": None}}
     run(tmp_path, {**two_scenes, "shards": 1}, "-c2")
     assert TINY["shards"] == 2
@@ -227,8 +228,9 @@ def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_pa
         assert (one / "benchmarks/scene.tsv").exists() and not (one / "shards").exists()
         assert (two / "shards").is_dir()
         assert (one / "figures/ratio_angle.png").stat().st_size > 10_000
-        for name in ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"):
+        for name in ("samples.nc", "ensemble.nc", "separation.nc"):
             same_variables(one / name, two / name)
+        close_variables(one / "sobol.nc", two / "sobol.nc")
 
 
 def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_variables):
