@@ -104,22 +104,23 @@ def run_stage(study, scene: str, stage: str, out: str) -> dict:
     return result
 
 
-def largest_difference(a_path: str, b_path: str) -> float:
-    """The largest |a - b| over the float variables of two datasets, relative to each variable's largest |a|."""
+def largest_difference(a_path: str, b_path: str) -> dict:
+    """The largest |a - b| over the float variables of two sobol.nc datasets, relative to each variable's
+    largest |a|: over the half-widths (``*_conf*``, differences of nearly equal replicate estimates, which
+    amplify round-off) and over every other float variable; the other variables must be equal."""
     import numpy as np
 
     from granular import io
 
     a, b = io.read_netcdf(a_path), io.read_netcdf(b_path)
-    worst = 0.0
+    worst = {"indices": 0.0, "half_widths": 0.0}
     for name in a.data_vars:
         x, y = a[name].values, b[name].values
-        if x.dtype.kind == "f" and np.isfinite(x).any():
-            scale = np.nanmax(np.abs(x))
-            if scale > 0:
-                worst = max(worst, float(np.nanmax(np.abs(x - y)) / scale))
-        elif x.dtype.kind != "f":
+        if x.dtype.kind != "f":
             assert np.array_equal(x, y), name
+        elif np.isfinite(x).any() and (scale := np.nanmax(np.abs(x))) > 0:
+            kind = "half_widths" if "_conf" in name else "indices"
+            worst[kind] = max(worst[kind], float(np.nanmax(np.abs(x - y)) / scale))
     return worst
 
 
@@ -142,13 +143,15 @@ def run(exponents, *, scene: str = "erosion", fidelity: str = "reduced", shards:
 
 def table(results: dict) -> str:
     """CPU seconds and peak MB of each stage, one row per N, old and partials side by side."""
-    head = f"{'N':>5} " + " ".join(f"{s:>17}" for s in STAGES) + f" {'max diff':>9}"
+    head = f"{'N':>5} " + " ".join(f"{s:>17}" for s in STAGES) + f" {'diff S':>8} {'diff conf':>9}"
     lines = [head, f"{'':>5} " + " ".join(f"{'CPU s / peak MB':>17}" for _ in STAGES), "-" * len(head)]
     for N, r in results.items():
         cells = " ".join(f"{r[s]['cpu']:8.2f} / {r[s]['maxrss_MB']:6.0f}" for s in STAGES)
-        lines.append(f"{'2^' + str(N.bit_length() - 1):>5} {cells} {r['largest_difference']:9.1e}")
+        diff = r["largest_difference"]
+        lines.append(f"{'2^' + str(N.bit_length() - 1):>5} {cells} {diff['indices']:8.1e} {diff['half_widths']:9.1e}")
+    lines.append("diff S, diff conf: largest |old - partials| over sobol.nc's float variables, relative to each one's")
     lines.append(
-        "max diff: largest |old - partials| over sobol.nc's float variables, relative to each one's largest |value|"
+        "largest |value|: the half-widths (*_conf) apart from the rest (indices, per-replicate values, moments)"
     )
     return "\n".join(lines)
 
@@ -162,10 +165,10 @@ def main(argv=None) -> None:
     ap.add_argument("--json", default=None, help="also write the results to this JSON file")
     args = ap.parse_args(argv)
     results = run(args.exponents, scene=args.scene, fidelity=args.fidelity, shards=args.shards)
-    print(f"scene {args.scene}, fidelity {args.fidelity}, second_order true, shards {args.shards}")
-    print(table(results))
     if args.json:
         Path(args.json).write_text(json.dumps({str(k): v for k, v in results.items()}, indent=2) + "\n")
+    print(f"scene {args.scene}, fidelity {args.fidelity}, second_order true, shards {args.shards}")
+    print(table(results))
 
 
 if __name__ == "__main__":

@@ -9,5 +9,5 @@ def test_every_stage_is_measured_and_the_paths_agree(tmp_path):
     r = results[64]
     for stage in partials.STAGES:
         assert r[stage]["cpu"] >= 0 and r[stage]["maxrss_MB"] > 0
-    assert r["largest_difference"] < 1e-12
+    assert max(r["largest_difference"].values()) < 1e-12
     assert "2^6" in partials.table(results)
