@@ -106,7 +106,7 @@ def run_stage(study, scene: str, stage: str, out: str) -> dict:
 
 def largest_difference(a_path: str, b_path: str) -> dict:
     """The largest |a - b| over the float variables of two sobol.nc datasets, relative to each variable's
-    largest |a|: over the half-widths (``*_conf*``, differences of nearly equal replicate estimates, which
+    largest |a|: over the half-widths (``*_conf*`` and the noise floors built on them, differences of nearly equal replicate estimates, which
     amplify round-off) and over every other float variable; the other variables must be equal."""
     import numpy as np
 
@@ -119,7 +119,8 @@ def largest_difference(a_path: str, b_path: str) -> dict:
         if x.dtype.kind != "f":
             assert np.array_equal(x, y), name
         elif np.isfinite(x).any() and (scale := np.nanmax(np.abs(x))) > 0:
-            kind = "half_widths" if "_conf" in name else "indices"
+            # a noise floor is |dummy index| + its half-width: it carries the half-width's round-off
+            kind = "half_widths" if "_conf" in name or name.startswith("noise_floor") else "indices"
             worst[kind] = max(worst[kind], float(np.nanmax(np.abs(x - y)) / scale))
     return worst
 
@@ -151,7 +152,7 @@ def table(results: dict) -> str:
         lines.append(f"{'2^' + str(N.bit_length() - 1):>5} {cells} {diff['indices']:8.1e} {diff['half_widths']:9.1e}")
     lines.append("diff S, diff conf: largest |old - partials| over sobol.nc's float variables, relative to each one's")
     lines.append(
-        "largest |value|: the half-widths (*_conf) apart from the rest (indices, per-replicate values, moments)"
+        "largest |value|: the half-widths (*_conf, noise_floor_*) apart from the rest (indices, per-replicate values, moments)"
     )
     return "\n".join(lines)
 
