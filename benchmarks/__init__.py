@@ -7,6 +7,6 @@ from the repository's root as ``python -m benchmarks.<name>``.
   ``SobolSimulationAlgorithm`` asked for the same half-width (the ``bench`` extra).
 * :mod:`benchmarks.figures`: the CPU of one scene's figures, this checkout against another.
 
-``python -m granular.benchmark`` stays in the package: it is the command-line side of the accuracy
+``python -m granular.accuracy`` stays in the package: it is the command-line side of the accuracy
 target's ``benchmark.json`` (rule ``accuracy_benchmark``, :mod:`granular.accuracy.benchmark`).
 """

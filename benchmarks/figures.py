@@ -4,7 +4,7 @@ Run ``python -m benchmarks.figures --old /tmp/granular-main results/default/ease
 (``--old``: a directory holding another version's ``granular`` package, e.g. ``git archive main granular |
 tar -x -C /tmp/granular-main``). Each scene directory holds ``samples.nc``, ``sobol.nc`` and
 ``separation.nc`` as the workflow writes them. For each round and scene the old and the new code run in
-turn, each in a fresh process as a ``scene`` job draws: ``granular.steps._figures`` on the scene's files,
+turn, each in a fresh process as a ``scene`` job draws: ``granular.pipeline.steps._figures`` on the scene's files,
 the figures written as PNG into a temporary directory (or ``--keep``, to look at them).
 
 Each run reports CPU seconds (``time.process_time``): ``import`` (importing ``granular.plotting``, hence
@@ -26,11 +26,15 @@ import tempfile
 from pathlib import Path
 
 # Run in a fresh interpreter against either checkout (the old one need not have this module), so it
-# uses nothing but granular.steps and granular.io, as both have them.
+# uses nothing but the steps module (granular.pipeline.steps, granular.steps before) and granular.io.
 _CHILD = r"""
 import json, sys, time
 from pathlib import Path
-from granular import io, steps
+from granular import io
+try:
+    from granular.pipeline import steps
+except ImportError:  # a checkout from before the pipeline package
+    from granular import steps
 scene, out, names = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3:]
 t = time.process_time()
 from granular import plotting  # noqa: F401 (matplotlib, as the job imports it)
@@ -121,8 +125,8 @@ def main(argv=None) -> None:
     p.add_argument("--json", type=Path, default=None, help="also write the runs here")
     a = p.parse_args(argv)
     for tree in (a.old, a.new):
-        if not (tree / "granular" / "plotting.py").is_file():
-            raise SystemExit(f"--old/--new {tree}: no granular/plotting.py there")
+        if not any((tree / "granular" / p).is_file() for p in ("plotting.py", "plotting/__init__.py")):
+            raise SystemExit(f"--old/--new {tree}: no granular/plotting there")
     res = compare(a.old, a.new, a.scenes, a.rounds, a.keep)
     if a.json:
         a.json.write_text(json.dumps(res, indent=1))

@@ -1,9 +1,9 @@
 """Benchmark: the sharded pipeline's own cost beside the model's, stage by stage, as N grows.
 
 Run ``python -m benchmarks.pipeline --exponents 17 18 19``. For each N = 2^k and each scene it
-runs the rules' functions of :mod:`granular.steps` in order, each in a fresh process as Snakemake
-runs a job: one :func:`~granular.steps.evaluate_shard` per shard (its rows of the design, then the
-model on them), :func:`~granular.steps.gather` and :func:`~granular.steps.analyse`, on the default study with
+runs the rules' functions of :mod:`granular.pipeline.steps` in order, each in a fresh process as Snakemake
+runs a job: one :func:`~granular.pipeline.steps.evaluate_shard` per shard (its rows of the design, then the
+model on them), :func:`~granular.pipeline.steps.gather` and :func:`~granular.pipeline.steps.analyse`, on the default study with
 ``second_order: true``, ``shards: 4`` and fidelity ``reduced`` (``--fidelity`` to change it).
 
 Each stage reports its CPU time (``time.process_time`` around the call, imports and kernel loading
@@ -74,7 +74,7 @@ def _stage(study, scene: str, stage: str, out: str, shard: int | None) -> dict:
 
     files = _files(Path(out), study)
     timers = {"model_cpu": [0.0], "kernel_cpu": [0.0]}
-    # granular.steps calls st.evaluate (the model's share of the shard); the model calls the kernels'
+    # granular.pipeline.steps calls st.evaluate (the model's share of the shard); the model calls the kernels'
     # entries reduced.evaluate and full.evaluate (the numerical work alone, without building datasets)
     wrapped = [(st, "evaluate", "model_cpu"), (reduced, "evaluate", "kernel_cpu"), (full, "evaluate", "kernel_cpu")]
     originals = [getattr(mod, name) for mod, name, _ in wrapped]
@@ -104,7 +104,7 @@ def _timed(fn, total: list):
 
 
 def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None:
-    from granular import steps
+    from granular.pipeline import steps
 
     quiet = lambda line: None  # noqa: E731
     if stage == "shard":

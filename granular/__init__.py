@@ -15,10 +15,10 @@ __all__ = ["EFFECTS", "STATUS", "Parameters", "Scene", "closures", "run_study", 
 
 
 def __getattr__(name):
-    # run_study reads and writes files (granular.io, granular.steps): imported on first use, so that
+    # run_study reads and writes files (granular.io, granular.pipeline.steps): imported on first use, so that
     # ``import granular`` stays the model alone
     if name == "run_study":
-        from .run import run_study
+        from .pipeline.run import run_study
 
         return run_study
     raise AttributeError(f"module 'granular' has no attribute {name!r}")

@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from . import closures as cl
-from .codes import Status
+from .flag_codes import Status
 
 MODE_D, MODE_S, MODE_E = -1, 0, 1
 
@@ -295,7 +295,7 @@ def _initial_step(mode, t_span, Y, K, P, ctx, counts):
 
 
 @njit(cache=True)
-def _stand(res, status, t, t_flow, n_steps):
+def _record_leg_end(res, status, t, t_flow, n_steps):
     """Record where a leg left the run (status, time, t_flow, steps so far) in res."""
     res[RES_STATUS], res[RES_T_FINAL], res[RES_T_FLOW], res[RES_N_STEPS] = status, t, t_flow, n_steps
 
@@ -326,7 +326,7 @@ def _advance(mode, h, j_out, Y, K, EV, P, ctx, res, counts, t_out, traj):
         accepted = False
         while not accepted:
             if n_steps >= max_steps:
-                _stand(res, STEP_LIMIT_REACHED, t, t_flow, n_steps)
+                _record_leg_end(res, STEP_LIMIT_REACHED, t, t_flow, n_steps)
                 return -1, j_out
             h = min(h, t_end - t)
             for s in range(1, 6):
@@ -358,7 +358,7 @@ def _advance(mode, h, j_out, Y, K, EV, P, ctx, res, counts, t_out, traj):
             else:
                 h *= MIN_FACTOR if not (finite and inside) else max(MIN_FACTOR, SAFETY * en**ERROR_EXPONENT)
                 if h < MIN_STEP * max(1.0, abs(t)):
-                    _stand(res, LEFT_ITS_DOMAIN, t, t_flow, n_steps)
+                    _record_leg_end(res, LEFT_ITS_DOMAIN, t, t_flow, n_steps)
                     return -1, j_out
         # events on the accepted step: the earliest terminal one ends it
         event_values(mode, y_new, P, org, ctx, ev_new)
@@ -383,7 +383,7 @@ def _advance(mode, h, j_out, Y, K, EV, P, ctx, res, counts, t_out, traj):
             j_out += 1
         if which >= 0:
             _dense(y, h, K, theta_hit, y_tmp)
-            _stand(res, OK, t_stop, t_flow, n_steps)
+            _record_leg_end(res, OK, t_stop, t_flow, n_steps)
             return which, j_out
         t = t + h
         for j in range(2):
@@ -396,7 +396,7 @@ def _advance(mode, h, j_out, Y, K, EV, P, ctx, res, counts, t_out, traj):
         h = h_next
         if may_stop and flow_found:
             break
-    _stand(res, OK, t, t_flow, n_steps)
+    _record_leg_end(res, OK, t, t_flow, n_steps)
     return -1, j_out
 
 

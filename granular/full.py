@@ -3,7 +3,7 @@
 The compiled integrator lives in :mod:`granular._full` (the switching system, its sliding mode and
 the exact erosion branch from rest); this module is its public face:
 
-* :func:`parameter_matrix` packs flat inputs (:func:`granular.inputs.flatten`) into the
+* :func:`parameter_matrix` packs flat inputs (:func:`granular.flat_ensemble.flatten`) into the
   integrator's parameter vectors;
 * :func:`step_problem` sets up the run after a step of slope exactly as every caller needs it (start
   on the exact erosion branch from rest, the flux target of t_flow, the waves the scene allows, the

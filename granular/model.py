@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import cf, checks, full, inputs, reduced, units
-from .codes import VALID, Status, meanings
+from . import cf, flat_ensemble, full, input_rules, reduced, units
+from .flag_codes import VALID, Status, meanings
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
 from .scenes import FIDELITIES, RTOL_RANGE, WAVE_SPEEDS, Scene, check_fidelity, check_wave_speed
@@ -33,7 +33,7 @@ FLUX_UNITS = units.FLUX_SCALE
 #: Allowed Gauss-Legendre node counts of the reduced model's quadrature.
 QUADRATURE_NODES_RANGE = (2, 1000)
 
-#: Validity codes and their meanings (the files' flag_values / flag_meanings); see :class:`granular.codes.Status`.
+#: Validity codes and their meanings (the files' flag_values / flag_meanings); see :class:`granular.flag_codes.Status`.
 STATUS = meanings(Status)
 VALID_STATUS = tuple(int(s) for s in VALID)
 
@@ -41,7 +41,7 @@ VALID_STATUS = tuple(int(s) for s in VALID)
 DEFINITIONS = cf.DEFINITIONS
 
 
-@checks.keyword_options(fidelity=FIDELITIES, wave_speed=WAVE_SPEEDS)
+@input_rules.keyword_options(fidelity=FIDELITIES, wave_speed=WAVE_SPEEDS)
 def timescales(
     scene: Scene,
     params: Parameters | None = None,
@@ -97,26 +97,26 @@ def timescales(
         as the study config says (``kind: arrest``). TypeError for an option given by position.
     """
     params = checked_scene_and_parameters("", scene, params)
-    params, scene, labels = inputs.unlabelled(params, scene)
+    params, scene, labels = flat_ensemble.unlabelled(params, scene)
     check_fidelity(fidelity)
     check_wave_speed(wave_speed)
-    rtol = checks.real_number("", "rtol", rtol, *RTOL_RANGE)
-    quadrature_nodes = checks.integer("", "quadrature_nodes", quadrature_nodes, *QUADRATURE_NODES_RANGE)
-    a = inputs.flatten(params, scene)
-    status = inputs.validity_status(a, scene)
+    rtol = input_rules.real_number("", "rtol", rtol, *RTOL_RANGE)
+    quadrature_nodes = input_rules.integer("", "quadrature_nodes", quadrature_nodes, *QUADRATURE_NODES_RANGE)
+    a = flat_ensemble.flatten(params, scene)
+    status = flat_ensemble.validity_status(a, scene)
     if not isinstance(refuse_broken_regime, bool):
         raise TypeError(f"refuse_broken_regime = {refuse_broken_regime!r} must be True or False")
     if refuse_broken_regime:
-        inputs.refuse_broken_regime(a, scene, status)
+        flat_ensemble.refuse_broken_regime(a, scene, status)
     good = np.flatnonzero(np.isin(status, VALID_STATUS))
-    sub = inputs.subset(a, good)
+    sub = flat_ensemble.subset(a, good)
     values = _model_values(sub, scene, fidelity, wave_speed, rtol, quadrature_nodes, status, good)
     # what the bed gains (deposition, the whole layer on arrest) or loses (erosion) by the end
     if scene.regime == "erosion":
         values["eroded_depth"] = values["H_inf"] - values["H0"]
     else:
         values["deposit"] = values["H0"] - values["H_inf"]
-    ds = _ensemble_dataset(values, status, good, inputs.ensemble_shape(params, scene), labels)
+    ds = _ensemble_dataset(values, status, good, flat_ensemble.ensemble_shape(params, scene), labels)
     ds.attrs.update(_run_attrs(scene, wave_speed, fidelity, rtol, quadrature_nodes))
     return ds
 
@@ -124,9 +124,9 @@ def timescales(
 def _model_values(sub, scene, fidelity, wave_speed, rtol, quadrature_nodes, status, good) -> dict:
     """The outputs of the valid samples ``sub`` (rows ``good`` of the ensemble) at ``fidelity``;
     ``status`` gets the codes of rows the reduced or the full model could not finish (in place)."""
-    values = inputs.wave_scales(sub, scene, wave_speed)
+    values = flat_ensemble.wave_scales(sub, scene, wave_speed)
     if fidelity == "closed_form":
-        values.update(inputs.steady_states(sub))
+        values.update(flat_ensemble.steady_states(sub))
         values["t_flow"] = values["tau_lin"].copy()
     else:
         red = reduced.evaluate(sub, quadrature_nodes)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from . import labelled
+from . import xarray_inputs
 
 # Random close packing of identical spheres: the bed cannot be denser.
 RANDOM_CLOSE_PACKING = 0.64
@@ -48,7 +48,7 @@ class Parameters:
 
     Every field may be a float or a numpy array; arrays broadcast against each other, so one
     call of the model evaluates a whole ensemble. Fields may also be ``xarray.DataArray`` objects, which
-    broadcast by dimension name (``granular.labelled``); the results then carry their dims. Units:
+    broadcast by dimension name (``granular.xarray_inputs``); the results then carry their dims. Units:
     lengths in grain diameters d, stresses in rho_s g d (``S``), everything else dimensionless.
 
     Parameters
@@ -93,11 +93,11 @@ class Parameters:
     _shape: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        # DataArray fields broadcast by dim name first (granular.labelled); the checks see their values
-        given, _ = labelled.broadcast({name: getattr(self, name) for name in _RANGES}, "Parameters")
+        # DataArray fields broadcast by dim name first (granular.xarray_inputs); the checks see their values
+        given, _ = xarray_inputs.broadcast({name: getattr(self, name) for name in _RANGES}, "Parameters")
         arrays = {}
         for name in _RANGES:
-            arr = _as_numbers(name, labelled.plain(given[name]))
+            arr = _as_numbers(name, xarray_inputs.values_of(given[name]))
             _check_range(name, arr)
             arrays[name] = arr
         try:

@@ -1,7 +1,7 @@
 """The reduced model over an ensemble: Eq. (33) on the slow manifold mu_b = alpha, by quadrature.
 
 :func:`evaluate` runs the compiled kernel of :mod:`granular._reduced` on flat inputs
-(:func:`granular.inputs.flatten`) and names its columns.
+(:func:`granular.flat_ensemble.flatten`) and names its columns.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from . import labelled
+from . import xarray_inputs
 
 KINDS = ("step", "from_rest", "arrest")
 FIDELITIES = ("closed_form", "reduced", "full")
@@ -31,7 +31,7 @@ class Scene:
 
     Build one with :meth:`~granular.Scene.step`, :meth:`~granular.Scene.from_rest` or :meth:`~granular.Scene.arrest`. A step is an erosion scene
     when the slope steepens (phi1 > phi0) and a deposition scene when it eases. Whether the flow
-    arrests (tan phi1 <= alpha, ``granular.checks.no_flow_after``) depends on alpha, a parameter:
+    arrests (tan phi1 <= alpha, ``granular.input_rules.no_flow_after``) depends on alpha, a parameter:
     :func:`granular.timescales` and :func:`granular.simulate` refuse a step whose flow arrests in any
     sample and point to :meth:`arrest`, as the study config refuses it and points to ``kind: arrest``.
 
@@ -62,12 +62,12 @@ class Scene:
         if not isinstance(self.kind, str) or self.kind not in KINDS:
             raise ValueError(f"Scene: kind = {self.kind!r} is not one of {KINDS}")
         # the constructor takes what step/from_rest/arrest take: numbers, arrays of numbers, or DataArrays
-        # (broadcast by dim name: granular.labelled; the checks see their values)
-        given, _ = labelled.broadcast({"phi1": self.phi1, "phi0": self.phi0}, "Scene")
+        # (broadcast by dim name: granular.xarray_inputs; the checks see their values)
+        given, _ = xarray_inputs.broadcast({"phi1": self.phi1, "phi0": self.phi0}, "Scene")
         for name in ("phi1", "phi0"):
             if name == "phi1" or given[name] is not None:
                 angle = _degrees(name, given[name])
-                _check_angle(name, labelled.plain(angle))
+                _check_angle(name, xarray_inputs.values_of(angle))
                 object.__setattr__(self, name, angle)
         if self.kind == "from_rest":
             if self.phi0 is not None:

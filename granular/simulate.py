@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import _reduced, checks, full, inputs, reduced, units
+from . import _reduced, flat_ensemble, full, input_rules, reduced, units
 from . import closures as cl
 from .model import FLUX_UNITS, LENGTH_UNITS, STATUS, TIME_UNITS, checked_scene_and_parameters
 from .parameters import Parameters
@@ -18,7 +18,7 @@ N_OUT_RANGE = (2, 100_000_000)
 MAX_STEPS_RANGE = (1, 2**63 - 1)
 
 
-@checks.keyword_options(fidelity=FIDELITIES, wave_speed=WAVE_SPEEDS)
+@input_rules.keyword_options(fidelity=FIDELITIES, wave_speed=WAVE_SPEEDS)
 def simulate(
     scene: Scene,
     params: Parameters | None = None,
@@ -77,9 +77,9 @@ def simulate(
         arrest, tan phi1 > alpha, or a step whose flow arrests, tan phi1 <= alpha: ``Scene.arrest``).
     """
     params, t_out, rtol, max_steps = _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out, max_steps)
-    a = inputs.flatten(params, scene)
-    status = inputs.validity_status(a, scene)
-    inputs.refuse_broken_regime(a, scene, status, "simulate: ")
+    a = flat_ensemble.flatten(params, scene)
+    status = flat_ensemble.validity_status(a, scene)
+    flat_ensemble.refuse_broken_regime(a, scene, status, "simulate: ")
     code = int(status[0])
     if code > 1:
         raise ValueError(f"simulate: this parameter set lies outside the model: {STATUS[code]}")
@@ -94,7 +94,7 @@ def _integrate(a: dict, scene: Scene, fidelity: str, wave_speed: str, t_out, rto
     red = {k: v[0] for k, v in reduced.evaluate(a, DEFAULT_QUADRATURE_NODES).items()}
     P = full.parameter_matrix(a, wave_speed)[0]
     if fidelity == "full":
-        t_wave = float(inputs.wave_time(a, scene, wave_speed)[0])
+        t_wave = float(flat_ensemble.wave_time(a, scene, wave_speed)[0])
         problem = full.step_problem(
             P, red["q0"], red["H0"], red["q_inf"], red["H_inf"], t_wave, scene.regime == "erosion",
             rtol=rtol, max_steps=max_steps,
@@ -145,11 +145,11 @@ def _checked(scene, params, fidelity, wave_speed, t_end, rtol, times, n_out, max
         raise ValueError(f"simulate: needs one parameter set, got shape {params.shape}; use timescales for ensembles")
     if int(np.prod(scene.shape)) != 1:
         raise ValueError(f"simulate: needs one slope, got angles of shape {scene.shape}; use timescales for ensembles")
-    t_end = checks.real_number(where, "t_end", t_end, 0.0, np.inf, lo_inc=False)
-    rtol = checks.real_number(where, "rtol", rtol, *RTOL_RANGE)
-    n_out = checks.integer(where, "n_out", n_out, *N_OUT_RANGE)
-    max_steps = checks.integer(where, "max_steps", max_steps, *MAX_STEPS_RANGE)
-    t_out = np.linspace(0.0, t_end, n_out) if times is None else checks.output_times(where, times)
+    t_end = input_rules.real_number(where, "t_end", t_end, 0.0, np.inf, lo_inc=False)
+    rtol = input_rules.real_number(where, "rtol", rtol, *RTOL_RANGE)
+    n_out = input_rules.integer(where, "n_out", n_out, *N_OUT_RANGE)
+    max_steps = input_rules.integer(where, "max_steps", max_steps, *MAX_STEPS_RANGE)
+    t_out = np.linspace(0.0, t_end, n_out) if times is None else input_rules.output_times(where, times)
     return params, t_out, rtol, max_steps
 
 

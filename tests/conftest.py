@@ -50,10 +50,11 @@ def root() -> Path:
 
 
 def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = None) -> list[Path]:
-    """One scene of ``cfg`` into ``out`` through :mod:`granular.steps`, as the rules run it: one
+    """One scene of ``cfg`` into ``out`` through :mod:`granular.pipeline.steps`, as the rules run it: one
     ``scene`` job with one shard, else ``sample``, every ``evaluate_shard``, ``gather`` and ``analyse``.
     Returns the netCDF files written: samples, the shards (if any), ensemble, sobol, separation."""
-    from granular import run, steps, study
+    from granular import study
+    from granular.pipeline import run, steps
 
     cfg = study.resolve_config(cfg)
     files = steps.SceneFiles(*(str(out / f"{n}.nc") for n in run.SCENE_FILES), figures=figures or {})

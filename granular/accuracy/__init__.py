@@ -16,7 +16,7 @@ one call of one) through :mod:`granular.io`. One stage per module:
   (:func:`cost_ladder`, the Sobol' estimation cost: the real error of the indices against an
   independent high-N reference and the reported half-width, against N and CPU time, for SALib's
   bootstrap and for R replicates; also the interval calibration on Ishigami and Sobol' G);
-* :mod:`.benchmark` — the benchmark's measurements (``python -m granular.benchmark`` is the command);
+* :mod:`.benchmark` — the benchmark's measurements (``python -m granular.accuracy`` is the command);
 * :mod:`.report` — the Markdown tables (:func:`markdown_summary`); :mod:`.plots` — the figures and
   :mod:`.steps` — the rules (each imported on its own, ``from granular.accuracy import plots``: they load matplotlib).
 

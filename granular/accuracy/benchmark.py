@@ -1,5 +1,5 @@
 """The benchmark: what this project costs against the obvious alternatives, measured side by side in
-one process (rule ``accuracy_benchmark``, and ``python -m granular.benchmark``, which can add the whole
+one process (rule ``accuracy_benchmark``, and ``python -m granular.accuracy``, which can add the whole
 study's wall time, ``default_study_s``, measured outside the rule graph).
 
 Timings are CPU time (``time.process_time``), the minimum over repeats, of single-threaded code:
@@ -215,7 +215,7 @@ def not_measured(note: str) -> dict:
 def run(cap: float = 3.0, quick: bool = False) -> dict:
     """All in-process measurements of the benchmark, in one run; returns the JSON-ready dict. Its
     ``default_study_s`` is :func:`not_measured`: the whole study's wall time is measured from the command
-    line (``python -m granular.benchmark --with-study``), which fills it in."""
+    line (``python -m granular.accuracy --with-study``), which fills it in."""
     box = default_box()
     _warm_up(box)
     n_red = 10_000 if quick else 100_000

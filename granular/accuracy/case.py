@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import full, inputs
+from .. import flat_ensemble, full
 from ..parameters import Parameters
 from ..scenes import Scene
 
@@ -24,7 +24,7 @@ N_OUT = 601
 class Case:
     """One parameter set of one scene, as plain floats, with everything the integrators need.
 
-    ``a`` holds the flat inputs (granular.inputs.flatten) as floats, ``P`` the full model's
+    ``a`` holds the flat inputs (granular.flat_ensemble.flatten) as floats, ``P`` the full model's
     parameter vector; q0, H0, q_inf, H_inf the closed-form states; t_wave is t_e or t_d.
     """
 
@@ -61,8 +61,8 @@ def make_case(scene: Scene | str, params: Parameters | None = None, wave_speed: 
     params = Parameters() if params is None else params
     if params.size != 1:
         raise ValueError(f"make_case: needs one parameter set, got shape {params.shape}")
-    arr = inputs.flatten(params, scene)
-    cf = inputs.closed_form(arr, scene, wave_speed)
+    arr = flat_ensemble.flatten(params, scene)
+    cf = flat_ensemble.closed_form(arr, scene, wave_speed)
     a = {k: float(v[0]) for k, v in arr.items()}
     if not float(cf["H_inf"][0]) > 0.0:
         raise ValueError("make_case: the accuracy study needs a flowing final state (tan phi1 > alpha)")

@@ -192,8 +192,8 @@ def sobol_table(name: str, ds: xr.Dataset) -> list[str]:
 
 
 def benchmark_table(bench: dict) -> list[str]:
-    """The headline numbers of ``python -m granular.benchmark``."""
-    out = ["## Benchmark (python -m granular.benchmark)", ""]
+    """The headline numbers of ``python -m granular.accuracy``."""
+    out = ["## Benchmark (python -m granular.accuracy)", ""]
     out += ["| key | value | rel. error t_flow | note |", "|---|---|---|---|"]
     for key in BENCHMARK_KEYS:
         d = bench.get(key) or {}

@@ -91,9 +91,9 @@ def sobol_cost(
 def benchmark(out_json: str, cap: float = 3.0, quick: bool = False, log: Log = print) -> dict:
     """Rule accuracy_benchmark: the in-process measurements of :mod:`.benchmark` -> JSON; returns them.
     The default study's wall time is not measured here (``default_study_s`` is null): a rule does not run
-    the workflow it is part of. ``python -m granular.benchmark --with-study`` measures it."""
+    the workflow it is part of. ``python -m granular.accuracy --with-study`` measures it."""
     res = bench.run(cap=cap, quick=quick)
-    res["default_study_s"] = bench.not_measured("not measured by the rule: python -m granular.benchmark --with-study")
+    res["default_study_s"] = bench.not_measured("not measured by the rule: python -m granular.accuracy --with-study")
     for line in bench.table(res).splitlines():
         log(line)
     log(f"benchmark -> {bench.write_json(res, Path(out_json))}")

@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import units
 from ..cf import DEFINITIONS, Variable
-from ..codes import Fidelity, Reason, meanings
+from ..flag_codes import Fidelity, Reason, meanings
 from ..parameters import Parameters
 from ..scenes import Scene
 

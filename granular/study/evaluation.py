@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 
 from .. import cf, units
-from ..codes import Fidelity, Reason
+from ..flag_codes import Fidelity, Reason
 from ..model import VALID_STATUS, timescales
 from ..parameters import Parameters
 from ..scenes import Scene

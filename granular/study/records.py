@@ -48,20 +48,6 @@ def frozen_mapping(value):
     return value
 
 
-def plain(value):
-    """Plain Python data of (nested) data: mappings as dicts, tuples and lists as new lists, numpy
-    scalars and arrays as Python numbers and lists (what YAML and JSON write)."""
-    if isinstance(value, Mapping):
-        return {k: plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return plain(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
 @dataclass(frozen=True)
 class Distribution:
     """An input's distribution: its name and the keys it takes, the numbers as the study file gives

@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from .. import cf
-from ..codes import Fidelity, Reason
+from ..flag_codes import Fidelity, Reason
 from .attrs import FULL_REASONS, SEPARATION_VARIABLES, VARIABLES, design_attrs, dropped_text
 from .estimators import t_quantile
 from .failure_region import decided_text, failure_region, input_units, region_dataset, region_text

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
+from ..io import plain_data
 from .attrs import DUMMY
 from .blocks import rows_per_block
 from .config import SECTIONS, default_study_text, merge_onto, study_fields
@@ -27,7 +28,6 @@ from .records import (
     SeparationOptions,
     SobolOptions,
     StudyScene,
-    plain,
 )
 
 
@@ -68,12 +68,12 @@ class Study:
         """A study with some options changed, checked again like any config. Sections such as
         ``sobol={"replicates": 2}`` are updated key by key at every depth, as a study file is merged."""
         sections = {k: v for k, v in changes.items() if k in SECTIONS and isinstance(v, Mapping)}
-        others = {k: plain(v) for k, v in changes.items() if k not in sections}
-        return resolve_config({**merge_onto(self.config(), plain(sections)), **others})
+        others = {k: plain_data(v) for k, v in changes.items() if k not in sections}
+        return resolve_config({**merge_onto(self.config(), plain_data(sections)), **others})
 
     def config(self) -> dict:
         """The resolved config as plain data in canonical order (Snakemake's ``config``, provenance)."""
-        return plain(self.resolved)
+        return plain_data(self.resolved)
 
     def scene(self, name: str) -> StudyScene:
         """The scene called ``name``; a KeyError names the study's scenes."""
@@ -137,8 +137,8 @@ class Study:
         out: dict = {}
         if stage in ("sample", "evaluate", "scene"):
             out.update(
-                scene=plain(sc.entry),
-                parameters=plain(self.parameters),
+                scene=plain_data(sc.entry),
+                parameters=plain_data(self.parameters),
                 N=self.N,
                 seed=self.seed,
                 second_order=self.second_order,
@@ -155,8 +155,8 @@ class Study:
                 out.update(rtol=self.rtol, adaptive_threshold=self.adaptive.threshold)
         if stage in ("analyse", "scene"):
             out.update(
-                sobol=plain({**vars(self.sobol), "target": self.sobol.target and vars(self.sobol.target)}),
-                separation={k: plain(v) for k, v in vars(self.separation).items() if k != "fail"},
+                sobol=plain_data({**vars(self.sobol), "target": self.sobol.target and vars(self.sobol.target)}),
+                separation={k: plain_data(v) for k, v in vars(self.separation).items() if k != "fail"},
                 invalid_samples=self.invalid_samples,
             )
         return out

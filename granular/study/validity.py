@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import checks, closures
+from .. import closures, input_rules
 from ..parameters import Parameters
 from .records import Distribution
 
@@ -59,8 +59,8 @@ def _or_angle(key_text: str, bound: str, limit_deg: float) -> str:
 def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
     """Where the parameter box of a scene crosses the model's validity limits (empty list: inside).
 
-    One rule of ``granular.checks`` per check, the same functions the Python API applies per
-    sample (``granular.inputs.validity_status``). Checked before sampling, over the whole box (material parameters and the scene's angle ranges):
+    One rule of ``granular.input_rules`` per check, the same functions the Python API applies per
+    sample (``granular.flat_ensemble.validity_status``). Checked before sampling, over the whole box (material parameters and the scene's angle ranges):
     tan phi1 and tan phi0 below the dense limit k(e) of Eq. (16) for every e in the box (k falls
     with e; checked on a fine grid, not assumed), a flow before the step (tan phi0 > alpha), a flow
     after a step (tan phi1 > alpha) or an arrest for an arrest scene (tan phi1 <= alpha). Where an
@@ -89,7 +89,7 @@ def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
     tan1_hi, tan1_lo = math.tan(math.radians(phi1_hi)), math.tan(math.radians(phi1_lo))
 
     def dense_limit(key, phi, tan, angle_key, what):
-        if checks.at_or_above_dense_limit(tan, e_grid).any():
+        if input_rules.at_or_above_dense_limit(tan, e_grid).any():
             out.append(
                 f"tan({key} = {phi:g} deg) = {tan:.4f} >= k(e = {e_at_min:.4g}) = {k_min:.4f}{what}: change"
                 f" {key_e}{e_limit(tan)}{_or_angle(angle_key, 'below', deg_k)}"
@@ -101,20 +101,20 @@ def validity_problems(cfg: Mapping | Study, scene_name: str) -> list[str]:
         phi0_lo, key0_lo = _angle_end(cfg, scene_name, "phi0", "lower")
         tan0_hi, tan0_lo = math.tan(math.radians(phi0_hi)), math.tan(math.radians(phi0_lo))
         dense_limit("phi0", phi0_hi, tan0_hi, key0_hi, "")
-        if checks.no_flow_before(tan0_lo, a_hi):
+        if input_rules.no_flow_before(tan0_lo, a_hi):
             out.append(
                 f"tan(phi0 = {phi0_lo:g} deg) = {tan0_lo:.4f} <= alpha = {a_hi:g}: no flow before the step;"
                 f" change {_bound_key(cfg, 'alpha', 'upper')} to below {tan0_lo:.4f}"
                 f"{_or_angle(key0_lo, 'above', deg_a_hi)}"
             )
     if kind == "arrest":
-        if checks.does_not_arrest(tan1_hi, a_lo):
+        if input_rules.does_not_arrest(tan1_hi, a_lo):
             out.append(
                 f"tan(phi1 = {phi1_hi:g} deg) = {tan1_hi:.4f} > alpha = {a_lo:g}: the flow does not arrest;"
                 f" change {_bound_key(cfg, 'alpha', 'lower')} to at least {tan1_hi:.4f}"
                 f"{_or_angle(key1_hi, 'at most', deg_a_lo)}"
             )
-    elif checks.no_flow_after(tan1_lo, a_hi):
+    elif input_rules.no_flow_after(tan1_lo, a_hi):
         what = "no flow starts from rest" if kind == "from_rest" else "the flow arrests"
         out.append(
             f"tan(phi1 = {phi1_lo:g} deg) = {tan1_lo:.4f} <= alpha = {a_hi:g}: {what} in part of the box;"

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from granular import accuracy
-from granular import benchmark as cli
+from granular.accuracy import __main__ as cli
 from granular.accuracy import benchmark as bench
 from granular.accuracy import steps
 
@@ -24,7 +24,7 @@ KEYS = (
 
 @pytest.fixture(scope="module")
 def measured(tmp_path_factory):
-    """One quick run of ``python -m granular.benchmark`` (no study): the dict it returns and the JSON it wrote."""
+    """One quick run of ``python -m granular.accuracy`` (no study): the dict it returns and the JSON it wrote."""
     out = tmp_path_factory.mktemp("benchmark") / "benchmark.json"
     res = cli.main(["--quick", "--cap", "0.2", "--out", str(out)])
     return res, json.loads(out.read_text())

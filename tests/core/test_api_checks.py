@@ -1,7 +1,7 @@
 """The Python API checks what the config checks (issue 16): every argument of Scene, Parameters,
 timescales and simulate is refused by a TypeError or ValueError naming the argument and the allowed
 range (never a deep traceback, a RuntimeWarning or a silent NaN), and a scene kind's regime rule (an
-arrest scene must arrest, a start from rest must flow) is the rule of granular.checks."""
+arrest scene must arrest, a start from rest must flow) is the rule of granular.input_rules."""
 
 import re
 import warnings
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import granular
-from granular import Parameters, Scene, checks, inputs
+from granular import Parameters, Scene, flat_ensemble, input_rules
 
 T, V = TypeError, ValueError
 
@@ -183,7 +183,7 @@ def test_an_ensemble_where_no_sample_arrests_is_refused():
 def test_arrest_samples_that_do_not_arrest_get_their_own_status(fidelity):
     phi1 = np.array([20.0, 21.0, 22.0, 25.0, 21.5])
     ds = granular.timescales(Scene.arrest(28, phi1), fidelity=fidelity)
-    breaks = checks.does_not_arrest(np.tan(np.deg2rad(phi1)), PAPER_ALPHA)
+    breaks = input_rules.does_not_arrest(np.tan(np.deg2rad(phi1)), PAPER_ALPHA)
     assert breaks.tolist() == [False, False, True, True, False]
     code = {v: k for k, v in granular.STATUS.items()}["flow_does_not_arrest_in_an_arrest_scene_tan_phi1_above_alpha"]
     np.testing.assert_array_equal(ds.status.values == code, breaks)
@@ -210,7 +210,7 @@ def test_the_arrest_rule_is_decided_per_sample_by_alpha():
 def test_an_arrest_scene_at_tan_phi1_equal_to_alpha_arrests():
     alpha = float(np.tan(np.deg2rad(21.0)))
     ds = granular.timescales(Scene.arrest(28, 21), Parameters(alpha=alpha))
-    assert not checks.does_not_arrest(np.tan(np.deg2rad(21.0)), alpha)
+    assert not input_rules.does_not_arrest(np.tan(np.deg2rad(21.0)), alpha)
     assert ds.status.item() == 1 and 0 < ds.t_arrest.item() < np.inf
 
 
@@ -241,17 +241,17 @@ def test_the_status_codes_are_the_rules_of_granular_checks():
         Scene.arrest(28.0, rng.uniform(10.0, 27.0, n)),
         Scene.from_rest(rng.uniform(10.0, 40.0, n)),
     ):
-        a = inputs.flatten(p, scene)
-        status = inputs.validity_status(a, scene)
+        a = flat_ensemble.flatten(p, scene)
+        status = flat_ensemble.validity_status(a, scene)
         tan0 = np.tan(np.deg2rad(28.0)) if scene.kind != "from_rest" else p.alpha
         tan1 = np.tan(np.deg2rad(scene.phi1))
-        dense1 = checks.at_or_above_dense_limit(tan1, p.e)
+        dense1 = input_rules.at_or_above_dense_limit(tan1, p.e)
         np.testing.assert_array_equal(status == 2, dense1)
         if scene.kind == "from_rest":
-            np.testing.assert_array_equal(status == 11, checks.no_flow_after(tan1, p.alpha) & ~dense1)
+            np.testing.assert_array_equal(status == 11, input_rules.no_flow_after(tan1, p.alpha) & ~dense1)
             continue
-        dense0 = checks.at_or_above_dense_limit(tan0, p.e)
-        before = checks.no_flow_before(tan0, p.alpha)
+        dense0 = input_rules.at_or_above_dense_limit(tan0, p.e)
+        before = input_rules.no_flow_before(tan0, p.alpha)
         np.testing.assert_array_equal(status == 3, dense0 & ~dense1)
         np.testing.assert_array_equal(status == 4, before & ~dense0 & ~dense1)
         rest = ~(dense0 | dense1 | before)
@@ -262,10 +262,12 @@ def test_the_status_codes_are_the_rules_of_granular_checks():
 
 
 def test_the_rules_take_numbers_and_arrays():
-    assert checks.does_not_arrest(0.5, 0.4) and not checks.does_not_arrest(0.4, 0.4)
-    assert checks.no_flow_after(0.4, 0.4) and not checks.no_flow_after(0.41, 0.4)
-    assert checks.no_flow_before(0.3, 0.4) and not checks.no_flow_before(0.5, 0.4)
+    assert input_rules.does_not_arrest(0.5, 0.4) and not input_rules.does_not_arrest(0.4, 0.4)
+    assert input_rules.no_flow_after(0.4, 0.4) and not input_rules.no_flow_after(0.41, 0.4)
+    assert input_rules.no_flow_before(0.3, 0.4) and not input_rules.no_flow_before(0.5, 0.4)
     k = float(granular.closures.dense_limit_slope(0.6))
-    assert checks.at_or_above_dense_limit(k, 0.6) and not checks.at_or_above_dense_limit(0.99 * k, 0.6)
+    assert input_rules.at_or_above_dense_limit(k, 0.6) and not input_rules.at_or_above_dense_limit(0.99 * k, 0.6)
     e = np.linspace(0.1, 0.9, 5)
-    np.testing.assert_array_equal(checks.at_or_above_dense_limit(0.5, e), 0.5 >= granular.closures.dense_limit_slope(e))
+    np.testing.assert_array_equal(
+        input_rules.at_or_above_dense_limit(0.5, e), 0.5 >= granular.closures.dense_limit_slope(e)
+    )

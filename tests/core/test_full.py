@@ -7,7 +7,7 @@ import pytest
 from scipy import integrate, optimize
 
 import granular
-from granular import Parameters, Scene, _full, full, inputs, reduced
+from granular import Parameters, Scene, _full, flat_ensemble, full, reduced
 from granular import closures as cl
 
 P0 = Parameters()
@@ -15,7 +15,7 @@ ALPHA, MU_W, W, NU, E, C_HAT, Z, S, PSI = 0.4, 0.25, 19.0, 0.6, 0.6, 0.5, 5.0, 1
 
 
 def state(scene):
-    a = inputs.flatten(P0, scene)
+    a = flat_ensemble.flatten(P0, scene)
     red = {k: v[0] for k, v in reduced.evaluate(a, 64).items()}
     return a, red, full.parameter_matrix(a, "isothermal")[0]
 
@@ -203,7 +203,7 @@ def test_step_problem_is_what_simulate_and_the_ensemble_run():
     """One setup of the full model: its Result names what simulate and timescales report, to the last bit."""
     sc = Scene.step(28.0, 29.0)
     a, red, P = state(sc)
-    t_e = float(inputs.wave_time(a, sc, "isothermal")[0])
+    t_e = float(flat_ensemble.wave_time(a, sc, "isothermal")[0])
     times = np.linspace(0.0, 300.0, 301)
     run = full.step_problem(P, red["q0"], red["H0"], red["q_inf"], red["H_inf"], t_e, True, rtol=1e-9).integrate(times)
     traj = granular.simulate(sc, P0, fidelity="full", times=times, rtol=1e-9)
@@ -223,7 +223,7 @@ def test_a_start_the_scene_cannot_make_is_reported_not_integrated():
     # an erosion step starts in the erosion mode; without the bed wave the run must refuse, as the ensemble does
     sc = Scene.step(28.0, 29.0)
     a, red, P = state(sc)
-    t_e = float(inputs.wave_time(a, sc, "isothermal")[0])
+    t_e = float(flat_ensemble.wave_time(a, sc, "isothermal")[0])
     start = full.start(P, red["q0"], red["H0"], t_e, allow_erosion=False, allow_deposition=True)
     assert start.mode == full.MODE_EROSION and start.status == 7  # full_model_needed_an_effect_the_scene_lacks
     run = full.Problem(P, start, red["q_inf"], full.flux_target(red["q0"], red["q_inf"]), False, True).integrate(

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import granular
-from granular import Parameters, Scene, checks, run, study
+from granular import Parameters, Scene, input_rules, study
+from granular.pipeline import run
 from granular.scenes import FIDELITIES
 
 ALPHA = Parameters().alpha
@@ -70,14 +71,14 @@ def test_the_refusal_names_the_angle_the_range_and_the_kind_to_use(fidelity):
 
 def test_an_array_of_slopes_says_how_many_arrest_and_where():
     phi1 = np.array([25.0, 20.0, 27.0, 21.0, 21.5])
-    arrests = checks.no_flow_after(np.tan(np.deg2rad(phi1)), ALPHA)
+    arrests = input_rules.no_flow_after(np.tan(np.deg2rad(phi1)), ALPHA)
     message = api_refuses(Scene.step(28.0, phi1))
     first = int(np.flatnonzero(arrests)[0])
     assert f"in {arrests.sum()} of {phi1.size} samples (first at flat index {first})" in message, message
     assert f"phi1 = {phi1[arrests].min():g}..{phi1[arrests].max():g} deg" in message
     # a caller that drops broken samples, as the study does under invalid_samples: drop, gets the statuses
     ds = granular.timescales(Scene.step(28.0, phi1), refuse_broken_regime=False)
-    np.testing.assert_array_equal(ds.status.values == granular.codes.Status.ARRESTS, arrests)
+    np.testing.assert_array_equal(ds.status.values == granular.flag_codes.Status.ARRESTS, arrests)
 
 
 @pytest.mark.parametrize(

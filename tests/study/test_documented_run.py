@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 from conftest import ROOT, default_config, run_scene_steps, snakemake_merged
 
-from granular import steps, study
+from granular import study
+from granular.pipeline import steps
 
 PAGES = ["README.md", "docs/study.md"]
 #: The pages the other checks read (docs/study.md was split into the site's pages).

@@ -12,7 +12,9 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from granular import figure_style, io, notation, plotting, study  # noqa: E402
+from granular import io, plotting, study
+from granular.plotting import notation  # noqa: E402
+from granular.plotting import style as figure_style
 
 # The paper's symbols, written here as the paper prints them (not read from granular.plotting).
 PAPER = {"c_hat": r"$\hat c$", "xi": r"$\xi$", "S": r"$S$", "Z": r"$Z$", "e": r"$e$", "phi1": r"$\phi_1$"}
@@ -220,12 +222,12 @@ def test_the_figure_benchmark_draws_a_scene_in_a_fresh_process_with_the_checkout
         io.write_netcdf(ds, scene / f"{name}.nc")
     names = bench.figure_names(scene)
     assert names == list(bench.FIGURES)  # the chain has S2: second_order is drawn too
-    root = Path(plotting.__file__).resolve().parents[1]
+    root = Path(plotting.__file__).resolve().parents[2]
     res = bench.run_once(root, scene, tmp_path / "out")
     assert all(res[k] > 0 for k in ("import", "read", "figures", *names))
     assert np.isclose(sum(res[n] for n in names), res["figures"])  # each figure's share adds up
     assert sorted(p.stem for p in (tmp_path / "out").glob("*.png")) == sorted(names)
-    with pytest.raises(SystemExit, match="no granular/plotting.py"):
+    with pytest.raises(SystemExit, match="no granular/plotting there"):
         bench.main(["--old", str(tmp_path), str(scene)])
 
 
@@ -284,7 +286,7 @@ def test_a_small_pair_distinguishable_from_zero_keeps_its_digits(chain):
     s2["S2_above_noise"].loc[at] = False
     grey = _s2_cell(plotting.second_order(s2), "t_flow", 0, col)
     assert grey.get_text() == "0.00" and grey.get_color() == "0.45"
-    assert plotting._s2_text(-2.5e-4, True) == "-2.5×10⁻⁴" and plotting._s2_text(0.2, True) == "0.20"
+    assert plotting.indices._s2_text(-2.5e-4, True) == "-2.5×10⁻⁴" and plotting.indices._s2_text(0.2, True) == "0.20"
 
 
 def test_every_figures_title_legend_and_footer_lie_inside_it(chain, ease):
@@ -368,7 +370,7 @@ def _footer(fig):
 def test_the_footer_of_a_run_to_a_target_says_the_target_and_how_it_ended(chain, tmp_path, monkeypatch):
     """Every figure of the scene, as steps._figures draws them from the files (issue 27: the footers said
     only "N = 4096")."""
-    from granular import run, steps
+    from granular.pipeline import run, steps
 
     samples, sobol, sep = chain
     for name, ds in (("samples", samples), ("sobol", _target_run(sobol, "N_max")), ("separation", sep)):

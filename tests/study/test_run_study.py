@@ -6,7 +6,8 @@ import pytest
 import yaml
 from snakemake.utils import update_config
 
-from granular import run, study
+from granular import study
+from granular.pipeline import run
 
 CASES = [
     {"N": 2048},

@@ -1,5 +1,5 @@
 """Scenes from the config: one of each kind (step, from_rest, arrest) checked when the config is read and
-run as the workflow's rules run them (granular.steps) at N = 2^5."""
+run as the workflow's rules run them (granular.pipeline.steps) at N = 2^5."""
 
 import copy
 from pathlib import Path
@@ -10,7 +10,8 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from granular import io, steps, study
+from granular import io, study
+from granular.pipeline import steps
 
 ROOT = Path(__file__).resolve().parents[2]
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")

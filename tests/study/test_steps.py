@@ -1,4 +1,4 @@
-"""The rules' steps (granular.steps): a scene in one job and the same scene sharded write the same numbers."""
+"""The rules' steps (granular.pipeline.steps): a scene in one job and the same scene sharded write the same numbers."""
 
 from pathlib import Path
 

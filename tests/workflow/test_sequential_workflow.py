@@ -12,7 +12,7 @@ import xarray as xr
 import yaml
 
 import granular
-from granular import looks
+from granular.pipeline import sequential_steps
 
 pytestmark = pytest.mark.slow
 
@@ -40,12 +40,12 @@ def snakemake(workdir: Path, *args) -> subprocess.CompletedProcess:
 def test_a_sharded_target_runs_look_by_look_to_the_one_job_numbers(tmp_path):
     snakemake(tmp_path)
     out = tmp_path / "results/looks/erosion"
-    record = looks.read_record(str(out / f"looks/{len(list((out / 'looks').iterdir())) - 1}/record.json"))
+    record = sequential_steps.read_record(str(out / f"looks/{len(list((out / 'looks').iterdir())) - 1}/record.json"))
     n_looks = len(record["looks"])
     assert n_looks >= 2 and record["stop_reason"] == "target"
     # every look but the last asked for another; each ran its own shards on new blocks only
     for k in range(n_looks):
-        assert looks.stopped(str(out / f"looks/{k}/record.json")) == (k == n_looks - 1)
+        assert sequential_steps.stopped(str(out / f"looks/{k}/record.json")) == (k == n_looks - 1)
         assert sorted(p.name for p in (out / f"looks/{k}/shards").iterdir()) == ["000.nc", "001.nc"]
     with xr.open_dataset(out / "looks/1/todo.nc") as todo:
         assert todo.sizes["sample"] >= 256 * 8  # the new blocks of look 1 (and any audit change)

@@ -28,7 +28,7 @@ def test_the_default_study_loads_from_a_built_wheel(tmp_path):
         assert "granular/study/default_study.yaml" in names
         benchmarks = [n for n in names if n.startswith(("benchmarks/", "granular/bench/"))]
         assert not benchmarks, f"the wheel ships benchmarks: {benchmarks}"
-        assert "granular/benchmark.py" in names  # python -m granular.benchmark, the accuracy target's CLI
+        assert "granular/accuracy/__main__.py" in names  # python -m granular.accuracy, the accuracy target's CLI
         zf.extractall(site)
     code = "import granular, granular.study as s; print(granular.__file__); print(s.default_study().name)"
     proc = subprocess.run(

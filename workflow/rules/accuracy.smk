@@ -101,7 +101,7 @@ rule accuracy_sobol:
 
 # The benchmark's in-process measurements (granular.accuracy.benchmark). The whole study's wall time
 # (default_study_s) is not measured here, since a rule does not run the workflow it is part of: the file
-# says so, and `python -m granular.benchmark --with-study` measures it from the command line.
+# says so, and `python -m granular.accuracy --with-study` measures it from the command line.
 rule accuracy_benchmark:
     output:
         f"{ACC}/benchmark.json",

@@ -7,9 +7,9 @@ import sys
 from snakemake.logging import logger
 from snakemake.utils import validate
 
-from granular import looks
+from granular.pipeline import sequential_steps
 from granular.precompile import build_missing as build_kernels
-from granular.run import figure_names
+from granular.pipeline.run import figure_names
 from granular.study import ConfigError, check_memory, resolve_config, shard_slice, unnamed_study_name
 
 # granular's own checks first: their messages name the key in plain words; the schema then
@@ -58,7 +58,7 @@ def study_targets():
     return files + [f"{RESULTS}/verdict.txt"]
 
 
-# figure -> report category; which figures a scene gets (second_order only with S2): granular.run.figure_names
+# figure -> report category; which figures a scene gets (second_order only with S2): granular.pipeline.run.figure_names
 _FIGURE_CATEGORY = {
     "indices": "Sobol' indices",
     "convergence": "Sobol' indices",
@@ -93,7 +93,7 @@ def previous_look(name):
 def last_look(w):
     """The last look's files: each look_judge checkpoint's record says whether another look follows."""
     k = 0
-    while not looks.stopped(checkpoints.look_judge.get(scene=w.scene, look=k).output.record):
+    while not sequential_steps.stopped(checkpoints.look_judge.get(scene=w.scene, look=k).output.record):
         k += 1
     where = f"{RESULTS}/{w.scene}/looks/{k}"
     files = (("samples", "nc"), ("ensemble", "nc"), ("sobol", "nc"), ("record", "json"))

@@ -1,8 +1,8 @@
 # The study: config -> samples (in shards) -> ensemble -> Sobol' indices and the separation
-# check -> figures and the verdict. Each rule's script is one call of granular.steps.
+# check -> figures and the verdict. Each rule's script is one call of granular.pipeline.steps.
 
 # A scene is one job unless the model runs are sharded: every job pays its imports, more than the work
-# of a stage at the default N (granular.steps).
+# of a stage at the default N (granular.pipeline.steps).
 if STUDY.shards == 1:
 
     rule scene:
@@ -30,7 +30,7 @@ if STUDY.shards == 1:
 
 elif STUDY.sobol.target is not None:
     # A sharded study with a target: each look k (N 2^k) is a design, its shards and a checkpoint that
-    # decides; the scene's files come from the last look (granular.looks).
+    # decides; the scene's files come from the last look (granular.pipeline.sequential_steps).
 
     rule look_sample:
         input:

@@ -1,5 +1,5 @@
 """Rule accuracy_benchmark: the benchmark's in-process measurements -> JSON (granular.accuracy.steps.benchmark).
-The default study's wall time is measured by `python -m granular.benchmark --with-study`, not here."""
+The default study's wall time is measured by `python -m granular.accuracy --with-study`, not here."""
 
 from granular import io
 from granular.accuracy import steps

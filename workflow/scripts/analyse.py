@@ -5,7 +5,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from granular import io, steps, study  # noqa: E402
+from granular import io, study
+from granular.pipeline import steps  # noqa: E402
 
 if "snakemake" in globals():
     sm = snakemake  # noqa: F821

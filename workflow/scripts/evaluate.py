@@ -1,7 +1,8 @@
 """Rule evaluate_shard (sharded studies): one shard's rows of the design and the model over them
 (config -> design/NNN.nc, shards/NNN.nc)."""
 
-from granular import io, steps, study
+from granular import io, study
+from granular.pipeline import steps
 
 if "snakemake" in globals():
     sm = snakemake  # noqa: F821

@@ -1,7 +1,8 @@
 """Rule gather (sharded studies): the shards of one scene into its design and its ensemble
 (design/*.nc -> samples.nc, shards/*.nc -> ensemble.nc)."""
 
-from granular import io, steps, study
+from granular import io, study
+from granular.pipeline import steps
 
 if "snakemake" in globals():
     sm = snakemake  # noqa: F821

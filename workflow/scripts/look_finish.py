@@ -5,14 +5,15 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from granular import io, looks, steps, study  # noqa: E402
+from granular import io, study
+from granular.pipeline import sequential_steps, steps  # noqa: E402
 
 if "snakemake" in globals():
     sm = snakemake  # noqa: F821
     with io.rule_log(sm) as log:
         cfg = study.resolve_config(sm.config)
         i, o = sm.input, sm.output
-        last = looks.LookFiles(i.samples, "", (), i.ensemble, i.sobol, i.record)
+        last = sequential_steps.LookFiles(i.samples, "", (), i.ensemble, i.sobol, i.record)
         figures = {name: o[name] for name in sm.params.figures}
         out = steps.SceneFiles(o.samples, o.ensemble, o.sobol, o.separation, figures)
-        looks.finish(cfg, sm.wildcards.scene, last, out, log=log)
+        sequential_steps.finish(cfg, sm.wildcards.scene, last, out, log=log)

@@ -1,6 +1,7 @@
 """Rule verdict: the one-line verdict of every scene; fails if asked to and the claim fails somewhere."""
 
-from granular import io, steps
+from granular import io
+from granular.pipeline import steps
 
 if "snakemake" in globals():
     sm = snakemake  # noqa: F821

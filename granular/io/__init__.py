@@ -18,7 +18,7 @@ The model core knows nothing of files; everything that reaches the disk goes thr
 * :func:`provenance` builds the provenance attributes (creation time, package versions, and
   whatever the caller adds: resolved config, seed, sampler, ...).
 
-Files open with ``xarray.open_dataset(path, engine="granular")`` (``granular.xarray_backend``: the
+Files open with ``xarray.open_dataset(path, engine="granular")`` (``granular.io.xarray_backend``: the
 labels as indexed dimensions), with plain ``xarray.open_dataset`` (then :func:`index_labels`, or the
 ``swap_dims`` call the file's ``how_to_open`` attribute gives) and with plain ``netCDF4.Dataset``. Booleans are stored
 as int8 (xarray restores them), nested attributes (dicts, lists of strings) as YAML text.
@@ -43,7 +43,8 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from . import units
+from .. import units
+from . import _chunk_copy
 
 #: Packages whose versions go into every file's ``package_versions`` attribute.
 VERSIONED_PACKAGES = ("granular", "numpy", "scipy", "numba", "SALib", "xarray", "netCDF4", "matplotlib", "snakemake")
@@ -79,7 +80,7 @@ def provenance(config: Mapping | None = None, **attrs) -> dict:
         "package_versions": package_versions(),
     }
     if config is not None:
-        out["config"] = yaml.safe_dump(_plain(config), sort_keys=False)
+        out["config"] = yaml.safe_dump(plain_data(config), sort_keys=False)
     out.update(attrs)
     return out
 
@@ -332,7 +333,7 @@ REFERENCES = (
 def cf_global_attrs(attrs: Mapping, path: Path) -> dict:
     """The CF global attributes a file lacks: Conventions, title, history, source, references, and what
     the nondimensional units mean (``units_convention``)."""
-    from .units import SCALES_TEXT
+    from ..units import SCALES_TEXT
 
     version = _version("granular")
     where = ", ".join(f"{k} {attrs[k]}" for k in ("study", "scene_name") if k in attrs)
@@ -442,14 +443,15 @@ def config_from_attrs(ds: xr.Dataset) -> dict:
     return yaml.safe_load(ds.attrs["config"])
 
 
-def _plain(value):
-    """Numpy scalars and arrays, tuples and mappings as plain Python for YAML."""
+def plain_data(value):
+    """Plain Python data of (nested) data, as YAML and JSON write it: mappings as dicts with text keys,
+    tuples and lists as lists, numpy scalars and arrays as Python numbers and lists."""
     if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): plain_data(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
+        return [plain_data(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return plain_data(value.tolist())
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -464,7 +466,7 @@ def _netcdf_attrs(attrs: Mapping) -> dict:
         elif value is None:
             out[key] = "none"
         elif isinstance(value, Mapping):
-            out[key] = yaml.safe_dump(_plain(value), sort_keys=False).strip()
+            out[key] = yaml.safe_dump(plain_data(value), sort_keys=False).strip()
         elif isinstance(value, list | tuple):
             if all(isinstance(v, int | float | np.number) and not isinstance(v, bool) for v in value) and value:
                 out[key] = np.asarray(value)
@@ -490,7 +492,7 @@ def concat_netcdf(paths, out_path, attrs: Mapping, provenance: Mapping | None = 
 
     paths = [str(p) for p in paths]
     attrs = whole_attrs(attrs)
-    plan = _chunk_plan(paths, dim)
+    plan = _chunk_copy.chunk_plan(paths, dim)
     if plan is None:
         return None
     out_path = Path(out_path)
@@ -499,8 +501,8 @@ def concat_netcdf(paths, out_path, attrs: Mapping, provenance: Mapping | None = 
         with netCDF4.Dataset(paths[0]) as src, netCDF4.Dataset(tmp, "w", format="NETCDF4") as out:
             for key, value in _global_attrs(attrs, provenance, out_path, _file_label_names(src)).items():
                 out.setncattr(key, value)
-            _mirror_structure(src, out, dim, plan)
-        _copy_chunks(paths, tmp, plan)
+            _chunk_copy.mirror_structure(src, out, dim, plan)
+        _chunk_copy.copy_chunks(paths, tmp, plan)
 
     return _atomic(out_path, write)
 
@@ -509,85 +511,3 @@ def whole_attrs(attrs: Mapping) -> dict:
     """A part's global attributes for the file that joins the parts: without the part's own title and
     history (they name the part; :func:`cf_global_attrs` gives the whole its own)."""
     return {k: v for k, v in attrs.items() if k not in ("title", "history")}
-
-
-@contextlib.contextmanager
-def _h5(path, mode="r"):
-    import h5py
-
-    with h5py.File(path, mode) as f:
-        yield f
-
-
-def _chunk_plan(paths: list[str], dim: str) -> dict | None:
-    """``{"length": total, "offsets": [...], "chunked": {name: axis}}`` when the files hold the same
-    variables along ``dim``, chunked alike, and each file but the last fills whole chunks; else None."""
-    import netCDF4
-
-    lengths, layout = [], None
-    for i, path in enumerate(paths):
-        with netCDF4.Dataset(path) as f:
-            if dim not in f.dimensions:
-                return None
-            lengths.append(len(f.dimensions[dim]))
-            # the filters too: a chunk copied into a variable that filters differently would not read back
-            along = {
-                n: (v.dimensions.index(dim), v.chunking(), v.filters())
-                for n, v in f.variables.items()
-                if dim in v.dimensions
-            }
-        if layout is None:
-            layout = along
-        if along != layout or any(c == "contiguous" for _, c, _ in along.values()):
-            return None
-        if i < len(paths) - 1 and any(lengths[-1] % c[axis] for axis, c, _ in along.values()):
-            return None
-    offsets = [0, *np.cumsum(lengths)[:-1].tolist()]
-    return {"length": int(sum(lengths)), "offsets": offsets, "chunked": {n: a for n, (a, _, _) in layout.items()}}
-
-
-def _mirror_structure(src, out, dim: str, plan: dict) -> None:
-    """The variables of ``src`` (netCDF4.Dataset) in ``out``: same types, filters, chunk shapes, fill
-    values and attributes, ``dim`` of the plan's length; values only of the variables without ``dim``."""
-    for name, d in src.dimensions.items():
-        out.createDimension(name, plan["length"] if name == dim else len(d))
-    # xarray writes a concatenation's data variables first, then its dimension coordinates, then the
-    # labels (auxiliary coordinates x(x_index), which the data variables name in their ``coordinates``)
-    labels = {
-        c for v in src.variables.values() if "coordinates" in v.ncattrs() for c in v.getncattr("coordinates").split()
-    }
-    names = sorted(src.variables, key=lambda n: (n in src.dimensions or n in labels, n not in src.dimensions))
-    for name, var in ((n, src.variables[n]) for n in names):
-        filters = var.filters() or {}
-        chunking = var.chunking()
-        attrs = {k: var.getncattr(k) for k in var.ncattrs() if k != "_FillValue"}
-        new = out.createVariable(
-            name,
-            var.datatype,
-            var.dimensions,
-            zlib=bool(filters.get("zlib")),
-            complevel=filters.get("complevel", 4) or 4,
-            shuffle=bool(filters.get("shuffle")),
-            contiguous=chunking == "contiguous",
-            chunksizes=None if chunking == "contiguous" else chunking,
-            fill_value=var.getncattr("_FillValue") if "_FillValue" in var.ncattrs() else None,
-        )
-        new.setncatts(attrs)
-        if name not in plan["chunked"]:
-            var.set_auto_maskandscale(False)
-            new.set_auto_maskandscale(False)
-            new[...] = var[...]
-
-
-def _copy_chunks(paths: list[str], out_path: str, plan: dict) -> None:
-    """Every chunk of every file's variables along the dim, at its offset in the output."""
-    with _h5(out_path, "r+") as out:
-        for path, offset in zip(paths, plan["offsets"], strict=True):
-            with _h5(path) as f:
-                for name, axis in plan["chunked"].items():
-                    src, dst = f[name].id, out[name].id
-                    for j in range(src.get_num_chunks()):
-                        at = list(src.get_chunk_info(j).chunk_offset)
-                        mask, data = src.read_direct_chunk(tuple(at))
-                        at[axis] += offset
-                        dst.write_direct_chunk(tuple(at), data, filter_mask=mask)

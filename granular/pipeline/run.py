@@ -1,6 +1,6 @@
 """A study run in this process, the way ``snakemake -c2`` runs it: ``granular.run_study("my_study.yaml")``.
 
-The same steps as the workflow's rules (:mod:`granular.steps`), in the same order and with the same
+The same steps as the workflow's rules (:mod:`granular.pipeline.steps`), in the same order and with the same
 study: a study file is merged onto the default study key by key, as ``--configfile`` merges it, and a
 file that sets no name is named after itself. The files are written (into ``out``, or a temporary
 directory that is removed afterwards) and read back, so the datasets returned hold the numbers of a
@@ -20,10 +20,11 @@ from types import MappingProxyType
 import xarray as xr
 import yaml
 
-from . import io, steps
-from . import study as st
-from .study import ConfigError, Study
-from .study.config import merge_onto
+from .. import io
+from .. import study as st
+from ..study import ConfigError, Study
+from ..study.config import merge_onto
+from . import steps
 
 #: The figures of a scene, in drawing order; ``second_order`` only in studies with second-order indices.
 FIGURES = (

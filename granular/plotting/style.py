@@ -24,9 +24,9 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from ._version import __version__
+from .._version import __version__
+from ..study.attrs import dropped_text
 from .notation import scene_text, sci
-from .study.attrs import dropped_text
 
 _RC = {"text.hinting": "no_hinting"}
 _PNG = {"compress_level": 3}
@@ -201,3 +201,10 @@ def bottom_legend(fig: Figure, handles, labels, ncol=None) -> None:
     """One legend under the panels, above the footer."""
     fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, fig.footer_inches / fig.get_figheight()),
                ncol=ncol or len(labels), fontsize=8, frameon=False, handlelength=1.8)  # fmt: skip
+
+
+def wave_speed_variants(ds: xr.Dataset):
+    """(label, 1-D dataset) per wave speed, or one unlabelled entry: a figure's panels, one per variant."""
+    if "wave_speed" in ds.dims:
+        return [(f"{w} wave speed", ds.sel(wave_speed=w)) for w in ds["wave_speed"].values.tolist()]
+    return [("", ds)]

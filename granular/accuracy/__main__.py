@@ -1,4 +1,4 @@
-"""``python -m granular.benchmark``: the benchmark from the command line (the measurements themselves are
+"""``python -m granular.accuracy``: the benchmark from the command line (the measurements themselves are
 :mod:`granular.accuracy.benchmark`).
 
 It prints a table and writes ``results/accuracy/benchmark.json``, the file rule ``accuracy_benchmark``
@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .accuracy import benchmark as bench
+from . import benchmark as bench
 
 
 def time_default_study(root: Path) -> dict:
@@ -51,7 +51,7 @@ def time_default_study(root: Path) -> dict:
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m granular.benchmark", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m granular.accuracy", description=__doc__.splitlines()[0])
     ap.add_argument("--with-study", action="store_true", help="also time `snakemake -c2 --forceall` in a temp copy")
     ap.add_argument("--cap", type=float, default=3.0, help="CPU-time cap per scipy run, seconds (default 3)")
     ap.add_argument("--out", default="results/accuracy/benchmark.json", help="where to write the JSON")

@@ -4,7 +4,7 @@
 parameters plus ``tan0, cos0, tan1, cos1`` of the slopes before and after the step), the form the
 compiled kernels of :mod:`granular.reduced` and :mod:`granular.full` read. On those arrays:
 :func:`validity_status` (the codes of :data:`granular.model.STATUS` that are decided before any
-integration, one per rule of :mod:`granular.checks`) and :func:`refuse_broken_regime`,
+integration, one per rule of :mod:`granular.input_rules`) and :func:`refuse_broken_regime`,
 :func:`steady_states` (Eqs. 24 and A4, tau_lin) and :func:`wave_scales` (t_e of Eq. 28 or t_d of
 Eq. 32 with their coefficients).
 """
@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import checks, labelled
 from . import closures as cl
-from .codes import Status
+from . import input_rules, xarray_inputs
+from .flag_codes import Status
 from .parameters import Parameters
 from .scenes import Scene
 
-# validity codes decided here (the others come from the integrators; see granular.codes.Status)
+# validity codes decided here (the others come from the integrators; see granular.flag_codes.Status)
 FLOWING, ARRESTS = Status.FLOWING, Status.ARRESTS
 FINAL_AT_DENSE_LIMIT = Status.FINAL_SLOPE_AT_OR_ABOVE_DENSE_LIMIT_K
 INITIAL_AT_DENSE_LIMIT = Status.INITIAL_SLOPE_AT_OR_ABOVE_DENSE_LIMIT_K
@@ -28,15 +28,15 @@ DOES_NOT_ARREST = Status.FLOW_DOES_NOT_ARREST_IN_AN_ARREST_SCENE_TAN_PHI1_ABOVE_
 NO_FLOW_FROM_REST = Status.NO_FLOW_FROM_REST_TAN_PHI1_AT_OR_BELOW_ALPHA
 
 
-def unlabelled(params: Parameters, scene: Scene) -> tuple[Parameters, Scene, labelled.Labels | None]:
+def unlabelled(params: Parameters, scene: Scene) -> tuple[Parameters, Scene, xarray_inputs.Labels | None]:
     """The parameters and the scene with plain numpy fields, and the labels of the ensemble (None if no
     field or angle is an xarray.DataArray). Labelled fields and angles broadcast by dim name, so the
     numpy ones returned all have the ensemble's shape, in the labels' dim order."""
     values = {**params.as_dict(), "phi1": scene.phi1, "phi0": scene.phi0}
-    values, labels = labelled.broadcast(values, "the parameters and the scene")
+    values, labels = xarray_inputs.broadcast(values, "the parameters and the scene")
     if labels is None:
         return params, scene, None
-    plain = {k: labelled.plain(v) for k, v in values.items()}
+    plain = {k: xarray_inputs.values_of(v) for k, v in values.items()}
     return (
         Parameters(**{n: plain[n] for n in Parameters.names()}),
         Scene(scene.kind, plain["phi1"], plain["phi0"]),
@@ -75,18 +75,18 @@ def validity_status(a: dict[str, np.ndarray], scene: Scene) -> np.ndarray:
     limit k(e) of Eq. (16), 4 no flow before the step (tan phi0 <= alpha), 10 an arrest scene whose
     flow does not arrest (tan phi1 > alpha), 11 no flow after a start from rest (tan phi1 <= alpha).
 
-    Each code is one rule of :mod:`granular.checks`; a later rule overrides an earlier one.
+    Each code is one rule of :mod:`granular.input_rules`; a later rule overrides an earlier one.
     """
     status = np.zeros(a["e"].shape, dtype=np.int8)
-    status[checks.no_flow_after(a["tan1"], a["alpha"])] = ARRESTS
+    status[input_rules.no_flow_after(a["tan1"], a["alpha"])] = ARRESTS
     if scene.kind == "arrest":
-        status[checks.does_not_arrest(a["tan1"], a["alpha"])] = DOES_NOT_ARREST
+        status[input_rules.does_not_arrest(a["tan1"], a["alpha"])] = DOES_NOT_ARREST
     if scene.kind == "from_rest":
-        status[checks.no_flow_after(a["tan1"], a["alpha"])] = NO_FLOW_FROM_REST
+        status[input_rules.no_flow_after(a["tan1"], a["alpha"])] = NO_FLOW_FROM_REST
     else:
-        status[checks.no_flow_before(a["tan0"], a["alpha"])] = NO_INITIAL_FLOW
-        status[checks.at_or_above_dense_limit(a["tan0"], a["e"])] = INITIAL_AT_DENSE_LIMIT
-    status[checks.at_or_above_dense_limit(a["tan1"], a["e"])] = FINAL_AT_DENSE_LIMIT
+        status[input_rules.no_flow_before(a["tan0"], a["alpha"])] = NO_INITIAL_FLOW
+        status[input_rules.at_or_above_dense_limit(a["tan0"], a["e"])] = INITIAL_AT_DENSE_LIMIT
+    status[input_rules.at_or_above_dense_limit(a["tan1"], a["e"])] = FINAL_AT_DENSE_LIMIT
     return status
 
 
@@ -94,7 +94,7 @@ def refuse_broken_regime(a: dict[str, np.ndarray], scene: Scene, status: np.ndar
     """ValueError when every sample breaks the regime of its scene kind (status 10 or 11): a call that
     could only return NaN is a mistake in the call, not a result. Names phi1, tan phi1 and alpha.
 
-    A step is refused when its flow arrests in any sample (rule :func:`granular.checks.no_flow_after`,
+    A step is refused when its flow arrests in any sample (rule :func:`granular.input_rules.no_flow_after`,
     status 1), as the study config refuses a step whose box arrests anywhere: those samples would
     come back valid, with numbers, under a kind that says the flow goes on.
     """

@@ -55,6 +55,6 @@ def broadcast(values: Mapping[str, object], where: str) -> tuple[dict, Labels | 
     return out, Labels(tuple(template.dims), dict(template.coords))
 
 
-def plain(value):
+def values_of(value):
     """A DataArray's values as a numpy array (anything else as it is)."""
     return value.values if isinstance(value, xr.DataArray) else value

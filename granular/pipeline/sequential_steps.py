@@ -6,7 +6,7 @@ flag changed); one :func:`evaluate_shard` per shard runs the model on its part o
 :func:`judge` joins them to the previous look's ensemble, computes the indices and decides
 (``record.json``: the looks so far, and a stop reason or none). The workflow's checkpoint reads that
 decision and asks for look k + 1 or for :func:`finish`, which writes the scene's files at the N
-reached (the numbers of the one-job run, :func:`granular.steps.sequential_scene`).
+reached (the numbers of the one-job run, :func:`granular.pipeline.steps.sequential_scene`).
 """
 
 from __future__ import annotations
@@ -20,12 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from . import io, steps
-from . import study as st
-from .study import Study
-from .study.attrs import COUNTERS
-from .study.records import plain
-from .study.sequential import look_design, look_result, progress_line
+from .. import io
+from .. import study as st
+from ..study import Study
+from ..study.attrs import COUNTERS
+from ..study.sequential import look_design, look_result, progress_line
+from . import steps
 
 Log = Callable[[str], None]
 
@@ -115,7 +115,7 @@ def judge(study: Study, scene: str, look: int, files: LookFiles, before: LookFil
     record = st.Record((*earlier, lk), reason, study.N)
     steps.write_ensemble(at, scene, st.gather([ens], samples.sizes["sample"]), files.ensemble, log)
     io.write_netcdf(ds, files.sobol, provenance=st.provenance(at, scene))
-    io.write_json(plain({"started": started, **record.to_dict()}), files.record)
+    io.write_json(io.plain_data({"started": started, **record.to_dict()}), files.record)
     log(f"{scene}: {progress_line(lk, at.sobol.target, reason)}")
 
 

@@ -55,7 +55,7 @@ class GranularBackend(BackendEntrypoint):
         :func:`granular.io.with_labels`, a size-1 ``wave_speed`` squeezed and ``scene`` from ``scene_name``."""
         from xarray.backends.netCDF4_ import NetCDF4BackendEntrypoint
 
-        from . import io
+        from .. import io
 
         io.set_chunk_cache()
         store = NetCDF4BackendEntrypoint().open_dataset(filename_or_obj, drop_variables=drop_variables, **kwargs)

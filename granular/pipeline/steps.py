@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 
 import xarray as xr
 
-from . import io
-from . import study as st
-from .study import Study
-from .study.sequential import STOP_REASONS
+from .. import io
+from .. import study as st
+from ..study import Study
+from ..study.sequential import STOP_REASONS
 
 Log = Callable[[str], None]
 
@@ -243,8 +243,8 @@ def write_ensemble(study: Study, scene: str, ds: xr.Dataset, path: str, log: Log
 
 def _figures(files: SceneFiles, log: Log) -> None:
     """The scene's figures, drawn from its files as a reader would open them."""
-    from . import plotting  # matplotlib only in the jobs that draw
-    from .figure_style import target_attrs, young_garbage_only
+    from .. import plotting  # matplotlib only in the jobs that draw
+    from ..plotting.style import target_attrs, young_garbage_only
 
     samples, sobol, sep = (io.read_netcdf(p) for p in (files.samples, files.sobol, files.separation))
     sep = sep.assign_attrs(target_attrs(sobol))  # a run to a target: its end in every footer
