@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -290,6 +291,35 @@ def n_needed(Ns, values, target: float) -> tuple[float, int]:
     return float(np.exp(x[0] + (np.log(target) - y[0]) * (x[1] - x[0]) / (y[1] - y[0]))), 0
 
 
+@dataclass(frozen=True)
+class Ladder:
+    """What :func:`cost_ladder` measures and against what: the methods (interval, R), the N, the
+    reference indices per output (``{"S1": array, "ST": array}`` over ``names``) and the target."""
+
+    methods: tuple
+    Ns: tuple
+    names: tuple
+    reference: Mapping
+    bootstrap: int
+    confidence_level: float
+    target_half_width: float
+
+    @property
+    def outputs(self) -> list[str]:
+        return list(self.reference)
+
+    @property
+    def largest(self) -> list[int]:
+        """Per output, the parameter of its largest reference ST (the index N_needed is judged on)."""
+        return [int(np.argmax(self.reference[o]["ST"])) for o in self.outputs]
+
+    @property
+    def z(self) -> float:
+        from statistics import NormalDist
+
+        return NormalDist().inv_cdf(0.5 + self.confidence_level / 2)
+
+
 def cost_ladder(
     box: Mapping,
     scene: str = "erosion",
@@ -315,61 +345,17 @@ def cost_ladder(
     1.96 at 95 %), what an interval of the right width would need. ``cpu_per_estimate``: CPU time of
     one estimate (its model runs and its analysis), the mean over the seeds.
     """
-    import time
-    from statistics import NormalDist
-
     seeds = [int(s) for s in seeds]
     if reference_seed in seeds:
         raise ValueError(f"cost_ladder: the reference seed {reference_seed} is one of the estimates' seeds")
     names = [*box, study.DUMMY]
     model = physics_model(box, scene)
-    ref = reference_indices(model, names, reference_N, seed=reference_seed)
-    outputs = list(ref)
-    Ns = [2**k for k in exponents]
-    shape = (len(methods), len(Ns), len(outputs), 2, len(names))
-    rms, half, cover = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
-    cpu = np.full((len(methods), len(Ns)), np.nan)
-    for m, (iv, R) in enumerate(methods):
-        for n, N in enumerate(Ns):
-            t0 = time.process_time()
-            res = interval_calibration(
-                model,
-                names,
-                N,
-                ref,
-                seeds=seeds,
-                interval=iv,
-                replicates=R,
-                bootstrap=bootstrap,
-                confidence_level=confidence_level,
-            )
-            cpu[m, n] = (time.process_time() - t0) / len(seeds)
-            rms[m, n], half[m, n], cover[m, n] = res["rms_error"], res["mean_half_width"], res["coverage"]
-    largest = [int(np.argmax(ref[o]["ST"])) for o in outputs]
-    z = NormalDist().inv_cdf(0.5 + confidence_level / 2)
-
-    def fit(arr):  # (interval, N, output, kind, parameter) -> N and how (interval, output), on the largest ST
-        res = np.array(
-            [[n_needed(Ns, arr[m, :, i, 1, p], target_half_width) for i, p in enumerate(largest)]
-             for m in range(len(methods))]
-        )  # fmt: skip
-        return res[..., 0], res[..., 1].astype(np.int8)
-
-    need, need_err = fit(half), fit(z * rms)
-    out = _ladder_dataset(
-        {"rms_error": rms, "mean_half_width": half, "coverage": cover, "cpu_per_estimate": cpu},
-        need,
-        need_err,
-        np.array([[ref[o]["S1"], ref[o]["ST"]] for o in outputs]),
-        [method_label(iv, R, bootstrap) for iv, R in methods],
-        [R for _, R in methods],
-        Ns,
-        outputs,
-        names,
-        largest,
+    reference = reference_indices(model, names, reference_N, seed=reference_seed)
+    ladder = Ladder(
+        tuple(methods), tuple(2**k for k in exponents), tuple(names), reference, bootstrap, confidence_level,
         target_half_width,
-        confidence_level,
-    )
+    )  # fmt: skip
+    out = _ladder_dataset(ladder, _ladder_estimates(model, ladder, seeds))
     out.attrs.update(
         scene=scene,
         exponents=[int(k) for k in exponents],
@@ -379,7 +365,7 @@ def cost_ladder(
         reference_seed=int(reference_seed),
         bootstrap=int(bootstrap),
         confidence_level=float(confidence_level),
-        z=float(z),
+        z=float(ladder.z),
         target_half_width=float(target_half_width),
         n_needed_method="the N beyond which the measured values stay at or below the target: log-log interpolation"
         " between the measured N, or, if the largest N is above it, a power law c N^slope (slope free, least"
@@ -392,6 +378,44 @@ def cost_ladder(
     return out
 
 
+def _ladder_estimates(model: Callable, ladder: Ladder, seeds: list[int]) -> dict:
+    """Per method and N, the calibration over ``seeds``: ``rms_error``, ``mean_half_width`` and
+    ``coverage`` (method, N, output, kind, parameter) and ``cpu_per_estimate`` (method, N)."""
+    import time
+
+    shape = (len(ladder.methods), len(ladder.Ns), len(ladder.outputs), 2, len(ladder.names))
+    est = {k: np.full(shape, np.nan) for k in ("rms_error", "mean_half_width", "coverage")}
+    est["cpu_per_estimate"] = np.full(shape[:2], np.nan)
+    for m, (iv, R) in enumerate(ladder.methods):
+        for n, N in enumerate(ladder.Ns):
+            t0 = time.process_time()
+            res = interval_calibration(
+                model,
+                list(ladder.names),
+                N,
+                ladder.reference,
+                seeds=seeds,
+                interval=iv,
+                replicates=R,
+                bootstrap=ladder.bootstrap,
+                confidence_level=ladder.confidence_level,
+            )
+            est["cpu_per_estimate"][m, n] = (time.process_time() - t0) / len(seeds)
+            for k in ("rms_error", "mean_half_width", "coverage"):
+                est[k][m, n] = res[k]
+    return est
+
+
+def _needed(ladder: Ladder, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`n_needed` of ``values`` (method, N, output, kind, parameter) on each output's largest ST:
+    the N and how it was found, each (method, output)."""
+    res = np.array(
+        [[n_needed(list(ladder.Ns), values[m, :, i, 1, p], ladder.target_half_width)
+          for i, p in enumerate(ladder.largest)] for m in range(len(ladder.methods))]
+    )  # fmt: skip
+    return res[..., 0], res[..., 1].astype(np.int8)
+
+
 def _how(name: str, how) -> tuple:
     """``{name}_how``: how ``name`` was found, a CF flag variable on (interval, output)."""
     flags = {
@@ -401,19 +425,20 @@ def _how(name: str, how) -> tuple:
     return var("{v}_how", ("interval", "output"), how, VARIABLES, fill={"v": name}, **flags)
 
 
-def _ladder_dataset(
-    est, need, need_err, ref, labels, replicates, Ns, outputs, names, largest, target, conf
-) -> xr.Dataset:
+def _ladder_dataset(ladder: Ladder, est: dict) -> xr.Dataset:
     """The variables and coordinates of :func:`cost_ladder` (its attributes are added there)."""
     dims = ("interval", "N", "output", "kind", "parameter")
-    fill = {"truth": "reference", "ci": f"{conf:.0%} half-width", "target": target}
+    fill = {"truth": "reference", "ci": f"{ladder.confidence_level:.0%} half-width", "target": ladder.target_half_width}
+    need = _needed(ladder, est["mean_half_width"])
+    need_err = _needed(ladder, ladder.z * est["rms_error"])
+    ref = np.array([[ladder.reference[o]["S1"], ladder.reference[o]["ST"]] for o in ladder.outputs])
     data = {
         **{name: (dims, est[name]) for name in ("rms_error", "mean_half_width", "coverage")},
         "cpu_per_estimate": (("interval", "N"), est["cpu_per_estimate"]),
         "reference_index": (("output", "kind", "parameter"), ref),
         "N_needed": (("interval", "output"), need[0]),
         "N_needed_error": (("interval", "output"), need_err[0]),
-        "largest_index": ("output", [names[p] for p in largest]),
+        "largest_index": ("output", [ladder.names[p] for p in ladder.largest]),
     }
     return xr.Dataset(
         {
@@ -422,11 +447,13 @@ def _ladder_dataset(
             "N_needed_error_how": _how("N_needed_error", need_err[1]),
         },
         coords={
-            "interval": var("interval", "interval", labels, VARIABLES),
-            "replicates": var("replicates", "interval", np.array(replicates), VARIABLES),
-            "N": var("N", "N", np.array(Ns), VARIABLES),
-            "output": var("output_reduced", "output", outputs, VARIABLES),
+            "interval": var(
+                "interval", "interval", [method_label(iv, R, ladder.bootstrap) for iv, R in ladder.methods], VARIABLES
+            ),
+            "replicates": var("replicates", "interval", np.array([R for _, R in ladder.methods]), VARIABLES),
+            "N": var("N", "N", np.array(ladder.Ns), VARIABLES),
+            "output": var("output_reduced", "output", ladder.outputs, VARIABLES),
             "kind": var("kind", "kind", ["S1", "ST"], VARIABLES),
-            "parameter": var("parameter", "parameter", names, VARIABLES),
+            "parameter": var("parameter", "parameter", list(ladder.names), VARIABLES),
         },
     )
