@@ -68,7 +68,11 @@ def test_the_circle_check_finds_a_circle():
             "granular.study.records is not allowed to import granular.study.spec",
         ),
         ("model.py", "from . import study", "granular.model is not allowed to import granular.study"),
-        ("study/design.py", "from ..pipeline import steps", "granular.study is not allowed to import granular.pipeline"),
+        (
+            "study/design.py",
+            "from ..pipeline import steps",
+            "granular.study is not allowed to import granular.pipeline",
+        ),
     ],
 )
 def test_an_import_against_the_layers_breaks_a_contract(tmp_path, module, line, broken):
