@@ -1,6 +1,7 @@
-"""The one input/output module of granular: self-describing netCDF with provenance, written atomically.
+"""The input and output of granular: self-describing netCDF with provenance, written atomically.
 
-The model core knows nothing of files; everything that reaches the disk goes through here.
+The model core knows nothing of files; everything that reaches the disk goes through this package (the
+chunk-copy join of sharded files is its private ``_chunk_copy``; ``xarray_backend`` is ``engine="granular"``).
 
 * :func:`write_netcdf` writes an ``xarray.Dataset`` with zlib compression on the numeric variables
   where it pays (``_compresses``), checks that every data variable carries ``units`` and ``long_name``, adds provenance
