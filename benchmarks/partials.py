@@ -10,7 +10,7 @@ and gather (:mod:`benchmarks.pipeline`), then measures, each in a fresh process 
 * ``sobol_partials``: the same from the shards' partial files (:func:`granular.study.partial_indices`),
 * ``separation``: the separation check (samples and the ensemble's wave time, t_flow, valid, status read,
   :func:`granular.study.separation`), which both paths run the same way,
-* ``analyse_old`` and ``analyse_partials``: the whole :func:`granular.steps.analyse` (no figures) without
+* ``analyse_old`` and ``analyse_partials``: the whole :func:`granular.pipeline.steps.analyse` (no figures) without
   and with the partial files.
 
 Each reports its CPU time (``time.process_time`` around the work, imports excluded) and the peak
@@ -38,8 +38,9 @@ def _work(study, scene: str, stage: str, files: dict):
     import matplotlib
 
     matplotlib.use("Agg")
-    from granular import io, steps
+    from granular import io
     from granular import study as st
+    from granular.pipeline import steps
 
     if stage == "imports":
         return None
@@ -65,8 +66,9 @@ def _child(conn, config, scene, stage, out):
     import matplotlib
 
     matplotlib.use("Agg")
-    from granular import io, steps  # noqa: F401 - the imports every job pays, before the clock
+    from granular import io  # the imports every job pays, before the clock
     from granular import study as st
+    from granular.pipeline import steps  # noqa: F401
 
     try:
         study = st.resolve_config(config)

@@ -1,6 +1,6 @@
 """sobol.nc from the shards' partial sums equals sobol.nc from the whole ensemble in one pass.
 
-Each case runs a real small sharded study through the rules (:func:`granular.run.run_scene`, which
+Each case runs a real small sharded study through the rules (:func:`granular.pipeline.run.run_scene`, which
 writes partials/NNN.nc and lets analyse combine them), then computes the indices again the old way,
 :func:`granular.study.sobol_indices` over the gathered ensemble.nc, and compares every variable:
 integers, flags and labels exactly, floats to 1e-12 of the variable's largest magnitude (a value that is
@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 from conftest import default_config, merged
 
-from granular import io, run, steps
+from granular import io
 from granular import study as st
+from granular.pipeline import run, steps
 from granular.study import partials as pt
 from granular.study.estimators import replicate_indices
 

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from conftest import default_config, merged
 
-from granular import io, run, steps
+from granular import io
 from granular import study as st
+from granular.pipeline import run, steps
 from granular.study import separation_partials as sp
 from granular.study.estimators import t_quantile
 
