@@ -52,6 +52,8 @@ STUDY_FIDELITIES = (*FIDELITIES, "adaptive")
 #: The config's sections: mappings of options (a study file or :meth:`Study.replace` changes them key by key).
 SECTIONS = ("sobol", "separation", "figures", "adaptive")
 
+#: What a study keeps of its scene files (``keep``): all, or the shards' partial sums and the results.
+KEEP_CHOICES = ("all", "partials")
 #: Fewest base rows per replicate: the convergence record's N/4 prefix keeps 2 rows in each.
 MIN_REPLICATE_ROWS = 8
 
@@ -128,6 +130,15 @@ OPTIONS: tuple[Option, ...] = (
         "refuse a parameter box that crosses a validity limit, or drop the whole Sobol' blocks that hold an"
         " invalid or failed sample (counted in sobol.nc, stated in the figures)",
         choices=("refuse", "drop"),
+    ),
+    Option(
+        "keep",
+        "all",
+        "choice",
+        "all: every file stays; partials (shards > 1, no sobol.target): samples.nc, ensemble.nc and the shards'"
+        " rows and runs are removed once analyse has read them, the shards' partial sums (partials/NNN.nc)"
+        " and the results stay (for the largest N)",
+        choices=KEEP_CHOICES,
     ),
     Option("dummy_parameter", True, "boolean", "add a parameter the model ignores; its index is the noise floor"),
     Option(
@@ -281,6 +292,7 @@ def study_fields(config: Mapping) -> dict:
                 + "; ".join(problems)
                 + ". Change the bound named, or set invalid_samples: drop to drop the Sobol' blocks affected"
             )
+    check_keep(cfg["keep"], cfg["shards"], cfg["sobol"]["target"]["halfwidth"])
     sec = {k: cfg[k] for k in SECTIONS}
     return dict(
         name=cfg["study"],
@@ -292,6 +304,7 @@ def study_fields(config: Mapping) -> dict:
         wave_speed=tuple(cfg["wave_speed"]),
         shards=cfg["shards"],
         invalid_samples=cfg["invalid_samples"],
+        keep=cfg["keep"],
         dummy_parameter=cfg["dummy_parameter"],
         progress_seconds=float(cfg["progress_seconds"]),
         sobol=SobolOptions(
@@ -304,6 +317,16 @@ def study_fields(config: Mapping) -> dict:
         scenes=MappingProxyType({n: scenes[n] for n in sorted(scenes)}),
         resolved=frozen_mapping(cfg),
     )
+
+
+def check_keep(keep: str, shards: int, halfwidth) -> None:
+    """``keep: partials`` needs the files it drops to be intermediate: a sharded study at a fixed N."""
+    if keep == "partials" and (shards < 2 or halfwidth is not None):
+        why = f"shards = {shards}" if shards < 2 else f"sobol.target.halfwidth = {halfwidth}"
+        raise ConfigError(
+            f"keep = 'partials' needs shards >= 2 and sobol.target.halfwidth null (here {why}): only a sharded"
+            " study at a fixed N computes its results from the shards' partial sums; use keep: all"
+        )
 
 
 def checked_options(config: Mapping) -> dict:

@@ -14,6 +14,8 @@ wave_speed: isothermal    # isothermal | isentropic | [isothermal, isentropic] (
 shards: 1                 # evaluation jobs per scene. 1: a scene is one job; more: sample, the shards, gather
                           # and analyse (for a cluster or large N: locally every job pays its imports)
 invalid_samples: refuse   # refuse a box that crosses the validity limit tan(phi1) < k(e), or drop blocks
+keep: all                 # all | partials: a sharded study may drop samples.nc, ensemble.nc and the shards'
+                          # runs once analysed, keeping the shards' partial sums and the results (largest N)
 dummy_parameter: true     # a parameter the model ignores; its index is the noise floor
 progress_seconds: 10.0    # a shard logs its progress this often
 

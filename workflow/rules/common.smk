@@ -50,9 +50,15 @@ def depends_on(stage):
     return lambda w: STUDY.effective(w.scene, stage)
 
 
+def kept(path):
+    """An intermediate file of a sharded scene: kept, or (``keep: partials``) removed once its jobs have read it."""
+    return temp(path) if STUDY.keep == "partials" else path
+
+
 def study_targets():
-    """Everything the default target builds: per scene the netCDF files and figures, and the verdict."""
-    per_scene = ["samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"]
+    """Everything the default target builds: per scene the netCDF files and figures, and the verdict
+    (``keep: partials``: not samples.nc and ensemble.nc, removed once analysed)."""
+    per_scene = ([] if STUDY.keep == "partials" else ["samples.nc", "ensemble.nc"]) + ["sobol.nc", "separation.nc"]
     per_scene += [f"figures/{f}.{FIGURE_FORMAT}" for f in FIGURES]
     files = [f"{RESULTS}/{scene}/{name}" for scene in SCENES for name in per_scene]
     return files + [f"{RESULTS}/verdict.txt"]

@@ -128,8 +128,8 @@ else:
     # (shards/NNN.nc); gather joins both by copying chunks: no job writes or reads the whole design first.
     rule evaluate_shard:
         output:
-            design=f"{RESULTS}/{{scene}}/design/{{shard}}.nc",
-            ensemble=f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
+            design=kept(f"{RESULTS}/{{scene}}/design/{{shard}}.nc"),
+            ensemble=kept(f"{RESULTS}/{{scene}}/shards/{{shard}}.nc"),
             # the shard's partial sums (granular.study.shard_partials): analyse combines them
             partials=f"{RESULTS}/{{scene}}/partials/{{shard}}.nc",
         log:
@@ -151,8 +151,9 @@ else:
             design=expand(f"{RESULTS}/{{{{scene}}}}/design/{{shard}}.nc", shard=SHARDS),
             shards=expand(f"{RESULTS}/{{{{scene}}}}/shards/{{shard}}.nc", shard=SHARDS),
         output:
-            samples=f"{RESULTS}/{{scene}}/samples.nc",
-            ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+            # keep: partials removes them once analyse has read them (common.smk, kept)
+            samples=kept(f"{RESULTS}/{{scene}}/samples.nc"),
+            ensemble=kept(f"{RESULTS}/{{scene}}/ensemble.nc"),
         log:
             f"{RESULTS}/{{scene}}/logs/gather.log",
         benchmark:

@@ -106,6 +106,14 @@ properties:
     enum:
     - refuse
     - drop
+  keep:
+    description: 'all: every file stays; partials (shards > 1, no sobol.target): samples.nc, ensemble.nc
+      and the shards'' rows and runs are removed once analyse has read them, the shards'' partial sums
+      (partials/NNN.nc) and the results stay (for the largest N)'
+    default: all
+    enum:
+    - all
+    - partials
   dummy_parameter:
     description: add a parameter the model ignores; its index is the noise floor
     default: true
