@@ -147,6 +147,11 @@ def variables_markdown() -> str:
             "granular.study.attrs.VARIABLES",
             attrs.VARIABLES,
         ),
+        (
+            "A shard's partial sums (`partials/NNN.nc`, shards > 1)",
+            "granular.study.attrs.PARTIAL_VARIABLES",
+            attrs.PARTIAL_VARIABLES,
+        ),
     ]
     for name in sorted(vars(curves)):
         table = getattr(curves, name)
