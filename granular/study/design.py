@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -23,21 +24,52 @@ from .blocks import rows_per_block
 from .errors import ConfigError
 from .spec import Study
 
-#: Peak memory of a scene's job: a fixed cost (imports) and bytes per row of the design and wave speed,
-#: fitted to measured peaks (docs/performance.md); the sharded jobs hold less per row.
-MEMORY_BASE_BYTES = 350e6
-MEMORY_PER_ROW_BYTES = 400
-#: Sharded, the largest job is gather or analyse.
-MEMORY_PER_ROW_BYTES_SHARDED = 270
+
+@dataclass(frozen=True)
+class JobMemory:
+    """Peak resident memory of one kind of job, about: ``base`` bytes (imports, compiled kernels) and
+    ``per_row`` bytes for each row of the design (and wave speed) the job holds."""
+
+    base: float
+    per_row: float
+
+
+#: Each kind of job of a scene, fitted to the peaks ``benchmarks/pipeline.py`` measured
+#: (docs/performance.md): a scene in one job holds its whole design, ensemble and analysis; a shard its
+#: rows and their model runs; gather copies chunks and counts the valid flags; analyse reads every row's
+#: wave time, t_flow, valid and status for the separation check (its Sobol' stage reads the shards'
+#: partial sums).
+JOB_MEMORY = {
+    "scene": JobMemory(350e6, 400),
+    "shard": JobMemory(350e6, 270),
+    "gather": JobMemory(350e6, 16),
+    "analyse": JobMemory(350e6, 130),
+}
+
+
+def scene_jobs(study: Study) -> tuple[str, ...]:
+    """The kinds of job (keys of :data:`JOB_MEMORY`) a scene of ``study`` runs."""
+    return ("scene",) if study.shards == 1 else ("shard", "gather", "analyse")
+
+
+def job_rows(study: Study, scene_name: str, job: str) -> int:
+    """Rows of the design (times wave speeds) that a ``job`` of the scene holds at the largest N its
+    design can reach: a shard's are its largest shard's, the other jobs' the whole design's."""
+    speeds = study.scene(scene_name).wave_speeds
+    N = largest_N(study)
+    blocks = -(-N // study.shards) if job == "shard" else N  # the largest shard holds ceil(N / shards)
+    return blocks * study.block_size(scene_name) * (len(speeds) if speeds else 1)
+
+
+def job_memory(study: Study, scene_name: str, job: str) -> int:
+    """Bytes a ``job`` (``scene``, ``shard``, ``gather`` or ``analyse``) of the scene needs, about."""
+    m = JOB_MEMORY[job]
+    return int(m.base + m.per_row * job_rows(study, scene_name, job))
 
 
 def memory_estimate(study: Study, scene_name: str) -> int:
-    """Bytes the largest job of a scene needs, about (``MEMORY_PER_ROW_BYTES`` per design row and
-    wave speed in one job, ``MEMORY_PER_ROW_BYTES_SHARDED`` when sharded)."""
-    speeds = study.scene(scene_name).wave_speeds
-    rows = largest_N(study) * study.block_size(scene_name) * (len(speeds) if speeds else 1)
-    per_row = MEMORY_PER_ROW_BYTES if study.shards == 1 else MEMORY_PER_ROW_BYTES_SHARDED
-    return int(MEMORY_BASE_BYTES + per_row * rows)
+    """Bytes the largest job of a scene needs, about (:func:`job_memory` of each of its jobs)."""
+    return max(job_memory(study, scene_name, job) for job in scene_jobs(study))
 
 
 def largest_N(study: Study) -> int:
@@ -46,23 +78,44 @@ def largest_N(study: Study) -> int:
 
 
 def check_memory(study: Study, available: int) -> None:
-    """ConfigError, before any job starts, when a scene's job would need more than ``available`` bytes."""
+    """ConfigError, before any job starts, when a job of a scene would need more than ``available``
+    bytes; the message says which job, and the shard count or the N that fits."""
     for name in study.scenes:
-        need = memory_estimate(study, name)
-        if need > available and study.sobol.target is not None:
-            raise ConfigError(
-                f"sobol.target.N_max = {study.sobol.target.N_max}: scene {name} would need about"
-                f" {need / 1e9:.1f} GB in its largest job at that N, and this machine has {available / 1e9:.1f} GB;"
-                " lower sobol.target.N_max or run on a machine with more memory"
-            )
-        if need > available:
-            raise ConfigError(
-                f"N = {study.N}: scene {name} needs about {need / 1e9:.1f} GB in its largest job"
-                f" ({study.N * study.block_size(name)} design rows), and this machine has {available / 1e9:.1f} GB;"
-                f" lower N (N = {_fitting_N(study, name, available)} fits)"
-                + ("" if study.shards > 1 else ", raise shards (sharded jobs hold less per row)")
-                + " or run on a machine with more memory"
-            )
+        for job in scene_jobs(study):
+            need = job_memory(study, name, job)
+            if need > available:
+                raise ConfigError(_too_large(study, name, job, need, available))
+
+
+def _too_large(study: Study, name: str, job: str, need: int, available: int) -> str:
+    what = "in its largest job" if job == "scene" else f"in each {job} job"
+    at = " at that N" if study.sobol.target is not None else ""
+    head = (
+        f"sobol.target.N_max = {study.sobol.target.N_max}: scene {name} would need about"
+        if study.sobol.target is not None
+        else f"N = {study.N}: scene {name} needs about"
+    )
+    rows = f" ({job_rows(study, name, job)} design rows{' per shard' if job == 'shard' else ''})"
+    text = f"{head} {need / 1e9:.1f} GB {what}{at}{rows}, and this machine has {available / 1e9:.1f} GB;"
+    shards = _fitting_shards(study, name, available)
+    fixes = [f"raise shards (shards = {shards} fits)"] if shards is not None and job in ("scene", "shard") else []
+    fixes.append(
+        "lower sobol.target.N_max"
+        if study.sobol.target is not None
+        else f"lower N (N = {_fitting_N(study, name, available)} fits)"
+    )
+    return f"{text} {', '.join(fixes)} or run on a machine with more memory"
+
+
+def _fitting_shards(study: Study, scene_name: str, available: int) -> int | None:
+    """The fewest shards (a power of two, at most N) with which every job of the scene fits, or None."""
+    shards = max(2, study.shards)
+    while shards <= largest_N(study):
+        sharded = study.replace(shards=shards)
+        if all(job_memory(sharded, scene_name, j) <= available for j in scene_jobs(sharded)):
+            return shards
+        shards *= 2
+    return None
 
 
 def _fitting_N(study: Study, scene_name: str, available: int) -> int:

@@ -10,7 +10,7 @@ from snakemake.utils import validate
 from granular.pipeline import sequential_steps
 from granular.precompile import build_missing as build_kernels
 from granular.pipeline.run import figure_names
-from granular.study import ConfigError, check_memory, resolve_config, shard_slice, unnamed_study_name
+from granular.study import ConfigError, check_memory, job_memory, resolve_config, shard_slice, unnamed_study_name
 
 # granular's own checks first: their messages name the key in plain words; the schema then
 # guards the structure (and documents it) for tools that read schemas. STUDY is the typed, frozen
@@ -48,6 +48,12 @@ def depends_on(stage):
     function: Snakemake reruns a job when it changes, and only then (an erosion scene does not
     depend on wave_speed)."""
     return lambda w: STUDY.effective(w.scene, stage)
+
+
+def job_mem_mb(job):
+    """A rule's mem_mb, per scene: the study's estimate of the job's peak memory
+    (granular.study.job_memory, from the rows it holds), in MB, at least 1000."""
+    return lambda w: max(1000, -(-job_memory(STUDY, w.scene, job) // 1_000_000))
 
 
 def kept(path):

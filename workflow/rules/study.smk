@@ -19,7 +19,7 @@ if STUDY.shards == 1:
         conda:
             "../envs/granular.yaml"
         resources:
-            mem_mb=2500,
+            mem_mb=job_mem_mb("scene"),
             runtime=60,
         params:
             figures=list(FIGURES),
@@ -64,7 +64,7 @@ elif STUDY.sobol.target is not None:
         conda:
             "../envs/granular.yaml"
         resources:
-            mem_mb=2000,
+            mem_mb=job_mem_mb("shard"),
             runtime=60,
         params:
             depends_on=depends_on("evaluate"),
@@ -91,7 +91,7 @@ elif STUDY.sobol.target is not None:
         conda:
             "../envs/granular.yaml"
         resources:
-            mem_mb=2500,
+            mem_mb=job_mem_mb("analyse"),
             runtime=30,
         params:
             depends_on=depends_on("analyse"),
@@ -114,7 +114,7 @@ elif STUDY.sobol.target is not None:
         conda:
             "../envs/granular.yaml"
         resources:
-            mem_mb=2500,
+            mem_mb=job_mem_mb("analyse"),
             runtime=60,
         params:
             figures=list(FIGURES),
@@ -139,7 +139,7 @@ else:
         conda:
             "../envs/granular.yaml"
         resources:
-            mem_mb=2000,
+            mem_mb=job_mem_mb("shard"),
             runtime=60,
         params:
             depends_on=depends_on("evaluate"),
@@ -161,7 +161,7 @@ else:
         conda:
             "../envs/granular.yaml"
         resources:
-            mem_mb=2500,
+            mem_mb=job_mem_mb("gather"),
             runtime=10,
         params:
             shards=STUDY.shards,
@@ -184,7 +184,7 @@ else:
         conda:
             "../envs/granular.yaml"
         resources:
-            mem_mb=2500,
+            mem_mb=job_mem_mb("analyse"),
             runtime=60,
         params:
             figures=list(FIGURES),

@@ -7,8 +7,9 @@
 #       --default-resources slurm_account=<account> slurm_partition=<partition> runtime=30 mem_mb=2000
 # The unit of distribution is the evaluation shard: raise `shards` in your study config (e.g. 64
 # for N = 2^16 at full fidelity) and each shard becomes one SLURM job (with `shards: 1` a scene is
-# one job, `scene`). Every rule declares
-# mem_mb and runtime (minutes) in workflow/rules/study.smk; override per rule below.
+# one job, `scene`). Every rule declares runtime (minutes) in workflow/rules/study.smk (override per
+# rule below) and mem_mb; a study's rules ask for granular.study.job_memory of their job (the rows it
+# holds), which becomes sbatch's --mem.
 # status.py maps every SLURM state: a cancelled, preempted, timed-out, out-of-memory, node-failed or
 # lost job fails and is retried (docs/howto/slurm.md, "When a job is cancelled, preempted or lost").
 executor: cluster-generic
@@ -30,12 +31,9 @@ default-resources:
 set-resources:
   evaluate_shard:          # full fidelity costs up to ~4 ms per sample; adjust to N / shards
     runtime: 120
-    mem_mb: 4000
-  gather:                  # holds the whole ensemble (2^20 x 14 rows: ~2 GB)
+  gather:
     runtime: 30
-    mem_mb: 4000
   analyse:                 # Sobol' indices, separation check, figures: one output or stage at a time
     runtime: 60
-    mem_mb: 4000
 set-threads:
   evaluate_shard: 1
