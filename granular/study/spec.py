@@ -47,7 +47,7 @@ class Study:
     wave_speed: tuple[str, ...]
     shards: int
     invalid_samples: str
-    #: ``all`` or ``partials``: whether samples.nc, ensemble.nc and the shards' files stay (workflow)
+    #: ``all`` or ``partials``: whether samples.nc, ensemble.nc and the shards' files stay (workflow).
     keep: str
     dummy_parameter: bool
     progress_seconds: float
