@@ -18,7 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import betainc
 
 #: Share of the box's samples removed by one peel (Friedman & Fisher recommend 0.05-0.1).
 PEEL_ALPHA = 0.05
@@ -210,6 +209,8 @@ def quasi_p(x: np.ndarray, y: np.ndarray, lower, upper) -> np.ndarray:
     """Per input, the quasi-p-value of the box's restriction on it (NaN where unrestricted):
     P(X >= failures in the box) for X ~ Binomial(samples in the box, density of the box without that
     restriction), as the EMA Workbench's ``prim`` computes it (``binomtest(..., alternative="greater")``)."""
+    from scipy.special import betainc  # here: its import slows every job's start, and only a box needs it
+
     n_box, n_fail = stats(x, y, lower, upper)
     out = np.full(x.shape[1], np.nan)
     for j in np.flatnonzero(np.isfinite(lower) | np.isfinite(upper)):
