@@ -83,3 +83,30 @@ def test_an_import_against_the_layers_breaks_a_contract(tmp_path, module, line, 
     result = lint_imports(tmp_path)
     assert result.returncode == 1, result.stdout + result.stderr
     assert broken in " ".join(result.stdout.split())
+
+
+def contract_layers(text: str, container: str) -> set[str]:
+    """The modules the layers contract of ``container`` names (``.importlinter``'s text)."""
+    import configparser
+
+    cfg = configparser.ConfigParser()
+    cfg.read_string(text)
+    for section in cfg.sections():
+        if cfg[section].get("containers", "").strip() == container:
+            return {
+                m.strip()
+                for line in cfg[section]["layers"].split("\n")
+                for m in line.replace(":", "|").split("|")
+                if m.strip()
+            }
+    return set()
+
+
+@pytest.mark.parametrize("container", ["granular.study", "granular.pipeline"])
+def test_every_module_of_a_contracted_package_is_in_a_layer(container):
+    """A module the contract does not name is not held to the layers: a new module must be placed."""
+    package = ROOT.joinpath(*container.split("."))
+    modules = {p.stem for p in package.glob("*.py") if p.stem != "__init__"}
+    named = contract_layers((ROOT / ".importlinter").read_text(), container)
+    assert named, f"no layers contract for {container}"
+    assert modules - named == set(), f"{container}: modules in no layer of .importlinter"
