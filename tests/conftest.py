@@ -44,6 +44,34 @@ def snakemake_merged(base: dict, study_file: dict) -> dict:
     return cfg
 
 
+#: The test files that take longest, longest first (seconds of their tests in one run: docs/performance.md,
+#: "Tests and CI"). ``--dist loadfile`` runs a file in one worker; these start before the others, so the
+#: last file a worker finishes is a short one, not the SLURM test's five minutes.
+LONGEST_FIRST = (
+    "tests/workflow/test_slurm.py",
+    "tests/workflow/test_main_install.py",
+    "tests/workflow/test_workflow.py",
+    "tests/study/test_sequential.py",
+    "tests/workflow/test_sequential_workflow.py",
+    "tests/workflow/test_recovery.py",
+    "tests/workflow/test_documented_commands.py",
+    "tests/study/test_figures.py",
+    "tests/core/test_kernels.py",
+    "tests/study/test_cf.py",
+)
+
+
+def pytest_configure(config):
+    if hasattr(config.option, "loadscopereorder"):  # pytest-xdist: keep our order, not files by test count
+        config.option.loadscopereorder = False
+
+
+def pytest_collection_modifyitems(config, items):
+    """The files of :data:`LONGEST_FIRST` first, in its order; the others after them, as collected."""
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::", 1)[0], len(rank)))
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
