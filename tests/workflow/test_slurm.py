@@ -26,12 +26,15 @@ TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
 # two of the default scenes (null drops the others): erosion and ease, a step and an uncertain slope
 STUDY = {**TINY, "scenes": {"deposition": None, "steepen": None}}
 NC_FILES = ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc")
-# one scene whose two shards run for several seconds each on the cluster (full fidelity), time to cancel one
+# one scene whose two shards compute for seconds each on the cluster, time to cancel one: full fidelity at
+# a tight tolerance (a shard ~3.7 s on a quiet machine, ~0.5 s at the default rtol). A shard logs its
+# first progress line after its first chunk (16384 samples) and 1 s, half way through here.
 SHARDED = {
     **TINY,
     "study": "cancel",
     "N": 8192,
     "fidelity": "full",
+    "rtol": 1e-14,
     "progress_seconds": 0.5,
     "scenes": {"deposition": None, "ease": None, "steepen": None},
 }
@@ -85,8 +88,14 @@ def snakemake(workdir: Path, *args, config=STUDY, check=True) -> subprocess.Comp
     return proc
 
 
+#: Seconds between Snakemake's status polls in these runs: the profile's 10 s suit a shared cluster, but
+#: each job's end is seen up to one poll late, and a run here waits for four or five jobs in a row. Not
+#: less: each poll starts status.py once per running job, CPU the jobs on this 2-core node need.
+POLL_SECONDS = 3
+
+
 def slurm_args(*targets) -> list[str]:
-    """The documented command's arguments."""
+    """The documented command's arguments, polling every :data:`POLL_SECONDS`."""
     account = os.environ.get("GRANULAR_SLURM_ACCOUNT", "ci")
     return [
         *targets,
@@ -97,6 +106,8 @@ def slurm_args(*targets) -> list[str]:
         f"slurm_partition={partition()}",
         "runtime=30",
         "mem_mb=2000",
+        "--seconds-between-status-checks",
+        str(POLL_SECONDS),
     ]
 
 
@@ -110,6 +121,12 @@ def start_on_slurm(workdir: Path, config) -> tuple[subprocess.Popen, Path]:
     log = workdir / "snakemake.out"
     with log.open("w") as out:
         return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env), log
+
+
+def rule_counts(proc) -> dict[str, str]:
+    """Jobs per rule from the job table Snakemake prints (``-n --quiet rules``, or a run's "Job stats")."""
+    out = proc.stdout + proc.stderr
+    return dict(line.split() for line in out.splitlines() if len(line.split()) == 2 and line.split()[1].isdigit())
 
 
 def slurm_job_ids(proc) -> list[str]:
@@ -180,11 +197,12 @@ def test_a_study_on_slurm_equals_the_local_run(tmp_path, same_variables):
 def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, same_variables):
     """Sharded: ease's ensemble is damaged after it was gathered (as a failing shared file system
     would), so ease's analyse job fails on the cluster, twice (the profile's retries: 1); the run exits
-    non-zero naming that job and its log, and erosion's jobs finish with a local run's numbers."""
+    non-zero naming that job and its log, and erosion's analyse job, on the cluster, writes the numbers
+    of the same job run locally on a copy of the ensembles."""
     cluster, local = tmp_path / "slurm", tmp_path / "local"
     cluster.mkdir()
-    local.mkdir()
     snakemake(cluster, "-c2", *(f"results/tiny/{s}/ensemble.nc" for s in ("erosion", "ease")))
+    shutil.copytree(cluster, local, symlinks=True)  # file times kept: locally, only analyse is left to run
     damaged = cluster / "results/tiny/ease/ensemble.nc"
     damaged.write_text("not a netCDF file\n")
     proc = on_slurm(cluster, check=False)
@@ -204,14 +222,13 @@ def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, 
         assert "Error in rule analyse" in Path(ended[job]).read_text()  # the job's whole output on the node
     assert "At least one job did not complete successfully" in out
     assert not (cluster / "results/tiny/ease/sobol.nc").exists() and not (cluster / "results/tiny/verdict.txt").exists()
-    snakemake(local, "-c2", "results/tiny/erosion/separation.nc")
-    for name in (*NC_FILES, "design/000.nc", "design/001.nc", "shards/000.nc", "shards/001.nc"):
+    ran = snakemake(local, "-c2", "results/tiny/erosion/separation.nc")
+    assert "analyse" in rule_counts(ran) and "gather" not in rule_counts(ran), ran.stdout + ran.stderr
+    for name in ("sobol.nc", "separation.nc"):  # what the cluster's analyse job wrote
         same_variables(cluster / "results/tiny/erosion" / name, local / "results/tiny/erosion" / name)
     damaged.unlink()  # the cause removed, the same command would redo ease's gather and analyse, and the verdict
     dry = snakemake(cluster, "-n", "--quiet", "rules")
-    plan = dry.stdout + dry.stderr
-    counts = dict(line.split() for line in plan.splitlines() if len(line.split()) == 2 and line.split()[1].isdigit())
-    assert counts == {"gather": "1", "analyse": "1", "verdict": "1", "all": "1", "total": "4"}, plan
+    assert rule_counts(dry) == {"gather": "1", "analyse": "1", "verdict": "1", "all": "1", "total": "4"}, dry.stdout
 
 
 def preempt(account: str) -> None:
