@@ -65,4 +65,5 @@ def test_a_sharded_target_runs_look_by_look_to_the_one_job_numbers(tmp_path):
     verdict = (tmp_path / "results/looks/verdict.txt").read_text()
     assert f"accuracy: N = {256 * 2 ** (n_looks - 1)} reached (target reached)" in verdict
     # a second run has nothing to do: the checkpoints' records stand
-    assert "Nothing to be done" in snakemake(tmp_path, "-n").stdout + snakemake(tmp_path, "-n").stderr
+    dry = snakemake(tmp_path, "-n")
+    assert "Nothing to be done" in dry.stdout + dry.stderr
