@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 pytestmark = [pytest.mark.slow, pytest.mark.packaging]
 
@@ -18,9 +19,10 @@ def main_install(tmp_path_factory) -> Path:
     venv = tmp_path_factory.mktemp("main-install") / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     python = venv / "bin" / "python"
-    # the README's first command, minus the run; pip's cache makes a repeat cheap
+    # the README's first command, minus the run; pip's cache makes a repeat cheap, and --no-compile
+    # leaves the bytecode to the first import (half of the install's time; the same packages)
     proc = subprocess.run(
-        [str(python), "-m", "pip", "install", "--quiet", "-e", f"{ROOT}[workflow]"],
+        [str(python), "-m", "pip", "install", "--quiet", "--no-compile", "-e", f"{ROOT}[workflow]"],
         capture_output=True,
         text=True,
         timeout=1200,
@@ -35,7 +37,11 @@ def test_report_works_from_the_main_job_install(main_install, tmp_path):
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
     env["PATH"] = f"{main_install.parent}{os.pathsep}{env.get('PATH', '')}"
     snakemake = [str(main_install), "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(tmp_path)]
-    tiny = ["--configfile", str(ROOT / ".test" / "config" / "config.yaml")]
+    # the tiny study, one scene in one job (the other scenes' jobs are the same rules)
+    study = {**yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text()), "shards": 1}
+    study["scenes"] = {"deposition": None, "ease": None, "steepen": None}
+    (tmp_path / "study.yaml").write_text(yaml.safe_dump(study))
+    tiny = ["--configfile", str(tmp_path / "study.yaml")]
     pre = subprocess.run(
         [str(main_install), "-m", "granular.precompile"], capture_output=True, text=True, env=env, timeout=900
     )
@@ -45,3 +51,5 @@ def test_report_works_from_the_main_job_install(main_install, tmp_path):
         assert proc.returncode == 0, f"snakemake {args[0]} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
     html = (tmp_path / "report.html").read_text(errors="ignore")
     assert "indices.png" in html and "verdict.txt" in html
+    assert (tmp_path / "results/tiny/erosion/figures/indices.png").exists()
+    assert not (tmp_path / "results/tiny/deposition").exists()
