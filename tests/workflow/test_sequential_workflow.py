@@ -23,7 +23,7 @@ STUDY = {
     "shards": 2,
     "fidelity": "adaptive",
     "scenes": {"deposition": None, "ease": None, "steepen": None},
-    "sobol": {"target": {"halfwidth": 0.1}},
+    "sobol": {"target": {"halfwidth": 0.2}},  # two looks: N = 256, then 512
 }
 
 
