@@ -290,22 +290,12 @@ def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_ru
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_run_told_to_stop_stops(tmp_path, sig):
     """SIGINT (Ctrl-C): Snakemake cancels its jobs with scancel and exits within a status poll (10 s).
-    SIGTERM: no new job is submitted, and the run exits once its running jobs have ended.
-
-    Snakemake 9.27 once let a first SIGINT pass unanswered (CI, 2026-12-24: no "Terminating" line, the
-    run finished), so the test presses Ctrl-C again after 20 s as a user would, at most three times;
-    the time is counted from the first."""
+    SIGTERM: no new job is submitted, and the run exits once its running jobs have ended."""
     proc, log = start_on_slurm(tmp_path, SHARDED)
     try:
         running = wait_for_a_running_shard(tmp_path, proc)
+        proc.send_signal(sig)
         t0 = time.monotonic()
-        for _ in range(3 if sig == signal.SIGINT else 1):
-            proc.send_signal(sig)
-            try:
-                proc.wait(timeout=20 if sig == signal.SIGINT else 120)
-                break
-            except subprocess.TimeoutExpired:
-                continue
         proc.wait(timeout=120)
         seconds = time.monotonic() - t0
     finally:
