@@ -116,11 +116,17 @@ def on_slurm(workdir: Path, *targets, config=STUDY, check=True) -> subprocess.Co
 
 
 def start_on_slurm(workdir: Path, config) -> tuple[subprocess.Popen, Path]:
-    """The documented command in the background, its output in a file."""
+    """The documented command in the background, its output in a file, with SIGINT at its default as
+    in a terminal: a test run started in the background (``cmd &``) ignores SIGINT, every child
+    inherits that, and Python then keeps ignoring it (the SIGINT case would test nothing)."""
     cmd, env = command(workdir, *slurm_args(), config=config)
     log = workdir / "snakemake.out"
     with log.open("w") as out:
-        return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env), log
+        return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=_sigint_default), log
+
+
+def _sigint_default() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def rule_counts(proc) -> dict[str, str]:
