@@ -297,7 +297,8 @@ def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_ru
 def test_a_run_told_to_stop_stops(tmp_path, sig):
     """SIGINT (Ctrl-C): Snakemake cancels its jobs with scancel and exits within a status poll (10 s).
     SIGTERM: no new job is submitted, and the run exits once its running jobs have ended."""
-    proc, log = start_on_slurm(tmp_path, SHARDED)
+    # SIGINT must find the shard still computing when Snakemake cancels it: shards 4x as long
+    proc, log = start_on_slurm(tmp_path, {**SHARDED, "N": 4 * SHARDED["N"]} if sig == signal.SIGINT else SHARDED)
     try:
         running = wait_for_a_running_shard(tmp_path, proc)
         proc.send_signal(sig)
