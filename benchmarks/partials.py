@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import multiprocessing as mp
 import sys
 import tempfile
 import time
@@ -94,16 +93,7 @@ def _files(out, study) -> dict:
 
 def run_stage(study, scene: str, stage: str, out: str) -> dict:
     """One stage in a fresh process: its CPU (s) and the process's peak memory (MB)."""
-    ctx = mp.get_context("spawn")
-    parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(child, study.config(), scene, stage, str(out)))
-    proc.start()
-    child.close()
-    result = parent.recv()
-    proc.join()
-    if "error" in result:
-        raise RuntimeError(f"{scene} {stage}: {result['error']}")
-    return result
+    return pipeline.in_fresh_process(_child, study.config(), scene, stage, str(out), what=f"{scene} {stage}")
 
 
 def largest_difference(a_path: str, b_path: str) -> dict:

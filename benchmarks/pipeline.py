@@ -152,16 +152,22 @@ def run_stage(study, scene: str, stage: str, out: str, shard: int | None = None,
     """One stage, in a fresh process (``fresh``, as a workflow job) or in this one."""
     if not fresh:
         return _stage(study, scene, stage, out, shard)
-    ctx = mp.get_context("spawn")
-    parent, child = ctx.Pipe(duplex=False)
     # the study goes as its resolved config (a Study does not pickle)
-    proc = ctx.Process(target=_child, args=(child, study.config(), scene, stage, out, shard))
+    return in_fresh_process(_child, study.config(), scene, stage, out, shard, what=f"{scene} {stage}")
+
+
+def in_fresh_process(child, *args, what: str) -> dict:
+    """``child(conn, *args)`` in a spawned process, as a workflow job runs: the dict it sends back
+    (RuntimeError naming ``what`` when it sends an ``error``)."""
+    ctx = mp.get_context("spawn")
+    parent, conn = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=child, args=(conn, *args))
     proc.start()
-    child.close()
+    conn.close()
     result = parent.recv()
     proc.join()
     if "error" in result:
-        raise RuntimeError(f"{scene} {stage}: {result['error']}")
+        raise RuntimeError(f"{what}: {result['error']}")
     return result
 
 
