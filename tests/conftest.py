@@ -121,9 +121,10 @@ def assert_same_variables(path_a, path_b) -> int:
         return len(a.variables)
 
 
-def assert_close_variables(path_a, path_b, rtol: float = 1e-12) -> int:
+def assert_close_variables(path_a, path_b, rtol: float = 1e-12, close=lambda name: True) -> int:
     """As :func:`assert_same_variables`, but float variables equal to ``rtol`` of each variable's largest
-    magnitude (the shards' partial sums add in another order than one pass over the rows)."""
+    magnitude (the shards' partial sums add in another order than one pass over the rows); those whose
+    name ``close`` refuses, exactly."""
     import numpy as np
     import xarray as xr
 
@@ -131,8 +132,8 @@ def assert_close_variables(path_a, path_b, rtol: float = 1e-12) -> int:
         assert set(a.variables) == set(b.variables), f"{path_a} and {path_b} hold different variables"
         for name in a.variables:
             x, y = a[name].values, b[name].values
-            if x.dtype.kind != "f":
-                assert np.array_equal(x, y), f"{Path(path_a).name}: {name} differs"
+            if x.dtype.kind != "f" or not close(name):
+                assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f"{Path(path_a).name}: {name} differs"
                 continue
             assert np.array_equal(np.isnan(x), np.isnan(y)), f"{Path(path_a).name}: {name} differs in its NaNs"
             scale = np.nanmax(np.abs(x)) if np.isfinite(x).any() else 0.0

@@ -37,4 +37,4 @@ show(plotting.ratio_distribution(result["deposition"].separation))
 # %%
 # And the largest ratio against each parameter:
 
-show(plotting.worst_ratio(result["deposition"].separation, result["deposition"].samples))
+show(plotting.worst_ratio(result["deposition"].separation))

@@ -266,8 +266,11 @@ def run_scene(
     designs = [str(where / "design" / f"{i:03d}.nc") for i in range(study.shards)]
     shards = [str(where / "shards" / f"{i:03d}.nc") for i in range(study.shards)]
     partials = tuple(str(where / "partials" / f"{i:03d}.nc") for i in range(study.shards))
+    summaries = tuple(str(where / "separation_partials" / f"{i:03d}.nc") for i in range(study.shards))
     for i, (design, shard) in enumerate(zip(designs, shards, strict=True)):
-        steps.evaluate_shard(study, name, i, design, shard, log=log, partials_path=partials[i])
+        steps.evaluate_shard(
+            study, name, i, design, shard, log=log, partials_path=partials[i], separation_path=summaries[i]
+        )
     steps.gather(study, name, designs, shards, files.samples, files.ensemble, log=log)
-    steps.analyse(study, name, dataclasses.replace(files, partials=partials), log=log)
-    return [Path(p) for p in (*designs, *shards, *partials)]
+    steps.analyse(study, name, dataclasses.replace(files, partials=partials, separation_partials=summaries), log=log)
+    return [Path(p) for p in (*designs, *shards, *partials, *summaries)]

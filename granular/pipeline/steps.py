@@ -34,8 +34,10 @@ class SceneFiles:
     sobol: str
     separation: str
     figures: Mapping[str, str] = field(default_factory=dict)
-    #: the shards' partial results (partials/NNN.nc): analyse computes sobol.nc from them where they reduce
+    #: the shards' partial results: the Sobol' sums (partials/NNN.nc) and the separation summaries
+    #: (separation_partials/NNN.nc), in shard order; analyse computes from them where they reduce
     partials: tuple[str, ...] = ()
+    separation_partials: tuple[str, ...] = ()
 
 
 def sample(study: Study, scene: str, out_path: str, log: Log = print) -> xr.Dataset:
@@ -53,11 +55,20 @@ def write_samples(study: Study, scene: str, ds: xr.Dataset, path: str) -> None:
 
 
 def evaluate_shard(
-    study: Study, scene: str, shard: int, design_path: str, out_path: str, log: Log = print, partials_path=None
+    study: Study,
+    scene: str,
+    shard: int,
+    design_path: str,
+    out_path: str,
+    log: Log = print,
+    partials_path=None,
+    separation_path=None,
 ) -> None:
     """One shard of a scene: its rows of the design, built here from the config (-> design/NNN.nc), and
     the model over them (-> shards/NNN.nc). The shard builds its own rows, so no job writes the whole
-    design before the model runs: :func:`gather` joins the shards' rows into samples.nc, chunk by chunk."""
+    design before the model runs: :func:`gather` joins the shards' rows into samples.nc, chunk by chunk.
+    With ``partials_path`` and ``separation_path``, the shard's Sobol' sums and separation summary, from
+    which :func:`analyse` computes without the whole ensemble."""
     samples = st.sample(study, scene, blocks=st.shard_blocks(study, shard))
     write_samples(study, scene, samples, design_path)
     audit = st.audit_sample(study, scene) if study.fidelity == "adaptive" else None
@@ -69,6 +80,10 @@ def evaluate_shard(
             st.shard_partials(study, scene, ds, shard), partials_path, provenance=st.provenance(study, scene)
         )
         log(f"{scene} shard {shard + 1}/{study.shards}: partial results -> {partials_path}")
+    if separation_path is not None:
+        summary = st.shard_separation(study, scene, samples, ds, shard)
+        io.write_netcdf(summary, separation_path, provenance=st.provenance(study, scene))
+        log(f"{scene} shard {shard + 1}/{study.shards}: separation summary -> {separation_path}")
 
 
 def gather(
@@ -141,41 +156,48 @@ def analyse(
     (of a sequential run, ``sobol.target``), sobol.nc also records its looks and the verdict its accuracy;
     ``indices``: that run's last look's Sobol' indices, computed on this ensemble already."""
     t0 = time.perf_counter()
-    from_partials = bool(files.partials) and indices is None and st.partials_reduce(study)
-    for_sobol = [] if from_partials else st.sobol_variables(study, scene)
+
+    def progress(line):
+        log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
+
+    if bool(files.separation_partials) and indices is None and st.partials_reduce(study):
+        ds = st.partial_indices(study, scene, [io.read_netcdf(p) for p in files.partials], progress=progress)
+        sep = st.separation_from_partials(study, scene, (io.read_netcdf(p) for p in files.separation_partials))
+        _write_analysed(study, scene, files, ds, sep, record, log, t0)
+    else:
+        _analyse_ensemble(study, scene, files, log, record, indices, t0, progress)
+    if files.figures:
+        _figures(files, log)
+
+
+def _analyse_ensemble(study, scene, files: SceneFiles, log: Log, record, indices, t0, progress) -> None:
+    """:func:`analyse` from samples.nc and ensemble.nc: each stage reads only what it needs."""
+    for_sobol = [] if indices is not None else st.sobol_variables(study, scene)
     # the ensemble's sample coordinate is not used: the design's (read with the inputs) labels the rows
     with io.open_netcdf(files.ensemble, drop=["sample"]) as lazy:
         wanted = st.separation_variables(study, scene, lazy.data_vars)
         # one read of what both stages use (t_wave, t_flow, valid, status): each variable decompressed once
         ens = lazy[list(dict.fromkeys([*for_sobol, *wanted]))].load()
-
-    def progress(line):
-        log(f"{scene}: {line}, {time.perf_counter() - t0:.1f} s")
-
-    if from_partials:
-        ds = st.partial_indices(study, scene, [io.read_netcdf(p) for p in files.partials], progress=progress)
-    else:
-        ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress) if indices is None else indices
-    if record is not None:
-        looks = st.looks_dataset(record, study.sobol.target)
-        ds = ds.merge(looks, combine_attrs="no_conflicts")
+    ds = st.sobol_indices(study, scene, ens[for_sobol], progress=progress) if indices is None else indices
     ens = ens[wanted]  # the Sobol'-only outputs go before the design's inputs come in
-    io.write_netcdf(ds, files.sobol, provenance=st.provenance(study, scene))
-    log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
-    # block and replicate follow from the row index (separation_check.design_layout): not read
     inputs = io.read_netcdf(files.samples, variables=list(study.inputs(scene)), index=False)
     sep = st.separation(study, scene, inputs, ens)
+    del inputs, ens
+    _write_analysed(study, scene, files, ds, sep, record, log, t0)
+
+
+def _write_analysed(study, scene, files: SceneFiles, ds, sep, record, log: Log, t0) -> None:
+    """sobol.nc and separation.nc, with a sequential run's ``record`` of its looks."""
     if record is not None:
+        ds = ds.merge(st.looks_dataset(record, study.sobol.target), combine_attrs="no_conflicts")
         sep.attrs["verdict"] += "; " + st.accuracy_text(record, study.sobol.target)
         sep.attrs.update(target_reached=int(record.stop_reason == "target"), target_shortfall="")
         if record.stop_reason != "target":
             sep.attrs["target_shortfall"] = _shortfall(scene, record, study.sobol.target)
-    del inputs, ens
+    io.write_netcdf(ds, files.sobol, provenance=st.provenance(study, scene))
+    log(f"{scene}: Sobol' indices in {time.perf_counter() - t0:.2f} s, dropped blocks {ds.attrs['n_blocks_dropped']}")
     io.write_netcdf(sep, files.separation, provenance=st.provenance(study, scene))
     log(st.verdict(sep))
-    del sep
-    if files.figures:
-        _figures(files, log)
 
 
 def scene(study: Study, scene: str, files: SceneFiles, log: Log = print) -> None:
@@ -259,16 +281,16 @@ def _figures(files: SceneFiles, log: Log) -> None:
     from .. import plotting  # matplotlib only in the jobs that draw
     from ..plotting.style import target_attrs, young_garbage_only
 
-    samples, sobol, sep = (io.read_netcdf(p) for p in (files.samples, files.sobol, files.separation))
+    sobol, sep = (io.read_netcdf(p) for p in (files.sobol, files.separation))
     sep = sep.assign_attrs(target_attrs(sobol))  # a run to a target: its end in every footer
     draw = {
         "indices": lambda: plotting.sobol_indices(sobol),
         "convergence": lambda: plotting.convergence(sobol),
         "second_order": lambda: plotting.second_order(sobol),
         "ratio_distribution": lambda: plotting.ratio_distribution(sep),
-        "worst_ratio": lambda: plotting.worst_ratio(sep, samples),
+        "worst_ratio": lambda: plotting.worst_ratio(sep),
         "ratio_angle": lambda: plotting.ratio_against_angle(sep),
-        "failure_region": lambda: plotting.failure_region(sep, samples),
+        "failure_region": lambda: plotting.failure_region(sep),
     }
     with young_garbage_only():
         for name, path in files.figures.items():  # the rule names the figures it wants (second_order only with S2)

@@ -1,5 +1,5 @@
-"""The figures of the separation check (separation.nc, with samples.nc): the ratio's distribution, the
-worst ratio against each input and against the slopes, and the failure region."""
+"""The figures of the separation check, from separation.nc alone (it keeps its samples' inputs): the
+ratio's distribution, the worst ratio against each input and against the slopes, and the failure region."""
 
 from __future__ import annotations
 
@@ -124,8 +124,8 @@ def _ratio_legend(fig: Figure, axes, ncol=None) -> None:
     bottom_legend(fig, handles, labels, ncol)
 
 
-def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
-    """The ratio against each parameter: samples (grey), largest ratio per equal-count bin (line), threshold."""
+def worst_ratio(separation: xr.Dataset) -> Figure:
+    """The ratio against each parameter: samples (grey), largest ratio per equal-probability bin (line), threshold."""
     variants = wave_speed_variants(separation)
     params = separation["parameter"].values.tolist()
     cols = min(len(params), 3)
@@ -142,17 +142,17 @@ def worst_ratio(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
         for lab_, _, p, row, col in (c for c in cells if c[1] is ds):
             ax = axes[row, col]
             used.append(ax)
-            x = samples[p].values
+            x = ds[p].values
             ax.scatter(x[idx], r[idx], s=1.5, color="0.6", rasterized=True, label="samples", lw=0)
             lo = ds["bin_lower"].sel(parameter=p).values
             hi = ds["bin_upper"].sel(parameter=p).values
             mx = ds["max_ratio_in_bin"].sel(parameter=p).values
             ax.step(np.r_[lo, hi[-1]], np.r_[mx, mx[-1]], where="post", color="C0", lw=1.2, label="largest in bin")
-            if _log_distributed(samples[p].attrs):
+            if _log_distributed(ds[p].attrs):
                 ax.set_xscale("log")
                 log_ticks(ax.xaxis, float(np.nanmax(x) / np.nanmin(x)))
             _mark_threshold(ax, thr, lo_r, hi_r, "y")
-            ax.set_xlabel(axis_label(p, samples[p].attrs), fontsize=8, labelpad=1)
+            ax.set_xlabel(axis_label(p, ds[p].attrs), fontsize=8, labelpad=1)
             ax.tick_params(labelsize=7.5)
             if col == 0:
                 ax.set_ylabel(_ratio_label(ds) + (f"\n{lab_}" if lab_ else ""), fontsize=9)
@@ -291,7 +291,7 @@ def _box_patch(ax, ds: xr.Dataset, i: int, xs: str, ys: str | None, limits, styl
     return text + (f" (also bounds {', '.join(label(p) for p in hidden)})" if hidden else "")
 
 
-def failure_region(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
+def failure_region(separation: xr.Dataset) -> Figure:
     """Where the claim fails: the failing and passing samples over the two inputs that decide the failure
     most (by the failure indicator's total index; one input: against the ratio), with the PRIM boxes
     drawn and their coverage and density in the legend."""
@@ -307,8 +307,8 @@ def failure_region(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
         xs, ys = top[0], (top[1] if len(top) > 1 else None)
         ok, r, idx = _scatter_samples(ds, rng, at_most=4000)
         thr = float(ds["threshold"])
-        x = samples[xs].values
-        y = samples[ys].values if ys else r
+        x = ds[xs].values
+        y = ds[ys].values if ys else r
         fails = r[idx] > thr
         for mask, color, what in ((~fails, "0.65", "passing samples"), (fails, _THRESHOLD, "failing samples")):
             if not mask.any():
@@ -322,15 +322,15 @@ def failure_region(separation: xr.Dataset, samples: xr.Dataset) -> Figure:
         for i, style in zip(np.flatnonzero(ds["box_found"].values), ("-", "--", ":"), strict=False):
             handles[_box_patch(ax, ds, i, xs, ys, limits, style)] = Line2D([], [], color="k", lw=1.2, ls=style)
         for axis, p in ((ax.xaxis, xs), (ax.yaxis, ys)):
-            if p and _log_distributed(samples[p].attrs):
+            if p and _log_distributed(ds[p].attrs):
                 (ax.set_xscale if axis is ax.xaxis else ax.set_yscale)("log")
-                log_ticks(axis, float(np.nanmax(samples[p].values) / np.nanmin(samples[p].values)))
+                log_ticks(axis, float(np.nanmax(ds[p].values) / np.nanmin(ds[p].values)))
         if not ys:
             ax.set_yscale("log")
             _mark_threshold(ax, thr, limits[1][0], limits[1][1], "y")
-        ax.set_xlabel(axis_label(xs, samples[xs].attrs), fontsize=8.5)
+        ax.set_xlabel(axis_label(xs, ds[xs].attrs), fontsize=8.5)
         ax.set_ylabel(
-            (axis_label(ys, samples[ys].attrs) if ys else _ratio_label(ds)) + (f"\n{lab}" if lab else ""), fontsize=8.5
+            (axis_label(ys, ds[ys].attrs) if ys else _ratio_label(ds)) + (f"\n{lab}" if lab else ""), fontsize=8.5
         )
         ax.tick_params(labelsize=7.5)
         st = ds["failure_ST"]

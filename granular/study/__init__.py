@@ -46,7 +46,8 @@ from .evaluation import (
 )
 from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
 from .records import PARAMETER_ORDER, Distribution, StudyScene, Target
-from .separation_check import claim_holds, separation, separation_variables, verdict
+from .separation_check import claim_holds, separation, separation_from_partials, separation_variables, verdict
+from .separation_partials import shard_separation
 from .sequential import (
     Record,
     Sequential,
@@ -128,11 +129,13 @@ __all__ = [
     "scene_variables",
     "scene_wave_speeds",
     "separation",
+    "separation_from_partials",
     "separation_variables",
     "sequential_indices",
     "sequential_scene",
     "shard_blocks",
     "shard_partials",
+    "shard_separation",
     "shard_slice",
     "audit_sample",
     "check_cover",

@@ -245,7 +245,9 @@ SEPARATION_VARIABLES = {
     "worst_ratio": Variable("worst {ratio}", comment="the largest ratios, largest first"),
     "worst_sample": Variable("sample index of the worst case"),
     "worst_parameters": Variable("parameter values of the worst cases", PER_PARAMETER),
-    "bin": Variable("equal-count bin", comment="bins of the parameter holding equal numbers of valid samples"),
+    "bin": Variable(
+        "equal-probability bin", comment="bins between the quantiles 0, 1/bins, ..., 1 of the input's distribution"
+    ),
     "bin_lower": Variable("lower edge of the bin", PER_PARAMETER),
     "bin_upper": Variable("upper edge of the bin", PER_PARAMETER),
     "max_ratio_in_bin": Variable("largest {ratio} in the bin"),
@@ -263,6 +265,23 @@ SEPARATION_VARIABLES = {
     ),
     "n_blocks_dropped": SOBOL_VARIABLES["n_blocks_dropped"],
     "dropped_fraction": SOBOL_VARIABLES["dropped_fraction"],
+}
+
+
+#: The variables of a shard's separation summary (separation_partials/NNN.nc,
+#: :func:`granular.study.separation_partials.summary_dataset`): separation.nc's, the audit's, the Sobol'
+#: sums of the failure indicator (``indicator_*``, as partials/NNN.nc's) and these.
+SEPARATION_PARTIAL_VARIABLES = {
+    **SEPARATION_VARIABLES,
+    **VARIABLES,
+    **{f"indicator_{k}": PARTIAL_VARIABLES[k] for k in PARTIAL_VARIABLES},
+    "above_per_replicate": Variable("valid samples above the threshold in the replicate"),
+    "valid_per_replicate": Variable("valid samples in the replicate"),
+    "audit_n_rows": Variable("samples of the audit"),
+    "audit_extreme_key": Variable(
+        "key of the extreme of the audit", comment="the value, negated for the smallest t_bed / t_wave; -inf: none"
+    ),
+    "kept_key": Variable("key of a kept sample", comment="separation.nc keeps the samples of smallest key"),
 }
 
 

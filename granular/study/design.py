@@ -34,11 +34,15 @@ class JobMemory:
     per_row: float
 
 
+#: The most rows separation.nc keeps per sample (:mod:`granular.study.separation_partials`; a seeded
+#: subsample of larger designs): what an analyse job holds of the rows when the shards' partial results
+#: reduce, twice over while it merges two summaries.
+KEPT_SAMPLES = 65536
+
 #: Each kind of job of a scene, fitted to the peaks ``benchmarks/pipeline.py`` measured
 #: (docs/performance.md): a scene in one job holds its whole design, ensemble and analysis; a shard its
-#: rows and their model runs; gather copies chunks and counts the valid flags; analyse reads every row's
-#: wave time, t_flow, valid and status for the separation check (its Sobol' stage reads the shards'
-#: partial sums).
+#: rows and their model runs; gather copies chunks and counts the valid flags; analyse reads the shards'
+#: partial results, or (the bootstrap) every row's wave time, t_flow, valid and status.
 JOB_MEMORY = {
     "scene": JobMemory(350e6, 400),
     "shard": JobMemory(350e6, 270),
@@ -47,18 +51,32 @@ JOB_MEMORY = {
 }
 
 
+def partials_reduce(study: Study) -> bool:
+    """True when sobol.nc and separation.nc can come from the shards' partial results
+    (``sobol.interval: replicates``; the bootstrap resamples rows of the whole design)."""
+    return study.sobol.interval == "replicates"
+
+
 def scene_jobs(study: Study) -> tuple[str, ...]:
-    """The kinds of job (keys of :data:`JOB_MEMORY`) a scene of ``study`` runs."""
-    return ("scene",) if study.shards == 1 else ("shard", "gather", "analyse")
+    """The kinds of job (keys of :data:`JOB_MEMORY`) a scene of ``study`` runs: one, or the shards, gather
+    (unless nothing reads its files: ``keep: partials`` where the partial results reduce) and analyse."""
+    if study.shards == 1:
+        return ("scene",)
+    gathered = study.keep != "partials" or not partials_reduce(study)
+    return ("shard", "gather", "analyse") if gathered else ("shard", "analyse")
 
 
 def job_rows(study: Study, scene_name: str, job: str) -> int:
     """Rows of the design (times wave speeds) that a ``job`` of the scene holds at the largest N its
-    design can reach: a shard's are its largest shard's, the other jobs' the whole design's."""
+    design can reach: a shard's are its largest shard's, an analyse job's from partial results two
+    summaries' kept samples, the other jobs' the whole design's."""
     speeds = study.scene(scene_name).wave_speeds
     N = largest_N(study)
     blocks = -(-N // study.shards) if job == "shard" else N  # the largest shard holds ceil(N / shards)
-    return blocks * study.block_size(scene_name) * (len(speeds) if speeds else 1)
+    rows = blocks * study.block_size(scene_name)
+    if job == "analyse" and partials_reduce(study) and study.sobol.target is None:
+        rows = min(rows, 2 * KEPT_SAMPLES)
+    return rows * (len(speeds) if speeds else 1)
 
 
 def job_memory(study: Study, scene_name: str, job: str) -> int:

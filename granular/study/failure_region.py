@@ -23,9 +23,6 @@ from .attrs import PER_PARAMETER
 from .sobol import study_indices
 from .spec import Study
 
-#: PRIM runs on at most this many valid samples (a seeded subsample beyond); the boxes' coverage and
-#: density are then counted on every valid sample.
-MAX_PRIM_ROWS = 65536
 LOG_DISTRIBUTIONS = ("loguniform", "lognormal")
 
 _FAILING = "1{ratio > threshold}"
@@ -97,41 +94,27 @@ def indicator_indices(study: Study, scene_name: str, ds: xr.Dataset) -> xr.Datas
     )
 
 
-def prim_rows(study: Study, valid: np.ndarray) -> np.ndarray:
-    """The valid rows PRIM runs on: all of them, or a subsample of :data:`MAX_PRIM_ROWS` seeded by the study."""
-    rows = np.flatnonzero(valid)
-    if rows.size <= MAX_PRIM_ROWS:
-        return rows
-    rng = np.random.default_rng([study.seed, 26])
-    return np.sort(rng.choice(rows, MAX_PRIM_ROWS, replace=False))
-
-
-def failure_region(study: Study, scene_name: str, samples: xr.Dataset, failing, valid) -> FailureRegion:
-    """The inputs that decide the failure and the PRIM boxes of the failing samples (none when no valid
-    sample fails or every one does)."""
-    names = list(study.inputs(scene_name))
-    failing = np.asarray(failing, dtype=bool) & valid
-    indices = failure_indices(study, scene_name, failing, valid)
-    n_fail, n_valid = int(np.count_nonzero(failing)), int(np.count_nonzero(valid))
-    if n_fail in (0, n_valid):
+def failure_region(study: Study, scene_name: str, indices: xr.Dataset, x: np.ndarray, failing) -> FailureRegion:
+    """The PRIM boxes of the failing samples among the valid samples ``x`` (rows, the scene's inputs), peeled
+    on the inputs the failure indicator's ``indices`` find above the noise (none when no sample fails or
+    every one does), with their coverage and density over those samples."""
+    failing = np.asarray(failing, dtype=bool)
+    n_fail, n = int(np.count_nonzero(failing)), failing.size
+    if n_fail in (0, n):
         return FailureRegion(indices, [], 0)
-    rows = prim_rows(study, valid)
-    x = np.stack([samples[n].values[rows] for n in names], axis=1)
     dims = np.flatnonzero(indices["failure_ST_above_noise"].values)
-    boxes = prim.find_boxes(x, failing[rows], dims)
-    return FailureRegion(indices, _counted(boxes, samples, names, failing, valid), rows.size)
+    boxes = prim.find_boxes(x, failing, dims)
+    return FailureRegion(indices, _counted(boxes, x, failing), n)
 
 
-def _counted(boxes: list[prim.Box], samples: xr.Dataset, names, failing, valid) -> list[prim.Box]:
-    """The boxes with their samples, failures, coverage and density counted over every valid sample
-    (each box's own: inside it and outside every earlier box)."""
-    left, total, out = valid.copy(), int(np.count_nonzero(failing)), []
+def _counted(boxes: list[prim.Box], x: np.ndarray, failing: np.ndarray) -> list[prim.Box]:
+    """The boxes with their samples, failures, coverage and density (each box's own: inside it and
+    outside every earlier box)."""
+    left, total, out = np.ones(failing.size, dtype=bool), int(np.count_nonzero(failing)), []
     for box in boxes:
         inb = left.copy()
-        for j, n in enumerate(names):
-            if box.restricted[j]:
-                x = samples[n].values
-                inb &= (x >= box.lower[j]) & (x <= box.upper[j])
+        for j in np.flatnonzero(box.restricted):
+            inb &= (x[:, j] >= box.lower[j]) & (x[:, j] <= box.upper[j])
         n_box, n_fail = int(np.count_nonzero(inb)), int(np.count_nonzero(failing & inb))
         density = n_fail / n_box if n_box else 0.0
         out.append(prim.Box(box.lower, box.upper, box.quasi_p, n_box, n_fail, n_fail / total, density, box.trajectory))

@@ -208,13 +208,24 @@ def per_wave_speed(
     """
     if "wave_speed" not in ensemble.dims:
         return one(ensemble, None)
-    speeds = ensemble["wave_speed"].values.tolist()
-    parts = [one(ensemble.sel(wave_speed=w, drop=True), w) for w in speeds]
+    speeds = ensemble["wave_speed"]
+    return join_wave_speeds(
+        [one(ensemble.sel(wave_speed=w, drop=True), w) for w in speeds.values.tolist()], speeds, joined
+    )
+
+
+def join_wave_speeds(
+    parts: list[xr.Dataset], speeds: xr.DataArray | None, joined: Mapping[str, Callable[[list], object]] | None = None
+) -> xr.Dataset:
+    """The datasets ``parts``, one per wave speed of ``speeds`` (None: one part, returned), as
+    :func:`per_wave_speed` joins them."""
+    if speeds is None:
+        return parts[0]
     ds = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
-    ds = ds.assign_coords(wave_speed=ensemble["wave_speed"])
+    ds = ds.assign_coords(wave_speed=speeds)
     ds.attrs = dict(parts[0].attrs)
     for name, join in (joined or {}).items():
         if name in parts[0].attrs:
             ds.attrs[name] = join([p.attrs[name] for p in parts])
-    ds.attrs["wave_speed"] = ", ".join(speeds)
+    ds.attrs["wave_speed"] = ", ".join(speeds.values.tolist())
     return ds

@@ -23,7 +23,7 @@ from .. import cf
 from ..model import STATUS
 from . import partials as pt
 from .attrs import PARTIAL_VARIABLES, effect_order, transformed
-from .design import shard_blocks
+from .design import partials_reduce, shard_blocks
 from .estimators import pairs
 from .outputs import per_wave_speed, scene_outputs
 from .sobol import IndexDesign, OutputIndices, kept_blocks, results_dataset, scene_indices, study_rtol
@@ -36,9 +36,8 @@ def _var(name: str, dims, values) -> tuple:
     return cf.var(name, dims, values, PARTIAL_VARIABLES)
 
 
-def reduces(study: Study) -> bool:
-    """True when sobol.nc can come from the shards' partial sums (``sobol.interval: replicates``)."""
-    return study.sobol.interval == "replicates"
+#: True when sobol.nc can come from the shards' partial sums (``sobol.interval: replicates``).
+reduces = partials_reduce
 
 
 def _replicates(study: Study) -> int:

@@ -205,7 +205,7 @@ def test_the_figure_draws_the_box_over_the_two_deciding_inputs(tmp_path):
 
     cfg = config(N=256)
     samples, _, sep = synthetic(cfg, lambda s: (s["c_hat"].values > 0.6) & (s["Z"].values < 4.8))
-    fig = plotting.failure_region(sep, samples)
+    fig = plotting.failure_region(sep)
     ax = fig.axes[0]
     assert {ax.get_xlabel(), ax.get_ylabel()} == {r"$\hat c$", "$Z$"}  # the two deciding inputs, not S
     (rect,) = [p for p in ax.patches if isinstance(p, Rectangle)]

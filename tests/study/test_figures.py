@@ -39,17 +39,17 @@ def ease(tiny_config):
 
 
 def every_figure(chain, ease):
-    (samples, sobol, sep), (e_samples, e_sobol, e_sep) = chain, ease
+    (_, sobol, sep), (_, e_sobol, e_sep) = chain, ease
     return {
         "indices": plotting.sobol_indices(sobol),
         "convergence": plotting.convergence(sobol),
         "second_order": plotting.second_order(sobol),
         "ratio_distribution": plotting.ratio_distribution(sep),
-        "worst_ratio": plotting.worst_ratio(sep, samples),
+        "worst_ratio": plotting.worst_ratio(sep),
         "ratio_angle_fixed": plotting.ratio_against_angle(sep),
         "ratio_angle": plotting.ratio_against_angle(e_sep),
         "indices_ease": plotting.sobol_indices(e_sobol),
-        "worst_ratio_ease": plotting.worst_ratio(e_sep, e_samples),
+        "worst_ratio_ease": plotting.worst_ratio(e_sep),
     }
 
 

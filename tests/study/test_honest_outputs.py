@@ -3,11 +3,10 @@ a verdict that says 'everywhere', and the fraction above the threshold with an i
 
 import numpy as np
 import pytest
-import xarray as xr
 from conftest import default_config, merged
 
 from granular import plotting, study
-from granular.study.separation_check import fraction_above
+from granular.study.separation_partials import fraction_above
 
 
 def config(**changes) -> study.Study:
@@ -84,9 +83,8 @@ def test_the_fraction_interval_covers_the_truth_as_often_as_it_says(N):
     truth, R, hits, halves, errors = 0.5 * 0.8**2, 4, 0, [], []
     for seed in range(100):
         U = study.unit_design(["x1", "x2", "x3"], N, seed=seed, replicates=R)
-        samples = xr.Dataset({"replicate": ("sample", np.repeat(np.arange(R), U.shape[0] // R))})
-        ratio = U[:, 0] + U[:, 1]
-        est, half = fraction_above(ratio, np.ones(U.shape[0], bool), 1.2, samples, 0.95)
+        above = (U[:, 0] + U[:, 1] > 1.2).reshape(R, -1)  # the replicates are contiguous runs of rows
+        est, half = fraction_above(above.sum(axis=1), np.full(R, above.shape[1]), 0.95)
         hits += abs(est - truth) <= half
         halves.append(half)
         errors.append(est - truth)

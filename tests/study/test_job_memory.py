@@ -1,5 +1,6 @@
-"""The memory check per job: a shard's estimate follows its rows, gather's and analyse's the whole
-design's, and a study too large for the machine is refused naming the job and what fits."""
+"""The memory check per job: a shard's estimate follows its rows, gather's the whole design's, analyse's
+(from the shards' partial results) a bounded number of kept samples, and a study too large for the
+machine is refused naming the job and what fits."""
 
 import pytest
 
@@ -39,9 +40,24 @@ def test_a_study_whose_one_job_is_too_large_is_told_the_shard_count_that_fits():
     study.check_memory(big(shards=4, scenes={"erosion": s.config()["scenes"]["erosion"]}), available)
 
 
+def test_analyse_from_partial_results_does_not_grow_with_N_and_from_the_ensemble_does():
+    small, large = big(shards=16).replace(N=2**16), big(shards=16)
+    assert study.job_memory(large, "erosion", "analyse") == study.job_memory(small, "erosion", "analyse")
+    assert study.job_memory(large, "erosion", "analyse") < study.job_memory(large, "erosion", "shard")
+    boot = {"interval": "bootstrap"}
+    grows = study.job_memory(large.replace(sobol=boot), "erosion", "analyse")
+    assert grows > 10 * study.job_memory(small.replace(sobol=boot), "erosion", "analyse")
+
+
+def test_keep_partials_runs_no_gather_where_the_partial_results_reduce():
+    assert study.design.scene_jobs(big(shards=4, keep="partials")) == ("shard", "analyse")
+    boot = big(shards=4, keep="partials", sobol={"interval": "bootstrap"})
+    assert study.design.scene_jobs(boot) == ("shard", "gather", "analyse")
+
+
 def test_a_job_that_sharding_cannot_shrink_is_refused_without_the_shard_advice():
     s = big(shards=64)
-    need = study.job_memory(s, "erosion", "analyse")
-    with pytest.raises(study.ConfigError, match=r"each analyse job .*lower N \(N = \d+ fits\)") as err:
+    need = study.job_memory(s, "erosion", "gather")
+    with pytest.raises(study.ConfigError, match=r"each gather job .*lower N \(N = \d+ fits\)") as err:
         study.check_memory(s, need - 1)
     assert "raise shards" not in str(err.value)

@@ -97,9 +97,7 @@ def test_masks_and_codes_moved_to_comments(files):
 def test_a_loguniform_parameter_is_still_drawn_on_a_log_axis(files):
     from granular import plotting
 
-    fig = plotting.worst_ratio(
-        io.read_netcdf(files["steepen"]["separation"]), io.read_netcdf(files["steepen"]["samples"])
-    )
+    fig = plotting.worst_ratio(io.read_netcdf(files["steepen"]["separation"]))
     scales = {ax.get_xlabel(): ax.get_xscale() for ax in fig.axes if ax.get_xlabel()}
     assert [s for label, s in scales.items() if label.startswith("$S$")] == ["log"], scales
 

@@ -1,14 +1,14 @@
 """The analyse stage's shortcuts give the numbers of the plain computations they replace, bit for bit:
-the per-bin maxima in one pass, blocks and replicates from the row index, the Sobol' normalisation
+the per-bin maxima in one pass, blocks and replicates from the row number, the Sobol' normalisation
 passed in, S2's pair columns from one transpose."""
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from granular import study
-from granular.study import separation_check as sc
+from granular.study import separation_partials as sp
 from granular.study.estimators import replicate_indices
-from granular.study.separation_check import design_layout, equal_count_bins
 
 
 def same_bits(a, b) -> bool:
@@ -22,56 +22,57 @@ def s2_design():
     return cfg, study.sample(cfg, "erosion")
 
 
-def plain_bins(samples, names, valid, r, nb):
-    """The per-bin maxima by their definition: np.quantile edges, a bin per value, a max per bin."""
-    lo, hi, mx = (np.empty((len(names), nb)) for _ in range(3))
-    for i, n in enumerate(names):
-        x = samples[n].values[valid]
-        edges = np.quantile(x, np.linspace(0, 1, nb + 1))
-        which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, nb - 1)
-        lo[i], hi[i] = edges[:-1], edges[1:]
-        mx[i] = [r[which == b].max() if np.any(which == b) else -np.inf for b in range(nb)]
-    return lo, hi, mx
+def summary_of(cfg, samples, ratio, valid):
+    """The separation summary of a design whose ratio t_e / t_flow is ``ratio`` (valid where ``valid``)."""
+    ens = xr.Dataset(
+        {
+            "t_e": ("sample", np.where(valid, ratio, 1.0)),
+            "t_flow": ("sample", np.ones(ratio.size)),
+            "valid": ("sample", valid),
+            "status": ("sample", np.where(valid, 0, 3).astype(np.int8)),
+        }
+    )
+    return sp.summarise(cfg, "erosion", samples, ens, indicator=True)
 
 
 @pytest.mark.parametrize("n_invalid", [0, 37])
-def test_equal_count_bins_are_the_plain_ones(s2_design, n_invalid):
+def test_the_per_bin_maxima_are_the_plain_ones(s2_design, n_invalid):
+    """np.maximum.at over the rows gives each bin's maximum by its definition: a max over the rows in it."""
     cfg, samples = s2_design
     rng = np.random.default_rng(n_invalid)
     n = samples.sizes["sample"]
     valid = np.ones(n, dtype=bool)
     valid[rng.choice(n, n_invalid, replace=False)] = False
-    names = list(cfg.inputs("erosion"))
-    r = rng.random(int(valid.sum()))
-    got, want = equal_count_bins(samples, names, valid, r, 10), plain_bins(samples, names, valid, r, 10)
-    for g, w in zip(got, want, strict=True):
-        assert same_bits(g, w)
+    ratio = rng.random(n)
+    s = summary_of(cfg, samples, ratio, valid)
+    for i, name in enumerate(cfg.inputs("erosion")):
+        lo, hi = cfg.input_distribution("erosion", name).bounds
+        levels = np.linspace(0, 1, cfg.separation.bins + 1)
+        log = cfg.input_spec("erosion", name)["distribution"] == "loguniform"  # S; the others uniform
+        edges = lo * (hi / lo) ** levels if log else lo + (hi - lo) * levels
+        x = samples[name].values
+        last = cfg.separation.bins - 1
+        inside = [(x >= a) & ((x < b) | (k == last)) for k, (a, b) in enumerate(zip(edges, edges[1:], strict=False))]
+        want = [ratio[valid & m].max() if (valid & m).any() else -np.inf for m in inside]
+        np.testing.assert_allclose(sp.study_bin_edges(cfg, "erosion")[i], edges, rtol=1e-12)
+        assert same_bits(s.bin_max[i], want), name
 
 
-def test_the_layout_is_the_designs_block_and_replicate(s2_design):
-    cfg, samples = s2_design
-    step, R = design_layout(samples)
-    rows = np.arange(samples.sizes["sample"])
-    assert (step, R) == (cfg.block_size("erosion"), cfg.sobol.R) and R > 1
-    assert np.array_equal(samples["block"].values, rows // step)
-    assert np.array_equal(samples["replicate"].values, rows // step // (cfg.N // R))
-    assert design_layout(samples.isel(sample=slice(0, step * 4))) is None  # rows of a design, not all of it
-    assert design_layout(samples.drop_attrs()) is None
-
-
-def test_drops_and_the_fraction_from_the_layout_equal_those_from_the_variables(s2_design):
+def test_drops_and_the_fraction_per_replicate_are_those_of_the_designs_variables(s2_design):
+    """Blocks and replicates from the row number equal the design's ``block`` and ``replicate``."""
     cfg, samples = s2_design
     rng = np.random.default_rng(5)
     n = samples.sizes["sample"]
     valid = rng.random(n) > 0.01
-    ratio = np.where(valid, rng.random(n) * 2, np.nan)
-    bare = samples.drop_vars(["block", "replicate"])
-    assert sc.dropped_blocks(valid, bare) == sc.dropped_blocks(valid, samples) > 0
-    # by definition: the blocks holding an invalid row
-    assert sc.dropped_blocks(valid, bare) == len(set(samples["block"].values[~valid]))
-    got, want = sc.fraction_above(ratio, valid, 1.0, bare, 0.95), sc.fraction_above(ratio, valid, 1.0, samples, 0.95)
-    assert same_bits(got, want) and np.isfinite(got[1])
-    assert got[0] == np.sum(valid & (ratio > 1.0)) / np.sum(valid)
+    ratio = rng.random(n) * 2
+    s = summary_of(cfg, samples, ratio, valid)
+    assert s.n_blocks_dropped == len(set(samples["block"].values[~valid])) > 0
+    rep = samples["replicate"].values
+    above = valid & (ratio > cfg.separation.threshold)
+    assert np.array_equal(s.above_per_replicate, [np.sum(above[rep == r]) for r in range(cfg.sobol.R)])
+    assert np.array_equal(s.valid_per_replicate, [np.sum(valid[rep == r]) for r in range(cfg.sobol.R)])
+    frac, half = sp.fraction_above(s.above_per_replicate, s.valid_per_replicate, 0.95)
+    assert frac == np.sum(above) / np.sum(valid) and np.isfinite(half)
 
 
 def test_audit_variables_are_read_only_with_an_audit(s2_design):

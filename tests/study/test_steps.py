@@ -16,15 +16,22 @@ def both(tmp_path_factory, tiny_config, scene_steps):
 
 
 def test_one_job_and_shards_write_identical_variables(both, same_variables, close_variables):
-    """The same numbers, sobol.nc's floats to round-off: sharded, they come from the shards' partial sums."""
+    """The same numbers, sobol.nc's floats and the failure indicator's indices to round-off: sharded, they
+    come from the shards' partial sums."""
     one, sharded, _ = both
-    # samples, ensemble, sobol, separation (+ 3 shards' rows of the design, 3 of the model's, 3 partial sums)
-    assert len(one) == 4 and len(sharded) == 4 + 3 + 3 + 3
+    # samples, ensemble, sobol, separation (+ 3 shards' rows of the design, 3 of the model's, 3 partial
+    # sums, 3 separation summaries)
+    assert len(one) == 4 and len(sharded) == 4 + 3 + 3 + 3 + 3
     pairs = list(zip(one, [sharded[0], *sharded[-3:]], strict=True))
     compared = 0
     for a, b in pairs:
         assert a.name == b.name
-        compared += (close_variables if a.name == "sobol.nc" else same_variables)(a, b)
+        if a.name == "sobol.nc":
+            compared += close_variables(a, b)
+        elif a.name == "separation.nc":
+            compared += close_variables(a, b, close=lambda name: name.startswith("failure_"))
+        else:
+            compared += same_variables(a, b)
     assert compared > 50
 
 
@@ -32,9 +39,9 @@ def test_a_shard_is_cf_clean(both, cf_check):
     """The file types the other CF tests do not write: a shard's rows of the design and its evaluation
     (the compliance-checker too)."""
     _, sharded, _ = both
-    assert (sharded[1].parent.name, sharded[4].parent.name) == ("design", "shards")
-    cf_check(sharded[1])
-    cf_check(sharded[4])
+    assert [sharded[i].parent.name for i in (1, 4, 7, 10)] == ["design", "shards", "partials", "separation_partials"]
+    for i in (1, 4, 7, 10):
+        cf_check(sharded[i])
 
 
 def test_one_job_draws_the_figures_it_is_given(both, drawn_png):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from granular.study.separation_check import worst_rows
+from granular.study.separation_partials import worst_rows
 
 
 @pytest.mark.parametrize("k", [1, 10, 37, 500, 600])

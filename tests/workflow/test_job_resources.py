@@ -45,4 +45,5 @@ def test_each_sharded_job_asks_for_its_own_estimate(tmp_path):
         for scene in s.scenes:
             want = max(1000, math.ceil(study.job_memory(s, scene, job) / 1e6))
             assert mem[(rule, scene)] == want, (rule, scene)
-    assert mem[("evaluate_shard", "erosion")] < mem[("analyse", "erosion")]  # 2^18 rows against 2^20
+    # a shard holds 2^18 base rows; analyse the shards' partial results and at most two sets of kept samples
+    assert mem[("analyse", "erosion")] < mem[("evaluate_shard", "erosion")]

@@ -218,8 +218,8 @@ def test_slurm_profile_sets_resources_of_rules_that_exist(tmp_path):
 def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_path, same_variables, close_variables):
     """The default shape (shards: 1, rule scene) through Snakemake: every file, no shards, and the
     same variables as the sharded run of the same study (the tiny run; two of the scenes, to keep it
-    short: a scene's numbers do not depend on the others); sobol.nc to round-off, its sharded indices
-    coming from the shards' partial sums (granular.study.partials)."""
+    short: a scene's numbers do not depend on the others); sobol.nc and the failure indicator's indices
+    to round-off, sharded coming from the shards' partial sums (granular.study.partials)."""
     two_scenes = {**TINY, "scenes": {"deposition": None, "steepen": None}}
     run(tmp_path, {**two_scenes, "shards": 1}, "-c2")
     assert TINY["shards"] == 2
@@ -228,9 +228,11 @@ def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_pa
         assert (one / "benchmarks/scene.tsv").exists() and not (one / "shards").exists()
         assert (two / "shards").is_dir()
         assert (one / "figures/ratio_angle.png").stat().st_size > 10_000
-        for name in ("samples.nc", "ensemble.nc", "separation.nc"):
+        for name in ("samples.nc", "ensemble.nc"):
             same_variables(one / name, two / name)
         close_variables(one / "sobol.nc", two / "sobol.nc")
+        # the failure indicator's indices, sharded, from the shards' sums too
+        close_variables(one / "separation.nc", two / "separation.nc", close=lambda name: name.startswith("failure_"))
 
 
 def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_variables):

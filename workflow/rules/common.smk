@@ -10,7 +10,15 @@ from snakemake.utils import validate
 from granular.pipeline import sequential_steps
 from granular.precompile import build_missing as build_kernels
 from granular.pipeline.run import figure_names
-from granular.study import ConfigError, check_memory, job_memory, resolve_config, shard_slice, unnamed_study_name
+from granular.study import (
+    ConfigError,
+    check_memory,
+    job_memory,
+    partials_reduce,
+    resolve_config,
+    shard_slice,
+    unnamed_study_name,
+)
 
 # granular's own checks first: their messages name the key in plain words; the schema then
 # guards the structure (and documents it) for tools that read schemas. STUDY is the typed, frozen
@@ -59,6 +67,14 @@ def job_mem_mb(job):
 def kept(path):
     """An intermediate file of a sharded scene: kept, or (``keep: partials``) removed once its jobs have read it."""
     return temp(path) if STUDY.keep == "partials" else path
+
+
+def analyse_ensemble():
+    """The inputs analyse reads besides the shards' partial results: none where those reduce, else
+    samples.nc and ensemble.nc (the bootstrap resamples rows of the whole design)."""
+    if partials_reduce(STUDY):
+        return {}
+    return {"samples": f"{RESULTS}/{{scene}}/samples.nc", "ensemble": f"{RESULTS}/{{scene}}/ensemble.nc"}
 
 
 def study_targets():

@@ -130,8 +130,10 @@ else:
         output:
             design=kept(f"{RESULTS}/{{scene}}/design/{{shard}}.nc"),
             ensemble=kept(f"{RESULTS}/{{scene}}/shards/{{shard}}.nc"),
-            # the shard's partial sums (granular.study.shard_partials): analyse combines them
+            # the shard's partial sums and separation summary (granular.study.shard_partials,
+            # separation_partials): analyse combines them
             partials=f"{RESULTS}/{{scene}}/partials/{{shard}}.nc",
+            separation_partials=f"{RESULTS}/{{scene}}/separation_partials/{{shard}}.nc",
         log:
             f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
         benchmark:
@@ -170,9 +172,10 @@ else:
 
     rule analyse:
         input:
-            samples=f"{RESULTS}/{{scene}}/samples.nc",
-            ensemble=f"{RESULTS}/{{scene}}/ensemble.nc",
+            # the whole ensemble only where the partial results do not reduce (sobol.interval: bootstrap)
+            **analyse_ensemble(),
             partials=expand(f"{RESULTS}/{{{{scene}}}}/partials/{{shard}}.nc", shard=SHARDS),
+            separation_partials=expand(f"{RESULTS}/{{{{scene}}}}/separation_partials/{{shard}}.nc", shard=SHARDS),
         output:
             **figure_outputs(),
             sobol=f"{RESULTS}/{{scene}}/sobol.nc",

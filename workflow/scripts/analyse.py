@@ -1,5 +1,6 @@
 """Rule analyse (sharded studies): Sobol' indices, separation check and figures of one scene
-(samples.nc, ensemble.nc, partials/*.nc -> sobol.nc, separation.nc, figures/*)."""
+(partials/*.nc, separation_partials/*.nc, and samples.nc and ensemble.nc where those do not reduce ->
+sobol.nc, separation.nc, figures/*)."""
 
 import matplotlib
 
@@ -14,6 +15,12 @@ if "snakemake" in globals():
         figures = {name: sm.output[name] for name in sm.params.figures}
         i = sm.input
         files = steps.SceneFiles(
-            i.samples, i.ensemble, sm.output.sobol, sm.output.separation, figures, tuple(i.partials)
+            i.get("samples", ""),
+            i.get("ensemble", ""),
+            sm.output.sobol,
+            sm.output.separation,
+            figures,
+            tuple(i.partials),
+            tuple(i.separation_partials),
         )
         steps.analyse(study.resolve_config(sm.config), sm.wildcards.scene, files, log=log)
