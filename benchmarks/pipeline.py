@@ -63,6 +63,7 @@ def files_of(out: Path, study) -> dict:
         "design": [str(out / "design" / f"{i:03d}.nc") for i in range(study.shards)],
         "shards": [str(out / "shards" / f"{i:03d}.nc") for i in range(study.shards)],
         "partials": [str(out / "partials" / f"{i:03d}.nc") for i in range(study.shards)],
+        "separation_partials": [str(out / "separation_partials" / f"{i:03d}.nc") for i in range(study.shards)],
         "ensemble": str(out / "ensemble.nc"),
         "sobol": str(out / "sobol.nc"),
         "separation": str(out / "separation.nc"),
@@ -111,13 +112,20 @@ def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None
 
     quiet = lambda line: None  # noqa: E731
     if stage == "shard":
-        design, runs, partials = (files[k][shard] for k in ("design", "shards", "partials"))
-        steps.evaluate_shard(study, scene, shard, design, runs, log=quiet, partials_path=partials)
+        design, runs, partials, summary = (
+            files[k][shard] for k in ("design", "shards", "partials", "separation_partials")
+        )
+        steps.evaluate_shard(
+            study, scene, shard, design, runs, log=quiet, partials_path=partials, separation_path=summary
+        )
     elif stage == "gather":
         steps.gather(study, scene, files["design"], files["shards"], files["samples"], files["ensemble"], log=quiet)
     elif stage == "analyse":
         sf = steps.SceneFiles(*(files[k] for k in ("samples", "ensemble", "sobol", "separation")))
-        sf = dataclasses.replace(sf, partials=tuple(files["partials"]))  # as the workflow's analyse
+        # as the workflow's analyse
+        sf = dataclasses.replace(
+            sf, partials=tuple(files["partials"]), separation_partials=tuple(files["separation_partials"])
+        )
         steps.analyse(study, scene, sf, log=quiet)
     else:
         raise ValueError(f"stage {stage!r} is not one of shard, gather, analyse")
@@ -172,7 +180,10 @@ def in_fresh_process(child, *args, what: str) -> dict:
 
 
 def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
-    """Every stage of one scene into ``out``; per-stage CPU (s) and peak memory (MB)."""
+    """Every stage of one scene into ``out``; per-stage CPU (s) and peak memory (MB). Under ``keep:
+    partials`` there is no gather (nothing reads samples.nc and ensemble.nc): its figures are zero."""
+    from granular import study as st
+
     out = str(out)
     res = {}
     shards = [run_stage(study, scene, "shard", out, i, fresh=fresh) for i in range(study.shards)]
@@ -183,8 +194,10 @@ def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
         "maxrss_MB": max(s["maxrss_MB"] for s in shards),
         "per_shard_cpu": [s["cpu"] for s in shards],
     }
-    res["gather"] = run_stage(study, scene, "gather", out, fresh=fresh)
+    gathered = "gather" in st.design.scene_jobs(study)
+    res["gather"] = run_stage(study, scene, "gather", out, fresh=fresh) if gathered else {"cpu": 0.0, "maxrss_MB": 0.0}
     res["analyse"] = run_stage(study, scene, "analyse", out, fresh=fresh)
+    res["n_shards"] = study.shards
     model = res["shards"]["model_cpu"]
     own = sum(res[s]["cpu"] for s in STAGES) - model
     res["model_cpu"] = model
@@ -198,13 +211,25 @@ def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
     return res
 
 
-def run(exponents, *, scenes=None, fidelity: str = "reduced", shards: int = 4, fresh: bool = True, keep=None) -> dict:
-    """``{N: {scene: run_scene(...)}}`` for N = 2^k over ``exponents``; files in a temporary directory (or ``keep``)."""
+def run(
+    exponents,
+    *,
+    scenes=None,
+    fidelity: str = "reduced",
+    shards: int = 4,
+    shard_N: int | None = None,
+    keep_files: str = "all",
+    fresh: bool = True,
+    keep=None,
+) -> dict:
+    """``{N: {scene: run_scene(...)}}`` for N = 2^k over ``exponents``; files in a temporary directory (or
+    ``keep``). ``shard_N``: at least N / shard_N shards; ``keep_files``: the study's ``keep``."""
     results = {}
     with tempfile.TemporaryDirectory(prefix="granular-bench-") as tmp:
         root = Path(keep or tmp)
         for k in exponents:
-            study = study_for(2**k, shards=shards, fidelity=fidelity, scenes=scenes)
+            n_shards = max(shards, 2**k // shard_N) if shard_N else shards
+            study = study_for(2**k, shards=n_shards, fidelity=fidelity, scenes=scenes).replace(keep=keep_files)
             results[2**k] = {}
             for name in study.scenes:
                 results[2**k][name] = r = run_scene(study, name, root / f"N{2**k}" / name, fresh=fresh)
@@ -215,7 +240,7 @@ def run(exponents, *, scenes=None, fidelity: str = "reduced", shards: int = 4, f
 def table(results: dict) -> str:
     """The results as a text table: one row per N and scene."""
     head = (
-        f"{'N':>9} {'scene':<11} {'shards':>7} {'(model)':>8} {'(kernel)':>8} {'gather':>7}"
+        f"{'N':>9} {'scene':<11} {'n':>3} {'shards':>7} {'(model)':>8} {'(kernel)':>8} {'gather':>7}"
         f" {'analyse':>8} {'pipe/model':>10} {'serial/shards':>13} {'serial/model':>12}"
         f" {'peak MB (shard/gather/analyse)':>31}"
     )
@@ -224,11 +249,11 @@ def table(results: dict) -> str:
         for name, r in scenes.items():
             peaks = "/".join(f"{r[s]['maxrss_MB']:.0f}" for s in STAGES)
             lines.append(
-                f"{'2^' + str(N.bit_length() - 1):>9} {name:<11} {r['shards']['cpu']:7.2f}"
+                f"{'2^' + str(N.bit_length() - 1):>9} {name:<11} {r['n_shards']:3d} {r['shards']['cpu']:7.2f}"
                 f" {r['model_cpu']:8.2f} {r['kernel_cpu']:8.2f} {r['gather']['cpu']:7.2f} {r['analyse']['cpu']:8.2f}"
                 f" {r['ratio']:10.2f} {r['serial_over_shards']:13.2f} {r['serial_over_model']:12.2f} {peaks:>31}"
             )
-    lines.append("CPU seconds per scene (process_time of the step call); shards: the sum over the shards (each builds")
+    lines.append("CPU seconds per scene (process_time of the step call); n: shards; shards: their sum (each builds")
     lines.append("its rows of the design and runs the model on them), (model) the model's part of it, (kernel) the")
     lines.append("compiled kernels' part of that; pipe/model: (shards - model + gather + analyse) / model;")
     lines.append("serial/shards, serial/model: (gather + analyse) / shards, / model (the target: at most 0.5)")
@@ -241,10 +266,21 @@ def main(argv=None) -> None:
     ap.add_argument("--scenes", nargs="+", default=None, help="scenes of the default study (erosion deposition)")
     ap.add_argument("--fidelity", default="reduced", help="study fidelity (reduced keeps the model cheap)")
     ap.add_argument("--shards", type=int, default=4)
+    ap.add_argument("--shard-N", type=int, default=None, help="at least N / this many shards (e.g. 262144)")
+    ap.add_argument("--keep", default="all", choices=["all", "partials"], help="the study's keep")
     ap.add_argument("--json", default=None, help="also write the results to this JSON file")
     args = ap.parse_args(argv)
-    results = run(args.exponents, scenes=args.scenes, fidelity=args.fidelity, shards=args.shards)
-    print(f"fidelity {args.fidelity}, second_order true, shards {args.shards}")
+    results = run(
+        args.exponents,
+        scenes=args.scenes,
+        fidelity=args.fidelity,
+        shards=args.shards,
+        shard_N=args.shard_N,
+        keep_files=args.keep,
+    )
+    print(
+        f"fidelity {args.fidelity}, second_order true, shards {args.shards} (shard N {args.shard_N}), keep {args.keep}"
+    )
     print(table(results))
     if args.json:
         Path(args.json).write_text(json.dumps({str(k): v for k, v in results.items()}, indent=2) + "\n")
