@@ -10,8 +10,8 @@ and gather (:mod:`benchmarks.pipeline`), then measures, each in a fresh process 
 * ``sobol_partials``: the same from the shards' partial files (:func:`granular.study.partial_indices`),
 * ``separation``: the separation check (samples and the ensemble's wave time, t_flow, valid, status read,
   :func:`granular.study.separation`), which both paths run the same way,
-* ``analyse_old`` and ``analyse_partials``: the whole :func:`granular.pipeline.steps.analyse` (no figures) without
-  and with the partial files.
+* ``analyse_old`` and ``analyse_partials``: the whole :func:`granular.pipeline.steps.analyse` (no figures) from
+  the ensemble and from the shards' partial results (Sobol' sums and separation summaries).
 
 Each reports its CPU time (``time.process_time`` around the work, imports excluded) and the peak
 resident memory of its process (``ru_maxrss``, imports included). The two Sobol' stages' datasets are
@@ -56,7 +56,9 @@ def _work(study, scene: str, stage: str, files: dict):
         return st.separation(study, scene, inputs, ens)
     sf = steps.SceneFiles(*(files[k] for k in ("samples", "ensemble", "sobol", "separation")))
     if stage == "analyse_partials":
-        sf = dataclasses.replace(sf, partials=tuple(files["partials"]))
+        sf = dataclasses.replace(
+            sf, partials=tuple(files["partials"]), separation_partials=tuple(files["separation_partials"])
+        )
     steps.analyse(study, scene, sf, log=lambda line: None)
     return None
 
@@ -127,6 +129,7 @@ def run(exponents, *, scene: str = "erosion", fidelity: str = "reduced", shards:
             out = root / f"N{2**k}" / scene
             for i in range(study.shards):
                 pipeline.run_stage(study, scene, "shard", str(out), i)
+                pipeline.run_stage(study, scene, "summarise", str(out), i)
             pipeline.run_stage(study, scene, "gather", str(out))
             results[2**k] = r = {stage: run_stage(study, scene, stage, out) for stage in STAGES}
             r["largest_difference"] = largest_difference(str(out / "sobol_old.nc"), str(out / "sobol_partials.nc"))

@@ -34,7 +34,7 @@ from pathlib import Path
 #: The jobs of a sharded scene, in order. There is no sample job: each shard builds its own rows of the
 #: design, and gather joins them into samples.nc (before: a sample job wrote the whole design, 5.8-6.8 s
 #: of serial CPU at N = 2^19 with S2, 2/3 of it compressing it).
-STAGES = ("shards", "gather", "analyse")
+STAGES = ("shards", "summarise", "gather", "analyse")
 SERIAL = ("gather", "analyse")
 
 
@@ -112,12 +112,10 @@ def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None
 
     quiet = lambda line: None  # noqa: E731
     if stage == "shard":
-        design, runs, partials, summary = (
-            files[k][shard] for k in ("design", "shards", "partials", "separation_partials")
-        )
-        steps.evaluate_shard(
-            study, scene, shard, design, runs, log=quiet, partials_path=partials, separation_path=summary
-        )
+        steps.evaluate_shard(study, scene, shard, files["design"][shard], files["shards"][shard], log=quiet)
+    elif stage == "summarise":
+        paths = (files[k][shard] for k in ("design", "shards", "partials", "separation_partials"))
+        steps.summarise_shard(study, scene, shard, *paths, log=quiet)
     elif stage == "gather":
         steps.gather(study, scene, files["design"], files["shards"], files["samples"], files["ensemble"], log=quiet)
     elif stage == "analyse":
@@ -128,7 +126,7 @@ def _call(study, scene: str, stage: str, files: dict, shard: int | None) -> None
         )
         steps.analyse(study, scene, sf, log=quiet)
     else:
-        raise ValueError(f"stage {stage!r} is not one of shard, gather, analyse")
+        raise ValueError(f"stage {stage!r} is not one of shard, summarise, gather, analyse")
 
 
 def _warm_model(study, scene: str) -> None:
@@ -194,6 +192,11 @@ def run_scene(study, scene: str, out: Path, *, fresh: bool = True) -> dict:
         "maxrss_MB": max(s["maxrss_MB"] for s in shards),
         "per_shard_cpu": [s["cpu"] for s in shards],
     }
+    summaries = [run_stage(study, scene, "summarise", out, i, fresh=fresh) for i in range(study.shards)]
+    res["summarise"] = {
+        "cpu": sum(s["cpu"] for s in summaries),
+        "maxrss_MB": max(s["maxrss_MB"] for s in summaries),
+    }
     gathered = "gather" in st.design.scene_jobs(study)
     res["gather"] = run_stage(study, scene, "gather", out, fresh=fresh) if gathered else {"cpu": 0.0, "maxrss_MB": 0.0}
     res["analyse"] = run_stage(study, scene, "analyse", out, fresh=fresh)
@@ -240,9 +243,9 @@ def run(
 def table(results: dict) -> str:
     """The results as a text table: one row per N and scene."""
     head = (
-        f"{'N':>9} {'scene':<11} {'n':>3} {'shards':>7} {'(model)':>8} {'(kernel)':>8} {'gather':>7}"
+        f"{'N':>9} {'scene':<11} {'n':>3} {'shards':>7} {'(model)':>8} {'(kernel)':>8} {'summ.':>6} {'gather':>7}"
         f" {'analyse':>8} {'pipe/model':>10} {'serial/shards':>13} {'serial/model':>12}"
-        f" {'peak MB (shard/gather/analyse)':>31}"
+        f" {'peak MB (shard/summ./gather/analyse)':>37}"
     )
     lines = [head, "-" * len(head)]
     for N, scenes in results.items():
@@ -250,12 +253,14 @@ def table(results: dict) -> str:
             peaks = "/".join(f"{r[s]['maxrss_MB']:.0f}" for s in STAGES)
             lines.append(
                 f"{'2^' + str(N.bit_length() - 1):>9} {name:<11} {r['n_shards']:3d} {r['shards']['cpu']:7.2f}"
-                f" {r['model_cpu']:8.2f} {r['kernel_cpu']:8.2f} {r['gather']['cpu']:7.2f} {r['analyse']['cpu']:8.2f}"
-                f" {r['ratio']:10.2f} {r['serial_over_shards']:13.2f} {r['serial_over_model']:12.2f} {peaks:>31}"
+                f" {r['model_cpu']:8.2f} {r['kernel_cpu']:8.2f} {r['summarise']['cpu']:6.2f} {r['gather']['cpu']:7.2f}"
+                f" {r['analyse']['cpu']:8.2f}"
+                f" {r['ratio']:10.2f} {r['serial_over_shards']:13.2f} {r['serial_over_model']:12.2f} {peaks:>37}"
             )
     lines.append("CPU seconds per scene (process_time of the step call); n: shards; shards: their sum (each builds")
     lines.append("its rows of the design and runs the model on them), (model) the model's part of it, (kernel) the")
-    lines.append("compiled kernels' part of that; pipe/model: (shards - model + gather + analyse) / model;")
+    lines.append("compiled kernels' part of that; summ.: the shards' partial results, summed over the shards;")
+    lines.append("pipe/model: (shards - model + summ. + gather + analyse) / model;")
     lines.append("serial/shards, serial/model: (gather + analyse) / shards, / model (the target: at most 0.5)")
     return "\n".join(lines)
 

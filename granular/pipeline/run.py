@@ -258,7 +258,8 @@ def run_scene(
     study: Study, name: str, files: steps.SceneFiles, where: Path, log: Callable[[str], None] = print
 ) -> list[Path]:
     """One scene as the rules run it: one ``scene`` job, or every ``evaluate_shard`` (its rows of the
-    design into ``where/design/``, the model's into ``where/shards/``), ``gather`` and ``analyse``.
+    design into ``where/design/``, the model's into ``where/shards/``) and ``summarise_shard`` (their
+    partial results into ``where/partials/`` and ``where/separation_partials/``), ``gather`` and ``analyse``.
     Returns the shard files written, design then model (none for one shard)."""
     if study.shards == 1:
         steps.scene(study, name, files, log=log)
@@ -268,9 +269,8 @@ def run_scene(
     partials = tuple(str(where / "partials" / f"{i:03d}.nc") for i in range(study.shards))
     summaries = tuple(str(where / "separation_partials" / f"{i:03d}.nc") for i in range(study.shards))
     for i, (design, shard) in enumerate(zip(designs, shards, strict=True)):
-        steps.evaluate_shard(
-            study, name, i, design, shard, log=log, partials_path=partials[i], separation_path=summaries[i]
-        )
+        steps.evaluate_shard(study, name, i, design, shard, log=log)
+        steps.summarise_shard(study, name, i, design, shard, partials[i], summaries[i], log=log)
     steps.gather(study, name, designs, shards, files.samples, files.ensemble, log=log)
     steps.analyse(study, name, dataclasses.replace(files, partials=partials, separation_partials=summaries), log=log)
     return [Path(p) for p in (*designs, *shards, *partials, *summaries)]

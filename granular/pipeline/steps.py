@@ -54,36 +54,40 @@ def write_samples(study: Study, scene: str, ds: xr.Dataset, path: str) -> None:
     io.write_netcdf(ds, path, provenance=st.provenance(study, scene))
 
 
-def evaluate_shard(
-    study: Study,
-    scene: str,
-    shard: int,
-    design_path: str,
-    out_path: str,
-    log: Log = print,
-    partials_path=None,
-    separation_path=None,
-) -> None:
+def evaluate_shard(study: Study, scene: str, shard: int, design_path: str, out_path: str, log: Log = print) -> None:
     """One shard of a scene: its rows of the design, built here from the config (-> design/NNN.nc), and
     the model over them (-> shards/NNN.nc). The shard builds its own rows, so no job writes the whole
-    design before the model runs: :func:`gather` joins the shards' rows into samples.nc, chunk by chunk.
-    With ``partials_path`` and ``separation_path``, the shard's Sobol' sums and separation summary, from
-    which :func:`analyse` computes without the whole ensemble."""
+    design before the model runs: :func:`gather` joins the shards' rows into samples.nc, chunk by chunk."""
     samples = st.sample(study, scene, blocks=st.shard_blocks(study, shard))
     write_samples(study, scene, samples, design_path)
     audit = st.audit_sample(study, scene) if study.fidelity == "adaptive" else None
     ds = _evaluate(study, scene, shard, samples, log, rows=st.shard_slice(study, shard, scene), audit_samples=audit)
     io.write_netcdf(ds, out_path, provenance=st.provenance(study, scene))
     log(f"{scene} shard {shard + 1}/{study.shards} -> {design_path}, {out_path}")
-    if partials_path is not None:  # the shard's sums beside its runs (granular.study.shard_partials)
-        io.write_netcdf(
-            st.shard_partials(study, scene, ds, shard), partials_path, provenance=st.provenance(study, scene)
-        )
-        log(f"{scene} shard {shard + 1}/{study.shards}: partial results -> {partials_path}")
-    if separation_path is not None:
-        summary = st.shard_separation(study, scene, samples, ds, shard)
-        io.write_netcdf(summary, separation_path, provenance=st.provenance(study, scene))
-        log(f"{scene} shard {shard + 1}/{study.shards}: separation summary -> {separation_path}")
+
+
+def summarise_shard(
+    study: Study,
+    scene: str,
+    shard: int,
+    design_path: str,
+    shard_path: str,
+    partials_path: str,
+    separation_path: str,
+    log: Log = print,
+) -> None:
+    """A shard's partial results from its rows of the design and its model runs: the Sobol' sums
+    (-> partials/NNN.nc) and the separation summary (-> separation_partials/NNN.nc), from which
+    :func:`analyse` computes without the whole ensemble. A job of its own, so a change of the
+    ``sobol:`` or ``separation:`` options reruns it and not the model."""
+    samples = io.read_netcdf(design_path, variables=list(study.inputs(scene)))
+    with io.open_netcdf(shard_path) as lazy:
+        wanted = [*st.sobol_variables(study, scene), *st.separation_variables(study, scene, lazy.data_vars)]
+        ens = lazy[list(dict.fromkeys(wanted))].load()
+    provenance = st.provenance(study, scene)
+    io.write_netcdf(st.shard_partials(study, scene, ens, shard), partials_path, provenance=provenance)
+    io.write_netcdf(st.shard_separation(study, scene, samples, ens, shard), separation_path, provenance=provenance)
+    log(f"{scene} shard {shard + 1}/{study.shards}: partial results -> {partials_path}, {separation_path}")
 
 
 def gather(

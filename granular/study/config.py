@@ -210,7 +210,7 @@ OPTIONS: tuple[Option, ...] = (
         maximum=1.0,
     ),
     Option("separation.n_worst", 10, "integer", "worst cases stored with their parameter values", minimum=1),
-    Option("separation.bins", 10, "integer", "equal-count bins per parameter for the worst ratio in each", minimum=1),
+    Option("separation.bins", 10, "integer", "equal-probability bins per input for the worst ratio in each", minimum=1),
     Option(
         "separation.fail",
         False,

@@ -41,11 +41,13 @@ KEPT_SAMPLES = 65536
 
 #: Each kind of job of a scene, fitted to the peaks ``benchmarks/pipeline.py`` measured
 #: (docs/performance.md): a scene in one job holds its whole design, ensemble and analysis; a shard its
-#: rows and their model runs; gather copies chunks and counts the valid flags; analyse reads the shards'
-#: partial results, or (the bootstrap) every row's wave time, t_flow, valid and status.
+#: rows and their model runs; summarise reads a shard's rows back for its partial results; gather copies
+#: chunks and counts the valid flags; analyse reads the shards' partial results, or (the bootstrap) every
+#: row's wave time, t_flow, valid and status.
 JOB_MEMORY = {
     "scene": JobMemory(350e6, 400),
     "shard": JobMemory(350e6, 270),
+    "summarise": JobMemory(350e6, 200),
     "gather": JobMemory(350e6, 16),
     "analyse": JobMemory(350e6, 130),
 }
@@ -63,7 +65,7 @@ def scene_jobs(study: Study) -> tuple[str, ...]:
     if study.shards == 1:
         return ("scene",)
     gathered = study.keep != "partials" or not partials_reduce(study)
-    return ("shard", "gather", "analyse") if gathered else ("shard", "analyse")
+    return ("shard", "summarise", "gather", "analyse") if gathered else ("shard", "summarise", "analyse")
 
 
 def job_rows(study: Study, scene_name: str, job: str) -> int:
@@ -72,7 +74,8 @@ def job_rows(study: Study, scene_name: str, job: str) -> int:
     summaries' kept samples, the other jobs' the whole design's."""
     speeds = study.scene(scene_name).wave_speeds
     N = largest_N(study)
-    blocks = -(-N // study.shards) if job == "shard" else N  # the largest shard holds ceil(N / shards)
+    # the largest shard holds ceil(N / shards)
+    blocks = -(-N // study.shards) if job in ("shard", "summarise") else N
     rows = blocks * study.block_size(scene_name)
     if job == "analyse" and partials_reduce(study) and study.sobol.target is None:
         rows = min(rows, 2 * KEPT_SAMPLES)
@@ -80,7 +83,7 @@ def job_rows(study: Study, scene_name: str, job: str) -> int:
 
 
 def job_memory(study: Study, scene_name: str, job: str) -> int:
-    """Bytes a ``job`` (``scene``, ``shard``, ``gather`` or ``analyse``) of the scene needs, about."""
+    """Bytes a ``job`` (``scene``, ``shard``, ``summarise``, ``gather`` or ``analyse``) of the scene needs, about."""
     m = JOB_MEMORY[job]
     return int(m.base + m.per_row * job_rows(study, scene_name, job))
 
@@ -113,10 +116,11 @@ def _too_large(study: Study, name: str, job: str, need: int, available: int) -> 
         if study.sobol.target is not None
         else f"N = {study.N}: scene {name} needs about"
     )
-    rows = f" ({job_rows(study, name, job)} design rows{' per shard' if job == 'shard' else ''})"
+    rows = f" ({job_rows(study, name, job)} design rows{' per shard' if job in ('shard', 'summarise') else ''})"
     text = f"{head} {need / 1e9:.1f} GB {what}{at}{rows}, and this machine has {available / 1e9:.1f} GB;"
     shards = _fitting_shards(study, name, available)
-    fixes = [f"raise shards (shards = {shards} fits)"] if shards is not None and job in ("scene", "shard") else []
+    shrinks = job in ("scene", "shard", "summarise")
+    fixes = [f"raise shards (shards = {shards} fits)"] if shards is not None and shrinks else []
     fixes.append(
         "lower sobol.target.N_max"
         if study.sobol.target is not None

@@ -91,6 +91,7 @@ def _with_attrs(ds: xr.Dataset, study: Study, scene_name: str, effects: str) -> 
     ds.attrs.update(
         **design_attrs(study, study.scene(scene_name).scene, scene_name, effects),
         threshold=study.separation.threshold,
+        kept_samples=sp.KEPT_SAMPLES,
     )
     return ds
 

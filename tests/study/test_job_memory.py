@@ -50,9 +50,9 @@ def test_analyse_from_partial_results_does_not_grow_with_N_and_from_the_ensemble
 
 
 def test_keep_partials_runs_no_gather_where_the_partial_results_reduce():
-    assert study.design.scene_jobs(big(shards=4, keep="partials")) == ("shard", "analyse")
+    assert study.design.scene_jobs(big(shards=4, keep="partials")) == ("shard", "summarise", "analyse")
     boot = big(shards=4, keep="partials", sobol={"interval": "bootstrap"})
-    assert study.design.scene_jobs(boot) == ("shard", "gather", "analyse")
+    assert study.design.scene_jobs(boot) == ("shard", "summarise", "gather", "analyse")
 
 
 def test_a_job_that_sharding_cannot_shrink_is_refused_without_the_shard_advice():

@@ -136,12 +136,12 @@ def test_wrong_config_fails_before_any_job(tmp_path, change, key):
 
 @pytest.mark.parametrize(
     ("shards", "rules", "absent"),
-    [(2, ("evaluate_shard", "gather", "analyse", "verdict"), ("scene", "sample")),
-     (1, ("scene", "verdict"), ("sample", "evaluate_shard", "gather", "analyse"))],
+    [(2, ("evaluate_shard", "summarise_shard", "gather", "analyse", "verdict"), ("scene", "sample")),
+     (1, ("scene", "verdict"), ("sample", "evaluate_shard", "summarise_shard", "gather", "analyse"))],
 )  # fmt: skip
 def test_dry_run_lists_the_study(tmp_path, shards, rules, absent):
-    """Sharded, a scene is the shards (each builds its rows of the design), gather and analyse; with one
-    shard it is one job."""
+    """Sharded, a scene is the shards (each builds its rows of the design), their partial results, gather
+    and analyse; with one shard it is one job."""
     proc = run(tmp_path, {**TINY, "shards": shards}, "-n", "--quiet", "rules")
     assert proc.returncode == 0
     out = proc.stdout + proc.stderr
@@ -188,17 +188,20 @@ def test_a_study_file_drops_merged_keys_with_null(tmp_path):
 
 
 def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny, tmp_path):
-    """Only the separation settings change: the evaluation is not rerun; the verdict job fails. On a
-    copy of the tiny run (times kept), which the other tests read as it was made."""
+    """Only the separation settings change: the evaluation is not rerun (the shards' partial results
+    are); the verdict job fails. On a copy of the tiny run (times kept), which the other tests read as
+    it was made."""
     workdir = tmp_path / "tiny"
     shutil.copytree(tiny[0], workdir, symlinks=True)
     shard = workdir / "results/tiny/erosion/shards/000.nc"
-    before = shard.stat().st_mtime_ns
+    summary = workdir / "results/tiny/erosion/separation_partials/000.nc"
+    before, summarised = shard.stat().st_mtime_ns, summary.stat().st_mtime_ns
     cfg = {**TINY, "separation": {"threshold": 1e-7, "fail": True}}
     proc = run(workdir, cfg, "-c2", check=False)
     assert proc.returncode != 0
     assert "claim FAILS" in proc.stdout + proc.stderr
     assert shard.stat().st_mtime_ns == before
+    assert summary.stat().st_mtime_ns > summarised  # rerun: the threshold enters the shards' summaries
     with xr.open_dataset(workdir / "results/tiny/erosion/separation.nc") as ds:
         assert int(ds["claim_holds"]) == 0
     assert not (workdir / "results/tiny/verdict.txt").exists()

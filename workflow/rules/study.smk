@@ -130,10 +130,6 @@ else:
         output:
             design=kept(f"{RESULTS}/{{scene}}/design/{{shard}}.nc"),
             ensemble=kept(f"{RESULTS}/{{scene}}/shards/{{shard}}.nc"),
-            # the shard's partial sums and separation summary (granular.study.shard_partials,
-            # separation_partials): analyse combines them
-            partials=f"{RESULTS}/{{scene}}/partials/{{shard}}.nc",
-            separation_partials=f"{RESULTS}/{{scene}}/separation_partials/{{shard}}.nc",
         log:
             f"{RESULTS}/{{scene}}/logs/shard-{{shard}}.log",
         benchmark:
@@ -147,6 +143,29 @@ else:
             depends_on=depends_on("evaluate"),
         script:
             "../scripts/evaluate.py"
+
+    # the shard's partial results (granular.study.shard_partials, separation_partials), which analyse
+    # combines: a job of its own, so a new sobol: or separation: block reruns it and not the model
+    rule summarise_shard:
+        input:
+            design=f"{RESULTS}/{{scene}}/design/{{shard}}.nc",
+            ensemble=f"{RESULTS}/{{scene}}/shards/{{shard}}.nc",
+        output:
+            partials=f"{RESULTS}/{{scene}}/partials/{{shard}}.nc",
+            separation_partials=f"{RESULTS}/{{scene}}/separation_partials/{{shard}}.nc",
+        log:
+            f"{RESULTS}/{{scene}}/logs/summarise-{{shard}}.log",
+        benchmark:
+            f"{RESULTS}/{{scene}}/benchmarks/summarise-{{shard}}.tsv"
+        conda:
+            "../envs/granular.yaml"
+        resources:
+            mem_mb=job_mem_mb("summarise"),
+            runtime=10,
+        params:
+            depends_on=depends_on("analyse"),
+        script:
+            "../scripts/summarise.py"
 
     rule gather:
         input:

@@ -1,5 +1,5 @@
 """Rule evaluate_shard (sharded studies): one shard's rows of the design and the model over them
-(config -> design/NNN.nc, shards/NNN.nc, partials/NNN.nc, separation_partials/NNN.nc)."""
+(config -> design/NNN.nc, shards/NNN.nc)."""
 
 from granular import io, study
 from granular.pipeline import steps
@@ -10,13 +10,4 @@ if "snakemake" in globals():
         cfg = study.resolve_config(sm.config)
         shard = int(sm.wildcards.shard)
         out = sm.output
-        steps.evaluate_shard(
-            cfg,
-            sm.wildcards.scene,
-            shard,
-            out.design,
-            out.ensemble,
-            log=log,
-            partials_path=out.partials,
-            separation_path=out.separation_partials,
-        )
+        steps.evaluate_shard(cfg, sm.wildcards.scene, shard, out.design, out.ensemble, log=log)
