@@ -41,7 +41,7 @@ def separation_variables(study: Study, scene_name: str, available) -> list[str]:
 def separation(study: Study, scene_name: str, samples: xr.Dataset, ensemble: xr.Dataset) -> xr.Dataset:
     """The paper's claim per sample: the wave time t_e or t_d over the flux relaxation time t_flow.
 
-    Holds the ratio of the kept samples (:mod:`~granular.study.separation_partials`: all of them up to
+    Holds the ratio of the kept samples (``granular.study.separation_partials``: all of them up to
     its ``KEPT_SAMPLES`` rows; NaN where not valid, with ``valid`` and ``status`` saying why), and over
     every sample its maximum, the fraction above ``separation.threshold``, the ``n_worst`` largest
     ratios with their parameter values and, per parameter, the largest ratio in each of ``bins``

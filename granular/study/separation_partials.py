@@ -404,7 +404,7 @@ def summary_of(ds: xr.Dataset) -> SeparationSummary:
 def shard_separation(
     study: Study, scene_name: str, samples: xr.Dataset, ensemble: xr.Dataset, shard: int
 ) -> xr.Dataset:
-    """Shard ``shard``'s separation summary as separation_partials/NNN.nc holds it: :func:`summary_dataset`
+    """Shard ``shard``'s separation summary as separation_partials/NNN.nc holds it: ``summary_dataset``
     of its rows of the design ``samples`` and its model runs ``ensemble``, at each wave speed."""
     blocks = shard_blocks(study, shard)
     indicator = partials_reduce(study)
