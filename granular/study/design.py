@@ -48,7 +48,7 @@ JOB_MEMORY = {
     "scene": JobMemory(350e6, 400),
     "shard": JobMemory(350e6, 270),
     "summarise": JobMemory(350e6, 200),
-    "gather": JobMemory(350e6, 16),
+    "gather": JobMemory(350e6, 20),
     "analyse": JobMemory(350e6, 130),
 }
 
@@ -121,6 +121,8 @@ def _too_large(study: Study, name: str, job: str, need: int, available: int) -> 
     shards = _fitting_shards(study, name, available)
     shrinks = job in ("scene", "shard", "summarise")
     fixes = [f"raise shards (shards = {shards} fits)"] if shards is not None and shrinks else []
+    if job == "gather" and partials_reduce(study):
+        fixes.append("set keep: partials (then no gather job runs)")
     fixes.append(
         "lower sobol.target.N_max"
         if study.sobol.target is not None

@@ -61,3 +61,5 @@ def test_a_job_that_sharding_cannot_shrink_is_refused_without_the_shard_advice()
     with pytest.raises(study.ConfigError, match=r"each gather job .*lower N \(N = \d+ fits\)") as err:
         study.check_memory(s, need - 1)
     assert "raise shards" not in str(err.value)
+    assert "set keep: partials" in str(err.value)  # then no gather job runs
+    study.check_memory(s.replace(keep="partials"), need - 1)
