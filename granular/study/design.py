@@ -39,17 +39,18 @@ class JobMemory:
 #: reduce, twice over while it merges two summaries.
 KEPT_SAMPLES = 65536
 
-#: Each kind of job of a scene, fitted to the peaks ``benchmarks/pipeline.py`` measured
-#: (docs/performance.md): a scene in one job holds its whole design, ensemble and analysis; a shard its
-#: rows and their model runs; summarise reads a shard's rows back for its partial results; gather copies
-#: chunks and counts the valid flags; analyse reads the shards' partial results, or (the bootstrap) every
-#: row's wave time, t_flow, valid and status.
+#: Each kind of job of a scene, fitted to the peaks SLURM's accounting measured of the workflow's jobs
+#: (MaxRSS, docs/performance.md): ``benchmarks/pipeline.py``'s per-row peaks, and a base of imports and the
+#: Snakemake job's own process. A scene in one job holds its whole design, ensemble and analysis; a
+#: shard its rows and their model runs; summarise reads a shard's rows back for its partial results;
+#: gather copies chunks and counts the valid flags; analyse reads the shards' partial results, or (the
+#: bootstrap) every row's wave time, t_flow, valid and status.
 JOB_MEMORY = {
-    "scene": JobMemory(350e6, 400),
-    "shard": JobMemory(350e6, 270),
-    "summarise": JobMemory(350e6, 200),
-    "gather": JobMemory(350e6, 20),
-    "analyse": JobMemory(350e6, 130),
+    "scene": JobMemory(500e6, 400),
+    "shard": JobMemory(500e6, 270),
+    "summarise": JobMemory(500e6, 150),
+    "gather": JobMemory(500e6, 20),
+    "analyse": JobMemory(500e6, 130),
 }
 
 

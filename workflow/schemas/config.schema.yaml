@@ -368,7 +368,7 @@ properties:
         - type: string
           pattern: ^[-+]?[0-9]+$
       bins:
-        description: equal-count bins per parameter for the worst ratio in each
+        description: equal-probability bins per input for the worst ratio in each
         default: 10
         anyOf:
         - type: integer
