@@ -47,7 +47,7 @@ KEPT_SAMPLES = 65536
 #: bootstrap) every row's wave time, t_flow, valid and status.
 JOB_MEMORY = {
     "scene": JobMemory(500e6, 400),
-    "shard": JobMemory(500e6, 270),
+    "shard": JobMemory(500e6, 300),
     "summarise": JobMemory(500e6, 150),
     "gather": JobMemory(500e6, 20),
     "analyse": JobMemory(500e6, 130),
