@@ -114,16 +114,44 @@ def judged_halfwidths(ds: xr.Dataset, kinds, outputs) -> tuple[np.ndarray, np.nd
     """
     hw, judged = [], []
     for k in kinds:
-        idx = ds[k].sel(output=list(outputs))
-        conf = ds[f"{k}_conf"].sel(output=list(outputs))
-        floor = np.maximum(ds[f"noise_floor_{k}"], ds[f"roundoff_floor_{k}"]).sel(output=list(outputs))
-        real = idx["parameter"] != DUMMY
-        if "parameter_2" in idx.dims:
-            real = real & (idx["parameter_2"] != DUMMY)
-        upper = (idx + conf).where(real)
-        hw.append(conf.values.ravel())
-        judged.append(((upper > floor) & conf.notnull()).transpose(*conf.dims).values.ravel())
+        # numpy on the arrays, not xarray arithmetic: a search over many designs judges thousands of looks
+        conf = ds[f"{k}_conf"]
+        dims = conf.dims
+        idx = ds[k].transpose(*dims).values
+        upper = np.where(_not_dummy(ds, dims), idx + conf.values, np.nan)
+        floor = np.maximum(_on(ds[f"noise_floor_{k}"], dims), _on(ds[f"roundoff_floor_{k}"], dims))
+        at = _positions(ds, outputs)
+        axis = dims.index("output")
+        good = (upper > floor) & ~np.isnan(conf.values)
+        hw.append(np.take(conf.values, at, axis=axis).ravel())
+        judged.append(np.take(good, at, axis=axis).ravel())
     return np.concatenate(hw), np.concatenate(judged)
+
+
+def _positions(ds: xr.Dataset, outputs) -> np.ndarray:
+    """Where ``outputs`` sit on ``ds``'s output dim (KeyError for one it lacks)."""
+    at = ds.indexes["output"].get_indexer(list(outputs))
+    if (at < 0).any():
+        missing = [o for o, i in zip(outputs, at, strict=True) if i < 0]
+        raise KeyError(f"{missing} not among the outputs {list(ds['output'].values)}")
+    return at
+
+
+def _not_dummy(ds: xr.Dataset, dims) -> np.ndarray:
+    """True on the real parameters (``parameter`` and ``parameter_2`` not the dummy), shaped to broadcast on ``dims``."""
+    real = np.ones((1,) * len(dims), dtype=bool)
+    for i, d in enumerate(dims):
+        if d in ("parameter", "parameter_2"):
+            shape = [1] * len(dims)
+            shape[i] = -1
+            real = real & (ds[d].values != DUMMY).reshape(shape)
+    return real
+
+
+def _on(da: xr.DataArray, dims) -> np.ndarray:
+    """``da``'s values with its dims in the order of ``dims`` and a length-1 axis for each dim it lacks."""
+    present = [d for d in dims if d in da.dims]
+    return np.expand_dims(da.transpose(*present).values, [i for i, d in enumerate(dims) if d not in da.dims])
 
 
 def _largest(hw: np.ndarray, judged: np.ndarray) -> float:

@@ -237,26 +237,30 @@ def results_dataset(results: list[OutputIndices], design: IndexDesign, used: lis
     each prefix), however they were computed: in one pass over the rows or from the shards' partial sums."""
     outputs, names, N, n_used = [r.name for r in results], list(design.names), design.N, used[-1]
     prefixes, second_order, interval, R = prefix_sizes(N), design.second_order, design.interval, design.R
-    coords = {
+    # variables in file order, built as arrays and made a Dataset once: a search over many designs
+    # (sequential_indices, the coverage checks) builds thousands of these, and xarray's alignment on each
+    # assignment cost more than the estimators
+    variables = {
         name: _var(name, name, values)
         for name, values in (("output", outputs), ("parameter", names), ("n_base", prefixes))
     }
-    ds = xr.Dataset(coords=coords)
-    ds = _index_variables(ds, results, design)
+    variables.update(_index_variables(results, design))
     if interval == "replicates":
-        ds = _replicate_variables(ds, results, design)
-    ds["n_base_used"] = _var("n_base_used", "n_base", used)
-    ds["constant_output"] = _var("constant_output", "output", np.array([r.full["constant"] for r in results]))
-    _output_moments(ds, results)
+        variables.update(_replicate_variables(results, design))
+    variables["n_base_used"] = _var("n_base_used", "n_base", used)
+    variables["constant_output"] = _var("constant_output", "output", np.array([r.full["constant"] for r in results]))
+    variables.update(_output_moments(results))
     rtol = max(ROUNDOFF_RTOL, ROUNDOFF_RTOL if output_rtol is None else float(output_rtol))
-    _noise(ds, names, second_order, rtol)
-    ds.attrs["noise_floor_rule"] = NOISE_FLOOR_RULE
-    ds.attrs["output_rtol"] = rtol
-    ds.attrs["interval"] = interval
-    ds.attrs["replicates"] = R
-    ds.attrs["n_blocks_dropped"] = int(N - n_used)
-    ds.attrs["n_blocks_used"] = int(n_used)
-    return ds
+    variables.update(_noise(variables, names, second_order, rtol))
+    attrs = {
+        "noise_floor_rule": NOISE_FLOOR_RULE,
+        "output_rtol": rtol,
+        "interval": interval,
+        "replicates": R,
+        "n_blocks_dropped": int(N - n_used),
+        "n_blocks_used": int(n_used),
+    }
+    return xr.Dataset(variables, attrs=attrs)  # the variables named after their dim are its coordinates
 
 
 def checked_design(N: int, keep, interval: str, replicates: int) -> tuple[np.ndarray, int]:
@@ -341,49 +345,52 @@ def _analyse_output(name: str, values, design: IndexDesign) -> OutputIndices:
     return OutputIndices(name, full, tuple(conv), *moments)
 
 
-def _index_variables(ds, results: list[OutputIndices], design: IndexDesign) -> xr.Dataset:
+def _index_variables(results: list[OutputIndices], design: IndexDesign) -> dict:
     """S1, ST (and S2) with their half-widths and the convergence record, from the per-output results."""
     lvl = f"{100 * design.confidence_level:g} %"
     how = "bootstrap" if design.interval == "bootstrap" else f"Student-t over {design.R} replicates"
     names = list(design.names)
+    out = {}
     for k in ("S1", "ST", "S2") if design.second_order else ("S1", "ST"):
         if k == "S2":
-            ds = ds.assign_coords(parameter_2=_var("parameter_2", "parameter_2", names))
+            out["parameter_2"] = _var("parameter_2", "parameter_2", names)
         dims = ("output", "parameter", "parameter_2") if k == "S2" else ("output", "parameter")
-        ds[k] = _var(k, dims, np.array([r.full[k] for r in results]))
-        ds[f"{k}_conf"] = _var(
+        out[k] = _var(k, dims, np.array([r.full[k] for r in results]))
+        out[f"{k}_conf"] = _var(
             "{k}_conf", dims, np.array([r.full[f"{k}_conf"] for r in results]), k=k, level=lvl, how=how
         )
     for k in ("S1", "ST"):
         for suffix in ("", "_conf"):
             arr = np.array([[c[f"{k}{suffix}"] for c in r.convergence] for r in results])  # (output, n_base, D)
-            ds[f"{k}{suffix}_convergence"] = _var(
+            out[f"{k}{suffix}_convergence"] = _var(
                 "{k}_convergence", ("n_base", "output", "parameter"), arr.transpose(1, 0, 2), k=f"{k}{suffix}"
             )
-    return ds
+    return out
 
 
-def _replicate_variables(ds, results: list[OutputIndices], design: IndexDesign) -> xr.Dataset:
+def _replicate_variables(results: list[OutputIndices], design: IndexDesign) -> dict:
     """The per-replicate indices and variances (dim ``replicate``), so a reader can check the interval."""
     R, second_order = design.R, design.second_order
-    ds = ds.assign_coords(replicate=_var("replicate", "replicate", np.arange(R)))
+    out = {"replicate": _var("replicate", "replicate", np.arange(R))}
     for k in ("S1", "ST") + (("S2",) if second_order else ()):
         dims = ("output", "replicate", "parameter") + (("parameter_2",) if k == "S2" else ())
-        ds[f"{k}_replicate"] = _var("{k}_replicate", dims, np.array([r.full[f"{k}_replicate"] for r in results]), k=k)
-    ds["output_variance_replicate"] = _var(
+        out[f"{k}_replicate"] = _var("{k}_replicate", dims, np.array([r.full[f"{k}_replicate"] for r in results]), k=k)
+    out["output_variance_replicate"] = _var(
         "output_variance_replicate", ("output", "replicate"), np.array([r.full["variance_replicate"] for r in results])
     )
-    return ds
+    return out
 
 
-def _output_moments(ds, results: list[OutputIndices]) -> None:
-    """Mean and variance of each analysed output (in place)."""
-    ds["output_mean"] = _var("output_mean", "output", [r.mean for r in results])
-    ds["output_variance"] = _var("output_variance", "output", [r.variance for r in results])
+def _output_moments(results: list[OutputIndices]) -> dict:
+    """Mean and variance of each analysed output."""
+    return {
+        "output_mean": _var("output_mean", "output", np.array([r.mean for r in results])),
+        "output_variance": _var("output_variance", "output", np.array([r.variance for r in results])),
+    }
 
 
-def _noise(ds: xr.Dataset, names: list[str], second_order: bool, rtol: float) -> None:
-    """Noise floors and the above-noise flags (in place).
+def _noise(variables: Mapping[str, tuple], names: list[str], second_order: bool, rtol: float) -> dict:
+    """Noise floors and the above-noise flags, from the ``(dims, values, attrs)`` of the indices.
 
     An index is above the noise when its lower confidence bound exceeds both floors of its kind:
 
@@ -399,28 +406,32 @@ def _noise(ds: xr.Dataset, names: list[str], second_order: bool, rtol: float) ->
       dwarfs its standard deviation. Without it a structurally zero ST of 1e-32 with a half-width of
       1e-33 reads as a sensitivity. A constant output has q = inf: nothing is above the noise.
     """
-    has_dummy = DUMMY in names
     kinds = ["S1", "ST"] + (["S2"] if second_order else [])
-    var = ds["output_variance"].values
+    mean, var = variables["output_mean"][1], variables["output_variance"][1]
     with np.errstate(divide="ignore", invalid="ignore"):
-        q = np.where(var > 0, 1.0 + ds["output_mean"].values ** 2 / var, np.inf)
+        q = np.where(var > 0, 1.0 + mean**2 / var, np.inf)
     roundoff = {"S1": 2 * rtol * np.sqrt(q), "ST": 2 * rtol**2 * q, "S2": 4 * rtol * np.sqrt(q)}
+    dummy = names.index(DUMMY) if DUMMY in names else None
+    out = {}
     for k in kinds:
-        idx, conf = ds[k], ds[f"{k}_conf"]
-        if not has_dummy:
-            floor = xr.zeros_like(ds["output_mean"])
+        dims, idx = variables[k][:2]
+        conf = variables[f"{k}_conf"][1]
+        if dummy is None:
+            floor = np.zeros_like(mean)
         elif k == "S2":
             # S2 pairs with the dummy: (j, dummy) in the upper triangle, or (dummy, j) below it.
-            pair = (np.abs(idx.sel(parameter_2=DUMMY)) + conf.sel(parameter_2=DUMMY)).drop_vars("parameter_2")
-            pair = pair.where(pair["parameter"] != DUMMY)
-            floor = pair.max("parameter", skipna=True).fillna(0.0)
+            pair = np.abs(idx[:, :, dummy]) + conf[:, :, dummy]  # (output, parameter)
+            pair[:, dummy] = np.nan
+            floor = np.fmax.reduce(pair, axis=1)  # the largest, NaN skipped
+            floor[np.isnan(floor)] = 0.0
         else:
-            floor = np.abs(idx.sel(parameter=DUMMY)) + conf.sel(parameter=DUMMY)
-            floor = floor.drop_vars("parameter")
-        ds[f"noise_floor_{k}"] = _var("noise_floor_{k}", "output", floor.values, k=k)
-        ds[f"roundoff_floor_{k}"] = _var("roundoff_floor_{k}", "output", roundoff[k], k=k)
+            floor = np.abs(idx[:, dummy]) + conf[:, dummy]
+        out[f"noise_floor_{k}"] = _var("noise_floor_{k}", "output", floor, k=k)
+        out[f"roundoff_floor_{k}"] = _var("roundoff_floor_{k}", "output", roundoff[k], k=k)
         lower = idx - conf
-        above = (lower > floor) & (lower > ds[f"roundoff_floor_{k}"])
+        wide = (slice(None),) + (None,) * (idx.ndim - 1)  # the per-output floors against every index
+        above = (lower > floor[wide]) & (lower > roundoff[k][wide])
         if k == "S2":
-            above = above & idx.notnull()
-        ds[f"{k}_above_noise"] = _var("{k}_above_noise", idx.dims, above.values, k=k)
+            above = above & ~np.isnan(idx)
+        out[f"{k}_above_noise"] = _var("{k}_above_noise", dims, above, k=k)
+    return out
