@@ -194,7 +194,9 @@ def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny, tmp_path):
     shutil.copytree(tiny[0], workdir, symlinks=True)
     shard = workdir / "results/tiny/erosion/shards/000.nc"
     before = shard.stat().st_mtime_ns
-    cfg = {**TINY, "separation": {"threshold": 1e-7, "fail": True}}
+    # erosion alone: one analyse job reruns, not four (a scene's jobs do not depend on the others)
+    one_scene = {**TINY, "scenes": {"deposition": None, "ease": None, "steepen": None}}
+    cfg = {**one_scene, "separation": {"threshold": 1e-7, "fail": True}}
     proc = run(workdir, cfg, "-c2", check=False)
     assert proc.returncode != 0
     assert "claim FAILS" in proc.stdout + proc.stderr
@@ -231,6 +233,26 @@ def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_pa
         for name in ("samples.nc", "ensemble.nc", "separation.nc"):
             same_variables(one / name, two / name)
         close_variables(one / "sobol.nc", two / "sobol.nc")
+
+
+def test_keep_partials_keeps_the_results_and_the_partial_sums(tiny, tmp_path, same_variables):
+    """``keep: partials``: a sharded run keeps its results and the shards' partial sums, and removes
+    samples.nc, ensemble.nc and the shards' rows and runs once analyse has read them; its results are
+    those of the tiny run, which keeps everything (two of its scenes: a scene's numbers do not depend on
+    the others)."""
+    run(tmp_path, {**TINY, "scenes": {"deposition": None, "steepen": None}, "keep": "partials"}, "-c2")
+    lean, full = tmp_path / "results/tiny", tiny[0] / "results/tiny"
+    *lines, summary = (lean / "verdict.txt").read_text().splitlines()
+    assert len(lines) == 2 and set(lines) <= set((full / "verdict.txt").read_text().splitlines()), lines
+    assert summary == "separation claim FAILS in some scene (ease; holds in 1 of 2)"
+    for scene in ("erosion", "ease"):
+        here, there = lean / scene, full / scene
+        assert not (here / "samples.nc").exists() and not (here / "ensemble.nc").exists()
+        assert not list(here.glob("shards/*.nc")) and not list(here.glob("design/*.nc"))
+        assert len(list(here.glob("partials/*.nc"))) == TINY["shards"]
+        assert (here / "figures/worst_ratio.png").stat().st_size > 10_000
+        for name in ("sobol.nc", "separation.nc"):
+            same_variables(here / name, there / name)
 
 
 def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_variables):
