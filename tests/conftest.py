@@ -77,6 +77,20 @@ def root() -> Path:
     return ROOT
 
 
+@pytest.fixture(scope="session")
+def config_schema(tmp_path_factory) -> str:
+    """The study config's schema as a JSON file, for ``snakemake.utils.validate``: the dict Snakemake's
+    own loader reads from the YAML file, written once, so that each validation reads it with the json
+    module instead of parsing the YAML again (0.1 s a call, in tests that validate a hundred configs)."""
+    import json
+
+    from snakemake.common.configfile import load_configfile
+
+    path = tmp_path_factory.mktemp("schema") / "config.schema.json"
+    path.write_text(json.dumps(load_configfile(str(SCHEMA))))
+    return str(path)
+
+
 def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = None) -> list[Path]:
     """One scene of ``cfg`` into ``out`` through :mod:`granular.pipeline.steps`, as the rules run it: one
     ``scene`` job with one shard, else ``sample``, every ``evaluate_shard``, ``gather`` and ``analyse``.

@@ -15,17 +15,18 @@ from snakemake.utils import validate
 from granular import closures, study
 
 ROOT = Path(__file__).resolve().parents[2]
-SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
+
+
+DEFAULT = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
 
 
 @pytest.fixture
 def default():
-    with open(ROOT / "config" / "config.yaml") as f:
-        return yaml.safe_load(f)
+    return copy.deepcopy(DEFAULT)
 
 
-def test_default_config_is_valid(default):
-    validate(copy.deepcopy(default), SCHEMA)
+def test_default_config_is_valid(config_schema, default):
+    validate(copy.deepcopy(default), config_schema)
     cfg = study.resolve_config(default)
     assert cfg.name == "default"
     assert set(cfg.scenes) == {"erosion", "deposition", "ease", "steepen"}
@@ -82,10 +83,10 @@ def test_wrong_config_names_the_key(default, change, message):
         lambda c: c["separation"].update(threshold=-1),
     ],
 )
-def test_schema_rejects_the_same_mistakes(default, change):
+def test_schema_rejects_the_same_mistakes(config_schema, default, change):
     change(default)
     with pytest.raises(WorkflowError):
-        validate(default, SCHEMA)
+        validate(default, config_schema)
 
 
 def test_box_crossing_the_dense_limit_is_refused_naming_the_bound(default):
@@ -122,7 +123,7 @@ def test_null_removes_a_parameter_and_constant_fixes_one(default):
     assert study.model_parameters(cfg, samples).Z == 6.0
 
 
-def test_null_drops_a_key_merged_from_the_default(default):
+def test_null_drops_a_key_merged_from_the_default(config_schema, default):
     """A study file is merged onto the default key by key: fixing a parameter keeps the default's lower
     and upper, refused with a message that says to null them; nulled, they are gone."""
     fixed = {"distribution": "constant", "value": 0.0}
@@ -134,12 +135,12 @@ def test_null_drops_a_key_merged_from_the_default(default):
         "scenes": {"ease": {"phi1": {"distribution": "constant", "value": 25.0, "lower": None, "upper": None}}},
     }
     merged = snakemake_merged(default, study_file)
-    validate(copy.deepcopy(merged), SCHEMA)  # the schema takes the nulls too
+    validate(copy.deepcopy(merged), config_schema)  # the schema takes the nulls too
     for dist, key in (("uniform", "sd"), ("constant", "lower")):
         spec = dict(default["parameters"]["xi"]) if dist == "uniform" else dict(fixed)
-        validate({**default, "parameters": {"xi": {**spec, key: None}}}, SCHEMA)
+        validate({**default, "parameters": {"xi": {**spec, key: None}}}, config_schema)
         with pytest.raises(WorkflowError):  # another distribution's key, as a number
-            validate({**default, "parameters": {"xi": {**spec, key: 0.1}}}, SCHEMA)
+            validate({**default, "parameters": {"xi": {**spec, key: 0.1}}}, config_schema)
     cfg = study.resolve_config(merged)
     assert cfg.parameters["xi"] == fixed
     assert cfg.scene("ease").entry["phi1"] == {"distribution": "constant", "value": 25.0}
@@ -147,12 +148,12 @@ def test_null_drops_a_key_merged_from_the_default(default):
     assert cfg.inputs("ease") == ("c_hat", "S", "Z", "e")
 
 
-def test_a_default_step_becomes_a_start_from_rest_with_phi0_null(default):
+def test_a_default_step_becomes_a_start_from_rest_with_phi0_null(config_schema, default):
     start = {"kind": "from_rest", "phi1": 28.85}
     with pytest.raises(study.ConfigError, match=r"scenes\.erosion\.phi0: .*set phi0 to null"):
         study.resolve_config(snakemake_merged(default, {"scenes": {"erosion": start}}))
     merged = snakemake_merged(default, {"scenes": {"erosion": {**start, "phi0": None}}})
-    validate(copy.deepcopy(merged), SCHEMA)
+    validate(copy.deepcopy(merged), config_schema)
     assert study.resolve_config(merged).scene("erosion").scene.kind == "from_rest"
 
 
@@ -221,7 +222,7 @@ def _outside_values(o):
 
 
 @pytest.mark.parametrize("option", study.OPTIONS, ids=lambda o: o.key)
-def test_schema_and_resolve_config_refuse_the_same_values(default, option):
+def test_schema_and_resolve_config_refuse_the_same_values(config_schema, default, option):
     """The schema written from OPTIONS and resolve_config reject the same out-of-rule values, and both
     accept the default."""
     *sections, name = option.key.split(".")
@@ -234,11 +235,11 @@ def test_schema_and_resolve_config_refuse_the_same_values(default, option):
         with pytest.raises(study.ConfigError, match=re.escape(option.key)):
             study.resolve_config(cfg)
         with pytest.raises(WorkflowError):
-            validate(copy.deepcopy(cfg), SCHEMA)
+            validate(copy.deepcopy(cfg), config_schema)
 
 
 @pytest.mark.parametrize("name", ["..", ".", "a/b", "/abs/path", "../x", "a|b", "a\\b", ".hidden", "", "a b"])
-def test_names_that_would_escape_results_or_act_as_patterns_are_refused(default, name):
+def test_names_that_would_escape_results_or_act_as_patterns_are_refused(config_schema, default, name):
     """Study and scene names become directories of results/ and wildcard values: refused at parse time,
     naming the key, by resolve_config and by the schema alike."""
     cfg = copy.deepcopy(default)
@@ -246,21 +247,21 @@ def test_names_that_would_escape_results_or_act_as_patterns_are_refused(default,
     with pytest.raises(study.ConfigError, match=r"^study = .* is not a valid name"):
         study.resolve_config(cfg)
     with pytest.raises(WorkflowError):
-        validate(copy.deepcopy(cfg), SCHEMA)
+        validate(copy.deepcopy(cfg), config_schema)
     cfg = copy.deepcopy(default)
     cfg["scenes"][name] = cfg["scenes"].pop("erosion")
     with pytest.raises(study.ConfigError, match=r"^scenes: .* is not a valid scene name"):
         study.resolve_config(cfg)
     with pytest.raises(WorkflowError):
-        validate(copy.deepcopy(cfg), SCHEMA)
+        validate(copy.deepcopy(cfg), config_schema)
 
 
-def test_ordinary_names_are_accepted(default):
+def test_ordinary_names_are_accepted(config_schema, default):
     cfg = copy.deepcopy(default)
     cfg["study"] = "run-2.1_b"
     cfg["scenes"]["steep.er-1"] = cfg["scenes"].pop("erosion")
     assert "steep.er-1" in study.resolve_config(cfg).scenes
-    validate(copy.deepcopy(cfg), SCHEMA)
+    validate(copy.deepcopy(cfg), config_schema)
 
 
 # ------------------------------------------------------------------ issue 27: the config as a researcher writes it
@@ -282,7 +283,7 @@ NUMERIC = [o for o in study.OPTIONS if o.kind in ("integer", "number", "boolean"
 
 
 @pytest.mark.parametrize("option", NUMERIC, ids=lambda o: o.key)
-def test_every_number_written_as_text_is_taken_as_that_number(default, option):
+def test_every_number_written_as_text_is_taken_as_that_number(config_schema, default, option):
     """YAML 1.1 reads 1e-10 as text and --config gives nested values as text: every numeric (and
     boolean) option takes such text as the value it writes, and the schema accepts it."""
     *sections, name = option.key.split(".")
@@ -292,7 +293,7 @@ def test_every_number_written_as_text_is_taken_as_that_number(default, option):
         node = node[s]
     node[name] = _as_text(_valid_value(option))
     assert node[name] != _valid_value(option)
-    validate(copy.deepcopy(cfg), SCHEMA)
+    validate(copy.deepcopy(cfg), config_schema)
     resolved = study.resolve_config(cfg).config()
     if option.key == "N_base":
         assert resolved["N"] == 2048
@@ -303,13 +304,13 @@ def test_every_number_written_as_text_is_taken_as_that_number(default, option):
     assert node[name] == _valid_value(option) and type(node[name]) is type(_valid_value(option))
 
 
-def test_floats_without_a_dot_in_a_study_file(default):
+def test_floats_without_a_dot_in_a_study_file(config_schema, default):
     """The issue's words: ``rtol: 1e-10`` was 'outside the allowed range 1e-14 <= rtol <= 0.01'."""
     text = "rtol: 1e-10\nseparation: {threshold: 1e-3}\nparameters: {S: {lower: 1e6, upper: 1e9}}\nscenes: {ease: {phi1: {upper: 2.75e1}}}"
     given = yaml.safe_load(text)
     assert given["rtol"] == "1e-10"  # YAML 1.1
     cfg = snakemake_merged(default, given)
-    validate(copy.deepcopy(cfg), SCHEMA)
+    validate(copy.deepcopy(cfg), config_schema)
     s = study.resolve_config(cfg)
     assert (s.rtol, s.separation.threshold) == (1e-10, 1e-3)
     assert (s.parameters["S"]["lower"], s.parameters["S"]["upper"]) == (1e6, 1e9)
