@@ -173,6 +173,33 @@ def wait_for_a_running_shard(workdir: Path, proc: subprocess.Popen, timeout: flo
     raise AssertionError(f"no evaluate_shard job ran within {timeout} s: {jobs_of(workdir)}")
 
 
+def _status_polls_running(pid: int) -> bool:
+    """Whether Snakemake (``pid``) has a status.py child running: a status poll in flight."""
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        for child in (task / "children").read_text().split():
+            try:
+                if "status.py" in Path(f"/proc/{child}/cmdline").read_text():
+                    return True
+            except OSError:  # the child ended
+                continue
+    return False
+
+
+def between_status_polls(proc: subprocess.Popen, timeout: float = 60.0) -> None:
+    """Return just after one of Snakemake's status polls has ended. While a poll is in flight the
+    executor interface holds its jobs outside its active list (snakemake-interface-executor-plugins
+    ``_wait_for_jobs``: ``active_jobs.clear()`` before ``check_active_jobs``), so a cancel then misses
+    them (docs/howto/slurm.md); a test of the cancel itself must not land in that window."""
+    t0, seen = time.monotonic(), False
+    while time.monotonic() - t0 < timeout:
+        polling = _status_polls_running(proc.pid)
+        if seen and not polling:
+            return
+        seen |= polling
+        time.sleep(0.02)
+    raise AssertionError(f"no status poll seen within {timeout} s")
+
+
 @pytest.fixture(scope="module")
 def sharded_local_run(tmp_path_factory) -> Path:
     """The sharded study run locally: what the cluster's runs must equal."""
@@ -201,15 +228,21 @@ def test_a_study_on_slurm_equals_the_local_run(tmp_path, same_variables):
 
 
 def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, same_variables):
-    """Sharded: ease's ensemble is damaged after it was gathered (as a failing shared file system
-    would), so ease's analyse job fails on the cluster, twice (the profile's retries: 1); the run exits
-    non-zero naming that job and its log, and erosion's analyse job, on the cluster, writes the numbers
-    of the same job run locally on a copy of the ensembles."""
+    """Sharded: one of ease's separation summaries is damaged after it was written (as a failing shared
+    file system would), so ease's analyse job fails on the cluster, twice (the profile's retries: 1);
+    the run exits non-zero naming that job and its log, and erosion's analyse job, on the cluster,
+    writes the numbers of the same job run locally on a copy of the partial results."""
     cluster, local = tmp_path / "slurm", tmp_path / "local"
     cluster.mkdir()
-    snakemake(cluster, "-c2", *(f"results/tiny/{s}/ensemble.nc" for s in ("erosion", "ease")))
+    before_analyse = [
+        f"results/tiny/{s}/{kind}/{i:03d}.nc"
+        for s in ("erosion", "ease")
+        for kind in ("partials", "separation_partials")
+        for i in range(STUDY["shards"])
+    ]
+    snakemake(cluster, "-c2", *(f"results/tiny/{s}/ensemble.nc" for s in ("erosion", "ease")), *before_analyse)
     shutil.copytree(cluster, local, symlinks=True)  # file times kept: locally, only analyse is left to run
-    damaged = cluster / "results/tiny/ease/ensemble.nc"
+    damaged = cluster / "results/tiny/ease/separation_partials/000.nc"
     damaged.write_text("not a netCDF file\n")
     proc = on_slurm(cluster, check=False)
     out = proc.stdout + proc.stderr
@@ -232,9 +265,10 @@ def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, 
     assert "analyse" in rule_counts(ran) and "gather" not in rule_counts(ran), ran.stdout + ran.stderr
     for name in ("sobol.nc", "separation.nc"):  # what the cluster's analyse job wrote
         same_variables(cluster / "results/tiny/erosion" / name, local / "results/tiny/erosion" / name)
-    damaged.unlink()  # the cause removed, the same command would redo ease's gather and analyse, and the verdict
+    damaged.unlink()  # the cause removed, the same command would redo that summary, ease's analyse and the verdict
     dry = snakemake(cluster, "-n", "--quiet", "rules")
-    assert rule_counts(dry) == {"gather": "1", "analyse": "1", "verdict": "1", "all": "1", "total": "4"}, dry.stdout
+    want = {"summarise_shard": "1", "analyse": "1", "verdict": "1", "all": "1", "total": "4"}
+    assert rule_counts(dry) == want, dry.stdout
 
 
 def preempt(account: str) -> None:
@@ -275,7 +309,7 @@ def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_ru
     state = "CANCELLED by " if fault == "scancel" else "PREEMPTED"
     faulted = {job for job, s in states.items() if s.startswith(state)}
     assert hit in faulted and set(states.values()) - {states[job] for job in faulted} == {"COMPLETED"}, states
-    assert len(states) - len(faulted) == 5, states  # 2 shards, gather, analyse, verdict
+    assert len(states) - len(faulted) == 7, states  # 2 shards, their 2 summaries, gather, analyse, verdict
     for job in faulted:
         assert re.search(rf"status\.py: SLURM job {job} ended {state}", out), out[-5000:]
         # the error block names the SLURM job; Snakemake's retry may come after other jobs' lines
@@ -301,6 +335,7 @@ def test_a_run_told_to_stop_stops(tmp_path, sig):
     proc, log = start_on_slurm(tmp_path, {**SHARDED, "N": 4 * SHARDED["N"]} if sig == signal.SIGINT else SHARDED)
     try:
         running = wait_for_a_running_shard(tmp_path, proc)
+        between_status_polls(proc)
         proc.send_signal(sig)
         t0 = time.monotonic()
         proc.wait(timeout=120)
