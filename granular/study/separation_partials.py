@@ -161,12 +161,13 @@ def summarise(
         np.maximum.at(mx[i], bin_of(edges[i], inputs[valid, i]), ratio[valid])
     sums = {}
     if indicator:
-        columns = pt.first_columns(len(study.design_names(scene_name)), study.second_order)
-        y = above.astype(float).reshape(-1, step)[:, columns]
-        keep = valid.reshape(-1, step).all(axis=1)
         D = len(study.design_names(scene_name))
+        y = above.astype(float).reshape(-1, step)[:, pt.first_columns(D, study.second_order)]
+        keep = valid.reshape(-1, step).all(axis=1)
         sums = {k: v[None] for k, v in pt.shard_sums(y, keep, int(rows[0]) // step, study.N, R, D, False).items()}
-    audit = _audit(scene, ens, rows, inputs) if "full_reason" in ens else None
+    # the audit's per-row columns, once: its extremes and the kept samples read them
+    columns = audit_columns(scene, ens) if "full_reason" in ens else None
+    audit = None if columns is None else _audit(ens, columns, rows, inputs)
     return SeparationSummary(
         int(valid.sum()),
         int((~valid).sum()),
@@ -181,15 +182,16 @@ def summarise(
         mx,
         sums,
         audit,
-        _kept(study, scene, scene_name, samples, ens, ratio, valid),
+        _kept(study, scene, scene_name, samples, ens, ratio, valid, columns),
     )
 
 
-def _audit(scene, ens: xr.Dataset, rows: np.ndarray, inputs: np.ndarray) -> Audit:
-    """The audit's counts and extremes over these rows (where the full model ran and both t_flow are finite)."""
+def _audit(ens: xr.Dataset, columns, rows: np.ndarray, inputs: np.ndarray) -> Audit:
+    """The audit's counts and extremes over these rows (where the full model ran and both t_flow are
+    finite), ``columns`` their :func:`audit_columns`."""
     full = ens["fidelity_used"].values == Fidelity.FULL
     reason = ens["full_reason"].values.astype(np.int64)
-    diff, rel, bed = audit_columns(scene, ens)
+    diff, rel, bed = columns
     keys, where = [], []
     for v in (np.abs(diff), rel, -bed, bed):
         i = -1 if np.isnan(v).all() else int(np.nanargmax(v))
@@ -221,8 +223,9 @@ def audit_columns(scene, ens: xr.Dataset) -> tuple[np.ndarray, np.ndarray, np.nd
     return diff, rel, bed
 
 
-def _kept(study, scene, scene_name, samples, ens, ratio, valid) -> xr.Dataset:
-    """The per-sample variables of the kept rows among these (all of them when there are few enough)."""
+def _kept(study, scene, scene_name, samples, ens, ratio, valid, audit=None) -> xr.Dataset:
+    """The per-sample variables of the kept rows among these (all of them when there are few enough);
+    with ``audit`` (:func:`audit_columns` of these rows), the audit's too."""
     rows = samples["sample"].values
     key = row_keys(study.seed, rows)
     pick = _smallest(key, KEPT_SAMPLES)
@@ -241,8 +244,8 @@ def _kept(study, scene, scene_name, samples, ens, ratio, valid) -> xr.Dataset:
     for name in study.inputs(scene_name):
         if name not in ds:
             ds[name] = samples[name][pick].variable
-    if "full_reason" in ens:
-        diff, _, bed = audit_columns(scene, ens)
+    if audit is not None:
+        diff, _, bed = audit
         ds["fidelity_used"] = ("sample", ens["fidelity_used"].values[pick], dict(ens["fidelity_used"].attrs))
         for name, v in (("t_flow_difference", diff), ("t_bed_over_t_wave", bed)):
             ds[name] = cf.var(name, "sample", v[pick], VARIABLES, fill={"wave": scene.wave_time})
