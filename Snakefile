@@ -2,6 +2,9 @@
 # `snakemake -c2 --configfile my_study.yaml` runs yours. Further targets live in their own
 # workflow/rules/*.smk files, each added here with a one-line include.
 import os
+import subprocess
+import sys
+import uuid
 
 from snakemake.utils import min_version
 
@@ -10,6 +13,10 @@ min_version("9.0")
 
 # Where the package is, for the conda environment (workflow/envs/granular.yaml): pip expands it.
 os.environ.update(GRANULAR_ROOT=workflow.basedir)
+# Names this run for the SLURM profile: its submit.py lists the run's jobs in SLURM_JOBS.
+RUN = uuid.uuid4().hex
+os.environ.update(GRANULAR_RUN=RUN)
+SLURM_JOBS = os.path.join(".snakemake", "slurm_jobs", RUN)
 
 
 # The default study, found next to this Snakefile whatever the working directory (-d).
@@ -34,3 +41,15 @@ rule all:
 onstart:
     # compile the model kernels once, before the jobs, instead of in every parallel job (no-op when cached)
     build_kernels(log=print)
+
+
+onsuccess:
+    if os.path.exists(SLURM_JOBS):
+        os.remove(SLURM_JOBS)
+
+
+onerror:
+    # a Ctrl-C during a status poll leaves the polled jobs running (upstream, docs/howto/slurm.md)
+    if os.path.exists(SLURM_JOBS):
+        cancel = os.path.join(workflow.basedir, "workflow", "profiles", "slurm", "cancel.py")
+        subprocess.run([sys.executable, cancel, SLURM_JOBS], check=False)

@@ -173,7 +173,7 @@ def wait_for_a_running_shard(workdir: Path, proc: subprocess.Popen, timeout: flo
     raise AssertionError(f"no evaluate_shard job ran within {timeout} s: {jobs_of(workdir)}")
 
 
-def _status_polls_running(pid: int) -> bool:
+def _status_poll_running(pid: int) -> bool:
     """Whether Snakemake (``pid``) has a status.py child running: a status poll in flight."""
     for task in Path(f"/proc/{pid}/task").glob("*"):
         for child in (task / "children").read_text().split():
@@ -185,18 +185,16 @@ def _status_polls_running(pid: int) -> bool:
     return False
 
 
-def between_status_polls(proc: subprocess.Popen, timeout: float = 60.0) -> None:
-    """Return just after one of Snakemake's status polls has ended. While a poll is in flight the
-    executor interface holds its jobs outside its active list (snakemake-interface-executor-plugins
-    ``_wait_for_jobs``: ``active_jobs.clear()`` before ``check_active_jobs``), so a cancel then misses
-    them (docs/howto/slurm.md); a test of the cancel itself must not land in that window."""
-    t0, seen = time.monotonic(), False
+def during_a_status_poll(proc: subprocess.Popen, timeout: float = 60.0) -> None:
+    """Return while one of Snakemake's status polls is in flight: the hard moment for a Ctrl-C. The
+    executor interface then holds the polled jobs outside the list its cancel reads
+    (snakemake-interface-executor-plugins ``RemoteExecutor._wait_for_jobs``), so Snakemake's own scancel
+    misses them and the workflow's onerror hook (the profile's cancel.py) must cancel them."""
+    t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
-        polling = _status_polls_running(proc.pid)
-        if seen and not polling:
+        if _status_poll_running(proc.pid):
             return
-        seen |= polling
-        time.sleep(0.02)
+        time.sleep(0.01)
     raise AssertionError(f"no status poll seen within {timeout} s")
 
 
@@ -329,13 +327,14 @@ def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_ru
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_run_told_to_stop_stops(tmp_path, sig):
-    """SIGINT (Ctrl-C): Snakemake cancels its jobs with scancel and exits within a status poll (10 s).
-    SIGTERM: no new job is submitted, and the run exits once its running jobs have ended."""
+    """Told while a status poll is in flight. SIGINT (Ctrl-C): the run's jobs are cancelled (by Snakemake,
+    and those it misses by the onerror hook), and it exits within a status poll (10 s). SIGTERM: no new
+    job is submitted, and the run exits once its running jobs have ended."""
     # SIGINT must find the shard still computing when Snakemake cancels it: shards 4x as long
     proc, log = start_on_slurm(tmp_path, {**SHARDED, "N": 4 * SHARDED["N"]} if sig == signal.SIGINT else SHARDED)
     try:
         running = wait_for_a_running_shard(tmp_path, proc)
-        between_status_polls(proc)
+        during_a_status_poll(proc)
         proc.send_signal(sig)
         t0 = time.monotonic()
         proc.wait(timeout=120)
@@ -351,7 +350,7 @@ def test_a_run_told_to_stop_stops(tmp_path, sig):
         if not left:
             break
         time.sleep(0.5)
-    assert not left, left
+    assert not left, (left, out[-3000:])
     states = accounted_states(submitted)
     assert not (tmp_path / "results/cancel/erosion/samples.nc").exists()  # gather never ran
     if sig == signal.SIGINT:

@@ -9,9 +9,14 @@ line (the format ``snakemake.utils.read_job_properties`` reads) and become sbatc
 ``slurm_extra`` -> further sbatch options as written. The job is named after its rule and wildcards
 (``evaluate_shard.erosion.001``, what squeue shows) and its output goes to
 ``.snakemake/slurm_logs/<job name>/<job id>.log`` in the working directory, where status.py points to it
-when the job fails."""
+when the job fails.
+
+Under the workflow (which sets ``GRANULAR_RUN`` for each run) the job id is also appended to
+``.snakemake/slurm_jobs/<run>``: the workflow's ``onerror`` hook cancels the listed jobs SLURM still
+holds, which Snakemake's own cancel on Ctrl-C can miss (docs/howto/slurm.md)."""
 
 import json
+import os
 import re
 import shlex
 import subprocess
@@ -20,6 +25,7 @@ from pathlib import Path
 
 PROPERTIES = re.compile(r"# properties = (.*)")
 LOGS = Path(".snakemake") / "slurm_logs"
+SUBMITTED = Path(".snakemake") / "slurm_jobs"
 
 
 def job_properties(jobscript: str) -> dict:
@@ -65,7 +71,16 @@ def main(jobscript: str) -> str:
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise SystemExit(f"submit.py: {shlex.join(command)} failed ({result.returncode}): {result.stderr.strip()}")
-    return result.stdout.strip().split(";")[0]  # "<jobid>;<cluster>" on a multi-cluster setup
+    job = result.stdout.strip().split(";")[0]  # "<jobid>;<cluster>" on a multi-cluster setup
+    if os.environ.get("GRANULAR_RUN"):
+        record_submitted(job, SUBMITTED / os.environ["GRANULAR_RUN"])
+    return job
+
+
+def record_submitted(job: str, listing: Path) -> None:
+    listing.parent.mkdir(parents=True, exist_ok=True)
+    with listing.open("a") as out:  # one short line per write: appends from parallel submits do not mix
+        out.write(f"{job}\n")
 
 
 if __name__ == "__main__":
