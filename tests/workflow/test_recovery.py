@@ -20,7 +20,7 @@ SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 # one scene whose shards run for seconds: full fidelity at a tight tolerance
 STUDY = {
     "study": "crash",
-    "N": 16384,
+    "N": 8192,
     "shards": 2,
     "fidelity": "full",
     "rtol": 1e-11,

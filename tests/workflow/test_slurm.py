@@ -2,7 +2,7 @@
 profile workflow/profiles/slurm (Snakemake's cluster-generic executor with the profile's sbatch submit and
 sacct status scripts), on small studies: the results equal a local run's; a job that fails on the cluster
 fails the run, names the job and keeps the other jobs' outputs; a job cancelled with scancel while it runs
-is retried and the study still equals a local run; a run told to stop (SIGINT, SIGTERM) stops. Skipped
+is retried and writes the shards a local run writes; a run told to stop (SIGINT, SIGTERM) stops. Skipped
 where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
 
 The account and partition come from GRANULAR_SLURM_ACCOUNT (default ``ci``, the account .ci/slurm-up
@@ -39,6 +39,7 @@ SHARDED = {
     "scenes": {"deposition": None, "ease": None, "steepen": None},
 }
 SHARD_FILES = ("design/000.nc", "design/001.nc", "shards/000.nc", "shards/001.nc")
+SHARDS = [f"results/{SHARDED['study']}/erosion/{name}" for name in SHARD_FILES if name.startswith("shards/")]
 URGENT = "ci-urgent"  # .ci/slurm-up's partition whose jobs preempt the default partition's
 
 
@@ -115,11 +116,11 @@ def on_slurm(workdir: Path, *targets, config=STUDY, check=True) -> subprocess.Co
     return snakemake(workdir, *slurm_args(*targets), config=config, check=check)
 
 
-def start_on_slurm(workdir: Path, config) -> tuple[subprocess.Popen, Path]:
+def start_on_slurm(workdir: Path, config, *targets) -> tuple[subprocess.Popen, Path]:
     """The documented command in the background, its output in a file, with SIGINT at its default as
     in a terminal: a test run started in the background (``cmd &``) ignores SIGINT, every child
     inherits that, and Python then keeps ignoring it (the SIGINT case would test nothing)."""
-    cmd, env = command(workdir, *slurm_args(), config=config)
+    cmd, env = command(workdir, *slurm_args(*targets), config=config)
     log = workdir / "snakemake.out"
     with log.open("w") as out:
         return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=_sigint_default), log
@@ -200,9 +201,9 @@ def during_a_status_poll(proc: subprocess.Popen, timeout: float = 60.0) -> None:
 
 @pytest.fixture(scope="module")
 def sharded_local_run(tmp_path_factory) -> Path:
-    """The sharded study run locally: what the cluster's runs must equal."""
+    """The sharded study's shards run locally: what the cluster's shard jobs must write."""
     local = tmp_path_factory.mktemp("local")
-    snakemake(local, "-c2", config=SHARDED)
+    snakemake(local, "-c2", *SHARDS, config=SHARDED)
     return local
 
 
@@ -279,17 +280,18 @@ def preempt(account: str) -> None:
 
 
 @pytest.mark.parametrize("fault", ["scancel", "preemption"])
-def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_run(
+def test_a_cancelled_or_preempted_job_is_retried_and_writes_what_a_local_run_writes(
     tmp_path, fault, sharded_local_run, same_variables
 ):
     """A shard job cancelled with scancel while it computes ("CANCELLED by 0" in sacct), or preempted by a
     job of a higher-priority partition ("PREEMPTED"), fails; the profile's retries: 1 submits it again,
-    and the study finishes with every file as run locally."""
+    and the shards' files (design rows and model runs) are those of a local run. The rest of the study
+    follows from them (test_a_study_on_slurm_equals_the_local_run runs every rule on the cluster)."""
     if fault == "preemption" and not _sinfo("-p", URGENT, "-o", "%P").stdout.strip():
         pytest.skip(f"no partition {URGENT} to preempt from (.ci/slurm-up makes one)")
     cluster = tmp_path / "slurm"
     cluster.mkdir()
-    proc, log = start_on_slurm(cluster, SHARDED)
+    proc, log = start_on_slurm(cluster, SHARDED, *SHARDS)
     try:
         hit = wait_for_a_running_shard(cluster, proc)
         if fault == "scancel":
@@ -307,7 +309,7 @@ def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_ru
     state = "CANCELLED by " if fault == "scancel" else "PREEMPTED"
     faulted = {job for job, s in states.items() if s.startswith(state)}
     assert hit in faulted and set(states.values()) - {states[job] for job in faulted} == {"COMPLETED"}, states
-    assert len(states) - len(faulted) == 7, states  # 2 shards, their 2 summaries, gather, analyse, verdict
+    assert len(states) - len(faulted) == 2, states  # the 2 shards
     for job in faulted:
         assert re.search(rf"status\.py: SLURM job {job} ended {state}", out), out[-5000:]
         # the error block names the SLURM job; Snakemake's retry may come after other jobs' lines
@@ -317,12 +319,10 @@ def test_a_cancelled_or_preempted_job_is_retried_and_the_study_equals_a_local_ru
         )
         assert block and f"Trying to restart job {block[1]}." in out, out[-5000:]
     compared = 0
-    for name in (*NC_FILES, *SHARD_FILES):
+    for name in SHARD_FILES:
         here, there = cluster / "results/cancel/erosion" / name, sharded_local_run / "results/cancel/erosion" / name
         compared += same_variables(here, there)
-    assert compared > 40
-    verdict = cluster / "results/cancel/verdict.txt"
-    assert verdict.read_text() == (sharded_local_run / "results/cancel/verdict.txt").read_text()
+    assert compared > 20
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

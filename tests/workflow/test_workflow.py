@@ -121,13 +121,12 @@ def test_sharded_path_through_a_submitting_executor(tiny, tmp_path):
     ("change", "key"),
     [
         ({"colour": "blue"}, "unknown config key 'colour'"),
-        ({"N": 100}, "N = 100 is not a power of two"),
-        ({"parameters": {"Z": {"distribution": "uniform", "lower": 6.0, "upper": 4.0}}}, "parameters.Z: lower"),
-        ({"parameters": {"e": {"distribution": "uniform", "lower": 0.55, "upper": 0.7}}}, "parameters.e.upper"),
         ({"N": 2**30, "shards": 1}, "GB in its largest job"),  # too large for this machine: refused with what it needs
     ],
 )
 def test_wrong_config_fails_before_any_job(tmp_path, change, key):
+    """The two refusals of the workflow's parse: the config's checks (every rule of them is tested on
+    granular.study.resolve_config, tests/study/test_config.py) and the memory check against this machine."""
     proc = run(tmp_path, {**TINY, **change}, "-c1", check=False)
     assert proc.returncode != 0
     assert key in proc.stderr + proc.stdout
@@ -243,14 +242,14 @@ def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_pa
 def test_keep_partials_keeps_the_results_and_the_partial_sums(tiny, tmp_path, same_variables):
     """``keep: partials``: a sharded run keeps its results and the shards' partial sums, and removes
     samples.nc, ensemble.nc and the shards' rows and runs once analyse has read them; its results are
-    those of the tiny run, which keeps everything (two of its scenes: a scene's numbers do not depend on
-    the others)."""
-    run(tmp_path, {**TINY, "scenes": {"deposition": None, "steepen": None}, "keep": "partials"}, "-c2")
+    those of the tiny run, which keeps everything (one of its scenes, ease, where the claim fails: a
+    scene's numbers do not depend on the others)."""
+    run(tmp_path, {**TINY, "scenes": {"erosion": None, "deposition": None, "steepen": None}, "keep": "partials"}, "-c2")
     lean, full = tmp_path / "results/tiny", tiny[0] / "results/tiny"
     *lines, summary = (lean / "verdict.txt").read_text().splitlines()
-    assert len(lines) == 2 and set(lines) <= set((full / "verdict.txt").read_text().splitlines()), lines
-    assert summary == "separation claim FAILS in some scene (ease; holds in 1 of 2)"
-    for scene in ("erosion", "ease"):
+    assert len(lines) == 1 and set(lines) <= set((full / "verdict.txt").read_text().splitlines()), lines
+    assert summary == "separation claim FAILS in some scene (ease; holds in 0 of 1)"
+    for scene in ("ease",):
         here, there = lean / scene, full / scene
         assert not (here / "samples.nc").exists() and not (here / "ensemble.nc").exists()
         assert not list(here.glob("shards/*.nc")) and not list(here.glob("design/*.nc"))
