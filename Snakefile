@@ -40,7 +40,9 @@ rule all:
 
 onstart:
     # compile the model kernels once, before the jobs, instead of in every parallel job (no-op when cached)
-    build_kernels(log=print)
+    from granular.precompile import build_missing
+
+    build_missing(log=print)
 
 
 onsuccess:

@@ -91,7 +91,7 @@ numpydoc_attributes_as_param_list = False
 # what they return documented (PR01, RT01): checked by docs/_ext/generate.py.
 numpydoc_validation_checks = {"GL08", "SS01", "SS03", "PR02", "PR08", "PR10", "RT03", "YD01"}
 # constants: numpydoc would read the docstring of their value's type; they are documented by #: comments
-numpydoc_validation_exclude = {r"\.__\w+__$", r"\.[A-Z][A-Z0-9_]*$", r"\.register_jitable$"}  # numba's
+numpydoc_validation_exclude = {r"\.__\w+__$", r"\.[A-Z][A-Z0-9_]*$"}
 
 # no network: no intersphinx inventories fetched; the names of other packages stay literal
 intersphinx_mapping: dict = {}

@@ -4,21 +4,40 @@ Units: lengths in grain diameters d, velocities in (g d)^1/2, times in (d/g)^1/2
 rho_s g d. Angles are in degrees at the public boundary (``Scene``).
 """
 
-from . import closures
+import importlib
+
 from ._version import __version__ as __version__  # the package version, public as granular.__version__
-from .model import STATUS, timescales
-from .parameters import Parameters
-from .scenes import EFFECTS, Scene
-from .simulate import simulate
 
 __all__ = ["EFFECTS", "STATUS", "Parameters", "Scene", "closures", "run_study", "simulate", "timescales"]
 
+# Each public name's module, imported on first use: ``import granular`` costs nothing until a name is
+# used, so the workflow's parse and its scripts import only what they call (numba with the kernels,
+# xarray with the datasets).
+_HOME = {
+    "EFFECTS": ".scenes",
+    "STATUS": ".model",
+    "Parameters": ".parameters",
+    "Scene": ".scenes",
+    "closures": ".closures",
+    "run_study": ".pipeline.run",
+    "simulate": ".trajectory",
+    "timescales": ".model",
+}
+
 
 def __getattr__(name):
-    # run_study reads and writes files (granular.io, granular.pipeline.steps): imported on first use, so that
-    # ``import granular`` stays the model alone
-    if name == "run_study":
-        from .pipeline.run import run_study
+    if name in _HOME:
+        module = importlib.import_module(_HOME[name], __name__)
+        value = module if name == "closures" else getattr(module, name)
+        globals()[name] = value
+        return value
+    try:  # a submodule: granular.model
+        return importlib.import_module(f".{name}", __name__)
+    except ModuleNotFoundError as err:
+        if err.name != f"{__name__}.{name}":
+            raise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-        return run_study
-    raise AttributeError(f"module 'granular' has no attribute {name!r}")
+
+def __dir__():
+    return sorted({*globals(), *__all__})

@@ -18,6 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
+from . import _jitable  # noqa: F401  (closures' relations known to numba before the kernels)
 from . import closures as cl
 
 EULER = math.e

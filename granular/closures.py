@@ -1,9 +1,10 @@
 """The physical relations of Jenkins & Berzi (2016), one function each.
 
 Every function here is a plain expression of its arguments: it works on floats and on numpy
-arrays (broadcasting), and, through numba's ``register_jitable``, the same source is compiled into
-the integrators (``granular._reduced``, ``granular._full``): one formula, one place. Keep them
-branch-free and free of keyword-only arguments for that reason.
+arrays (broadcasting), and the same source is compiled into the integrators (``granular._reduced``,
+``granular._full``): each is marked :func:`relation`, and ``granular._jitable`` registers them with
+numba's ``register_jitable`` before the integrators compile (so this module imports without numba).
+One formula, one place. Keep them branch-free and free of keyword-only arguments for that reason.
 
 Units (the paper's): lengths in grain diameters d, velocities in (g d)^1/2, times in (d/g)^1/2,
 stresses in rho_s g d (so the grain density rho_s is 1). Angles are radians here; the public
@@ -17,8 +18,19 @@ c_hat the material coefficient of Eq. (15) (printed as delta in Eq. 21), xi cont
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
-from numba.extending import register_jitable
+
+#: Every relation of this module, in the order defined: what ``granular._jitable`` registers with numba.
+RELATIONS: list[Callable] = []
+
+
+def relation(fn: Callable) -> Callable:
+    """Mark ``fn`` as a relation the integrators call (:data:`RELATIONS`); ``fn`` itself is returned."""
+    RELATIONS.append(fn)
+    return fn
+
 
 SQRT_PI = np.sqrt(np.pi)
 # Eq. (10) constants: G = 0.63 nu / (0.60 - nu).
@@ -29,7 +41,7 @@ NU_SINGULAR = 0.60
 # --------------------------------------------------------------------------- kinetic theory
 
 
-@register_jitable
+@relation
 def collisional_coefficient(e):
     """J of Eq. (16) (dimensionless).
 
@@ -38,7 +50,7 @@ def collisional_coefficient(e):
     return (1.0 + e) / 2.0 + (np.pi / 4.0) * (3.0 * e - 1.0) * (1.0 + e) ** 2 / (24.0 - (1.0 - e) * (11.0 - e))
 
 
-@register_jitable
+@relation
 def dense_limit_slope(e):
     """k of Eq. (16): the largest tan(phi) for which Eq. (14) holds (dimensionless).
 
@@ -47,7 +59,7 @@ def dense_limit_slope(e):
     return np.sqrt(24.0 * collisional_coefficient(e) * (1.0 - e) / (5.0 * np.pi * (1.0 + e)))
 
 
-@register_jitable
+@relation
 def radial_distribution_of_volume_fraction(nu):
     """G of Eq. (10), the dense-flow radial distribution function at volume fraction nu.
 
@@ -56,7 +68,7 @@ def radial_distribution_of_volume_fraction(nu):
     return G_COEFF * nu / (NU_SINGULAR - nu)
 
 
-@register_jitable
+@relation
 def radial_distribution_coefficient(e, c_hat):
     """The constant K of Eq. (A7) such that G = K / (s/p)^9 (dimensionless).
 
@@ -66,7 +78,7 @@ def radial_distribution_coefficient(e, c_hat):
     return (192.0 * J**2 * (1.0 - e) / (25.0 * c_hat * np.pi**1.5 * (1.0 + e) ** 2)) ** 3
 
 
-@register_jitable
+@relation
 def radial_distribution_of_stress_ratio(stress_ratio, e, c_hat):
     """G of Eq. (A7) (and G_b of Eq. (21) when stress_ratio = mu_b), dimensionless.
 
@@ -76,7 +88,7 @@ def radial_distribution_of_stress_ratio(stress_ratio, e, c_hat):
     return radial_distribution_coefficient(e, c_hat) / stress_ratio**9
 
 
-@register_jitable
+@relation
 def depth_averaged_radial_distribution(H, alpha, mu_w, W, e, c_hat):
     """G-tilde of Eq. (15): G of Eq. (A7) at the depth-averaged stress ratio alpha + mu_w H/(2W).
 
@@ -88,7 +100,7 @@ def depth_averaged_radial_distribution(H, alpha, mu_w, W, e, c_hat):
 # --------------------------------------------------------------------------- flow rheology
 
 
-@register_jitable
+@relation
 def manifold_flux_coefficient(cos_phi, nu, e, c_hat):
     """C such that Eq. (14) reads mu_b = q / (C H^(5/2) (alpha + mu_w H/(2W))^(9/2)) - 2 mu_w H/(7W).
 
@@ -100,7 +112,7 @@ def manifold_flux_coefficient(cos_phi, nu, e, c_hat):
     return nu * np.sqrt(np.pi * cos_phi * (1.0 + e)) / (2.0**1.5 * J * np.sqrt(K))
 
 
-@register_jitable
+@relation
 def basal_stress_ratio(q, H, cos_phi, alpha, mu_w, W, nu, e, c_hat):
     """mu_b of Eq. (14), the ratio s_b / p_b^F at the base of the flow (dimensionless).
 
@@ -114,7 +126,7 @@ def basal_stress_ratio(q, H, cos_phi, alpha, mu_w, W, nu, e, c_hat):
     )
 
 
-@register_jitable
+@relation
 def flux_at_stress_ratio(H, mu_b, cos_phi, alpha, mu_w, W, nu, e, c_hat):
     """Eq. (14) solved for q at given mu_b and depth H: the flux q (d (g d)^1/2).
 
@@ -132,7 +144,7 @@ def flux_at_stress_ratio(H, mu_b, cos_phi, alpha, mu_w, W, nu, e, c_hat):
     )
 
 
-@register_jitable
+@relation
 def manifold_flux(H, C, alpha, m):
     """Q(H): Eq. (14) solved for q at mu_b = alpha, written with C = manifold_flux_coefficient (d (g d)^1/2).
 
@@ -144,7 +156,7 @@ def manifold_flux(H, C, alpha, m):
     return C * (alpha + 2.0 / 7.0 * m * H) * H * H * np.sqrt(H) * a2**4 * np.sqrt(a2)
 
 
-@register_jitable
+@relation
 def manifold_flux_slope(H, C, alpha, m):
     """dQ/dH along the slow manifold mu_b = alpha, in (g d)^1/2 (see manifold_flux).
 
@@ -156,13 +168,13 @@ def manifold_flux_slope(H, C, alpha, m):
     return C * H * np.sqrt(H) * a2**3 * np.sqrt(a2) * ((2.0 / 7.0 * m * H) * a2 + 2.5 * a1 * a2 + 2.25 * m * H * a1)
 
 
-@register_jitable
+@relation
 def steady_depth(tan_phi, alpha, mu_w, W):
     """Steady, uniform flow depth H = W (tan phi - alpha) / mu_w (d), from Eq. (A4) with s/p = alpha at the bed."""
     return W * (tan_phi - alpha) / mu_w
 
 
-@register_jitable
+@relation
 def initial_flux(tan_phi0, cos_phi0, alpha, mu_w, W, nu, e, c_hat):
     """q0 of Eq. (24): the steady flux at slope phi0 before the step (d (g d)^1/2).
 
@@ -177,7 +189,7 @@ def initial_flux(tan_phi0, cos_phi0, alpha, mu_w, W, nu, e, c_hat):
     )
 
 
-@register_jitable
+@relation
 def momentum_source(H, tan_phi, cos_phi, friction, mu_w, W, nu):
     """dq/dt of Eq. (23) with s_b = friction * nu H cos phi ((g d)^1/2 per (d/g)^1/2 times d).
 
@@ -188,7 +200,7 @@ def momentum_source(H, tan_phi, cos_phi, friction, mu_w, W, nu):
     return nu * H * cos_phi * (tan_phi - friction - mu_w * H / W)
 
 
-@register_jitable
+@relation
 def momentum_source_about_steady(H, dH_steady, cos_phi, friction_excess, mu_w, W, nu):
     """Eq. (23) as momentum_source, written about the steady depth H_v = W (tan phi - alpha) / mu_w.
 
@@ -202,13 +214,13 @@ def momentum_source_about_steady(H, dH_steady, cos_phi, friction_excess, mu_w, W
 # --------------------------------------------------------------------------- bed (erosion)
 
 
-@register_jitable
+@relation
 def contact_stiffness_factor(psi, xi):
     """The factor (2 - psi + 3 xi (1 - psi)) / (2 - psi) on S^E in Eq. (5) (dimensionless)."""
     return (2.0 - psi + 3.0 * xi * (1.0 - psi)) / (2.0 - psi)
 
 
-@register_jitable
+@relation
 def bed_shear_modulus(p, Z, nu, S, psi, xi):
     """S^E of Eq. (5), the effective shear modulus of the bed at pressure p (rho_s g d).
 
@@ -226,7 +238,7 @@ def bed_shear_modulus(p, Z, nu, S, psi, xi):
     )
 
 
-@register_jitable
+@relation
 def bed_bulk_modulus(p, Z, nu, S, psi):
     """B^E of Eq. (6), the effective bulk modulus of the bed at pressure p (rho_s g d).
 
@@ -235,13 +247,13 @@ def bed_bulk_modulus(p, Z, nu, S, psi):
     return Z * nu / (3.0 * np.pi) * S / (1.0 - psi) * (1.5 * np.pi * (1.0 - psi) / (Z * nu) * p / S) ** (1.0 / 3.0)
 
 
-@register_jitable
+@relation
 def bed_wave_speed(p, Z, nu, S, psi, xi):
     """c of Eq. (7), the pressure-wave speed in the bed, c^2 = (B^E + 2 S^E) / (rho_s nu) ((g d)^1/2)."""
     return np.sqrt((bed_bulk_modulus(p, Z, nu, S, psi) + 2.0 * bed_shear_modulus(p, Z, nu, S, psi, xi)) / nu)
 
 
-@register_jitable
+@relation
 def erosion_coefficient(cos_phi, Z, S, psi, xi):
     """A_e of Eq. (26), derived (not copied) from Eq. (7) with p_b^B = nu H cos phi, general xi.
 
@@ -256,7 +268,7 @@ def erosion_coefficient(cos_phi, Z, S, psi, xi):
     )
 
 
-@register_jitable
+@relation
 def erosion_speed(H, cos_phi, Z, S, psi, xi):
     """-db/dt of Eq. (19) for general xi: the bed wave speed at p_b^B = nu H cos phi ((g d)^1/2).
 
@@ -265,7 +277,7 @@ def erosion_speed(H, cos_phi, Z, S, psi, xi):
     return erosion_coefficient(cos_phi, Z, S, psi, xi) * H ** (1.0 / 6.0)
 
 
-@register_jitable
+@relation
 def stick_slip_speed_ratio(psi):
     """Ratio of the bed wave speed at perfect stick (xi = 1) to perfect slip (xi = 0), Eqs. (5)-(7).
 
@@ -278,19 +290,19 @@ def stick_slip_speed_ratio(psi):
 # --------------------------------------------------------------------------- flow (deposition)
 
 
-@register_jitable
+@relation
 def isothermal_sound_factor(G_b):
     """The factor 2 + G_b / 0.63 of Eq. (20): (1/rho_s) dp/dnu = (p/nu)(2 + G/0.63) from Eqs. (8)-(10)."""
     return 2.0 + G_b / G_COEFF
 
 
-@register_jitable
+@relation
 def isentropic_sound_factor(G_b, e):
     """The isentropic factor of the text after Eq. (21): 2 + (4/3)(1 + e) G_b + G_b / 0.63."""
     return 2.0 + 4.0 / 3.0 * (1.0 + e) * G_b + G_b / G_COEFF
 
 
-@register_jitable
+@relation
 def deposition_speed_isothermal(H, mu_b, cos_phi, e, c_hat):
     """db/dt of Eq. (20), isothermal sound speed, with p_b^F = nu H cos phi ((g d)^1/2).
 
@@ -300,7 +312,7 @@ def deposition_speed_isothermal(H, mu_b, cos_phi, e, c_hat):
     return np.sqrt(H * cos_phi * isothermal_sound_factor(G_b))
 
 
-@register_jitable
+@relation
 def deposition_speed_isentropic(H, mu_b, cos_phi, e, c_hat):
     """db/dt of Eq. (20) with the isentropic factor of the text after Eq. (21) ((g d)^1/2).
 
@@ -310,7 +322,7 @@ def deposition_speed_isentropic(H, mu_b, cos_phi, e, c_hat):
     return np.sqrt(H * cos_phi * isentropic_sound_factor(G_b, e))
 
 
-@register_jitable
+@relation
 def deposition_coefficient_isothermal(cos_phi, mu_b, e, c_hat):
     """A_d of Eq. (30), db/dt = A_d H^(1/2), isothermal; G_b evaluated at mu_b (we use mu_b = alpha).
 
@@ -320,7 +332,7 @@ def deposition_coefficient_isothermal(cos_phi, mu_b, e, c_hat):
     return np.sqrt(isothermal_sound_factor(G_b) * cos_phi)
 
 
-@register_jitable
+@relation
 def deposition_coefficient_isentropic(cos_phi, mu_b, e, c_hat):
     """A_d of Eq. (30) with the isentropic factor: [(2 + (4/3)(1+e) G_b + G_b/0.63) cos phi]^(1/2)."""
     G_b = radial_distribution_of_stress_ratio(mu_b, e, c_hat)
@@ -330,13 +342,13 @@ def deposition_coefficient_isentropic(cos_phi, mu_b, e, c_hat):
 # --------------------------------------------------------------------------- time scales
 
 
-@register_jitable
+@relation
 def _power_difference(x1, x0, p):
     """x1^p - x0^p without cancellation when x1 ~ x0 (x0 > 0)."""
     return x0**p * np.expm1(p * np.log1p((x1 - x0) / x0))
 
 
-@register_jitable
+@relation
 def erosion_time(tan_phi0, tan_phi1, alpha, mu_w, W, A_e):
     """t_e of Eq. (28): time for the bed wave alone to carry H from its phi0 to its phi1 steady value.
 
@@ -351,7 +363,7 @@ def erosion_time(tan_phi0, tan_phi1, alpha, mu_w, W, A_e):
     return 6.0 * diff * (W / mu_w) ** (5.0 / 6.0) / (5.0 * A_e)
 
 
-@register_jitable
+@relation
 def deposition_time(tan_phi0, tan_phi1, alpha, mu_w, W, A_d):
     """t_d of Eq. (32): time for the flow wave alone to carry H from its phi0 to its phi1 steady value.
 
@@ -369,25 +381,25 @@ def deposition_time(tan_phi0, tan_phi1, alpha, mu_w, W, A_d):
 # --------------------------------------------------------------------------- Appendix profiles
 
 
-@register_jitable
+@relation
 def steady_stress_ratio_profile(y, h, tan_phi, mu_w, W):
     """s/p of Eq. (A4) at height y in a steady flow with free surface h: tan phi - mu_w (h - y) / W."""
     return tan_phi - mu_w * (h - y) / W
 
 
-@register_jitable
+@relation
 def kinetic_pressure_coefficient(nu, G, e):
     """f_1 of Eq. (A5), p = f_1 T: f_1 = 2 nu G (1 + e)."""
     return 2.0 * nu * G * (1.0 + e)
 
 
-@register_jitable
+@relation
 def kinetic_shear_coefficient(nu, G, e):
     """f_2 of Eq. (A6), s = f_2 T^(1/2) u': f_2 = 8 nu G J / (5 pi^(1/2))."""
     return 8.0 * nu * G * collisional_coefficient(e) / (5.0 * SQRT_PI)
 
 
-@register_jitable
+@relation
 def steady_velocity_profile(p, p_b, tan_phi, cos_phi, mu_w, W, nu, G, e):
     """u of Eq. (A9) at pressure p in a steady flow with basal pressure p_b ((g d)^1/2).
 
@@ -403,7 +415,7 @@ def steady_velocity_profile(p, p_b, tan_phi, cos_phi, mu_w, W, nu, G, e):
     )
 
 
-@register_jitable
+@relation
 def steady_mean_velocity(p_b, tan_phi, cos_phi, mu_w, W, nu, G, e):
     """u-bar of Eq. (A10), the depth-averaged steady velocity ((g d)^1/2).
 
@@ -414,7 +426,7 @@ def steady_mean_velocity(p_b, tan_phi, cos_phi, mu_w, W, nu, G, e):
     return np.sqrt(f1) / (nu * f2 * cos_phi) * p_b**1.5 * (0.4 * tan_phi - 2.0 / 7.0 * mu_w * p_b / (nu * W * cos_phi))
 
 
-@register_jitable
+@relation
 def basal_shear_rate(u_mean, H, p_b, mu_w, W, nu, G, e):
     """u'_b of Eq. (A11): 5 u-bar / (2 H) - (2/7) f_1^(1/2) p_b^(1/2) mu_w H / (f_2 W) ((d/g)^-1/2)."""
     f1 = kinetic_pressure_coefficient(nu, G, e)

@@ -59,3 +59,7 @@ class Reason(Meaning, IntFlag):
 def meanings(codes) -> dict[int, str]:
     """``{integer: meaning}`` of an enum, in its order (the form the files' flag attributes take)."""
     return {int(c): c.meaning for c in codes}
+
+
+#: Validity codes and their meanings (the files' flag_values / flag_meanings); see :class:`Status`.
+STATUS = meanings(Status)

@@ -20,7 +20,7 @@ import numpy as np
 import xarray as xr
 
 from . import cf, flat_ensemble, full, input_rules, reduced, units
-from .flag_codes import VALID, Status, meanings
+from .flag_codes import STATUS, VALID, Status
 from .parameters import Parameters
 from .reduced import DEFAULT_QUADRATURE_NODES
 from .scenes import FIDELITIES, RTOL_RANGE, WAVE_SPEEDS, Scene, check_fidelity, check_wave_speed
@@ -33,8 +33,7 @@ FLUX_UNITS = units.FLUX_SCALE
 #: Allowed Gauss-Legendre node counts of the reduced model's quadrature.
 QUADRATURE_NODES_RANGE = (2, 1000)
 
-#: Validity codes and their meanings (the files' flag_values / flag_meanings); see :class:`granular.flag_codes.Status`.
-STATUS = meanings(Status)
+#: The status codes of a valid sample (``granular.STATUS``, from :mod:`granular.flag_codes`, gives every code's meaning).
 VALID_STATUS = tuple(int(s) for s in VALID)
 
 #: What the time scales mean (the table lives in :mod:`granular.cf`, with the variables' metadata).

@@ -6,7 +6,6 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
-import xarray as xr
 
 from . import xarray_inputs
 
@@ -106,7 +105,7 @@ class Parameters:
             shapes = {k: a.shape for k, a in arrays.items() if a.shape}
             raise ValueError(f"Parameters: array shapes do not broadcast: {shapes}") from err
         for name, arr in arrays.items():
-            keep = given[name] if isinstance(given[name], xr.DataArray) else arr if arr.ndim else float(arr)
+            keep = given[name] if xarray_inputs.is_labelled(given[name]) else arr if arr.ndim else float(arr)
             object.__setattr__(self, name, keep)
         object.__setattr__(self, "_shape", shape)
 

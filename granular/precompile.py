@@ -17,7 +17,7 @@ from . import kernels
 from .model import timescales
 from .parameters import Parameters
 from .scenes import Scene
-from .simulate import simulate
+from .trajectory import simulate
 
 
 def build(family: str) -> None:

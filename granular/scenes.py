@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import xarray as xr
 
 from . import xarray_inputs
 
@@ -224,7 +223,7 @@ def _full(shape, value) -> np.ndarray:
 def _degrees(name: str, value) -> float | np.ndarray:
     """``value`` as a float angle or a float array of angles (a float DataArray for a DataArray), or
     TypeError naming the field."""
-    if isinstance(value, xr.DataArray):
+    if xarray_inputs.is_labelled(value):
         _degrees(name, value.values)
         return value.astype(float)
     if isinstance(value, list | tuple | np.ndarray):

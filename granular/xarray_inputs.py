@@ -9,11 +9,15 @@ DataArray beside a numpy array of more than one value is refused: which of its a
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 
 @dataclass(frozen=True)
@@ -32,9 +36,10 @@ def broadcast(values: Mapping[str, object], where: str) -> tuple[dict, Labels | 
     TypeError for a DataArray beside an unlabelled array of more than one value, ValueError for
     DataArrays whose coordinates along a shared dim differ (naming the fields).
     """
-    labelled = {k: v for k, v in values.items() if isinstance(v, xr.DataArray)}
+    labelled = {k: v for k, v in values.items() if is_labelled(v)}
     if not labelled:
         return dict(values), None
+    xr = sys.modules["xarray"]  # a DataArray was given: its library is imported
     mixed = [k for k, v in values.items() if k not in labelled and v is not None and np.size(v) > 1]
     if mixed:
         raise TypeError(
@@ -55,6 +60,13 @@ def broadcast(values: Mapping[str, object], where: str) -> tuple[dict, Labels | 
     return out, Labels(tuple(template.dims), dict(template.coords))
 
 
+def is_labelled(value) -> bool:
+    """Whether ``value`` is an ``xarray.DataArray``. Read without importing xarray: a program that made
+    a DataArray has imported it, so the model takes numbers and numpy arrays without xarray's import."""
+    xr = sys.modules.get("xarray")
+    return xr is not None and isinstance(value, xr.DataArray)
+
+
 def values_of(value):
     """A DataArray's values as a numpy array (anything else as it is)."""
-    return value.values if isinstance(value, xr.DataArray) else value
+    return value.values if is_labelled(value) else value

@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import io
 from ..model import timescales
-from ..simulate import simulate
+from ..trajectory import simulate
 from .baselines import scipy_run
 from .box import box_samples, default_box
 from .case import SCENES, make_case, output_times

@@ -45,6 +45,7 @@ import xarray as xr
 import yaml
 
 from .. import units
+from ..plain_data import plain_data
 from . import _chunk_copy
 
 #: Packages whose versions go into every file's ``package_versions`` attribute.
@@ -442,20 +443,6 @@ def config_from_attrs(ds: xr.Dataset) -> dict:
     if "config" not in ds.attrs:
         raise KeyError("this file has no 'config' provenance attribute")
     return yaml.safe_load(ds.attrs["config"])
-
-
-def plain_data(value):
-    """Plain Python data of (nested) data, as YAML and JSON write it: mappings as dicts with text keys,
-    tuples and lists as lists, numpy scalars and arrays as Python numbers and lists."""
-    if isinstance(value, Mapping):
-        return {str(k): plain_data(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [plain_data(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return plain_data(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
 
 
 def _netcdf_attrs(attrs: Mapping) -> dict:

@@ -25,7 +25,7 @@ from ..cf import DEFINITIONS, Variable, defined, var
 from ..model import FLUX_UNITS, LENGTH_UNITS, TIME_UNITS, timescales
 from ..parameters import Parameters
 from ..scenes import Scene
-from ..simulate import simulate
+from ..trajectory import simulate
 
 FIDELITIES = ("full", "reduced")
 PHI0 = 28.0  # deg, the initial slope of Figs. 1-3

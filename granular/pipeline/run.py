@@ -25,25 +25,11 @@ from .. import io
 from .. import study as st
 from ..study import ConfigError, Study
 from ..study.config import merge_onto
+from ..study.outputs import figure_names
 from . import steps
 
-#: The figures of a scene, in drawing order; ``second_order`` only in studies with second-order indices.
-FIGURES = (
-    "indices",
-    "convergence",
-    "second_order",
-    "ratio_distribution",
-    "worst_ratio",
-    "ratio_angle",
-    "failure_region",
-)
 #: The netCDF files of a scene, as the workflow names them.
 SCENE_FILES = ("samples", "ensemble", "sobol", "separation")
-
-
-def figure_names(study: Study) -> list[str]:
-    """The figures the workflow draws for each scene of ``study``."""
-    return [f for f in FIGURES if f != "second_order" or study.second_order]
 
 
 def load_study(source: str | os.PathLike | Mapping | Study | None = None) -> Study:

@@ -20,7 +20,7 @@ import xarray as xr
 from .. import io
 from .. import study as st
 from ..study import Study
-from ..study.sequential import STOP_REASONS
+from ..study.targets import STOP_REASONS
 
 Log = Callable[[str], None]
 

@@ -15,59 +15,7 @@ through :mod:`granular.io`; the workflow's thin scripts glue the two). The data 
 beside ``outputs.py`` (what a scene produces) and ``attrs.py`` (names, codes and shared attributes).
 """
 
-from .attrs import DUMMY, ESTIMATOR, FIDELITY_CODES, FULL_REASONS, SAMPLER, provenance
-from .config import DEFAULTS, OPTIONS, STUDY_FIDELITIES, make_scene, unnamed_study_name
-from .design import (
-    audit_sample,
-    block_size,
-    check_memory,
-    job_memory,
-    memory_estimate,
-    model_parameters,
-    problem,
-    replicate_seeds,
-    replicates,
-    sample,
-    shard_blocks,
-    shard_slice,
-    unit_design,
-)
-from .distributions import DISTRIBUTIONS, transform
-from .errors import ConfigError
-from .estimators import bootstrap_seed, replicate_indices, salib_indices
-from .evaluation import (
-    audit_escalates,
-    bed_lags,
-    check_cover,
-    evaluate,
-    expected_switches,
-    gather,
-    gathered_attrs,
-)
-from .outputs import Output, scene_outputs, scene_variables, scene_wave_speeds
-from .records import PARAMETER_ORDER, Distribution, StudyScene, Target
-from .separation_check import claim_holds, separation, separation_from_partials, separation_variables, verdict
-from .separation_partials import shard_separation
-from .sequential import (
-    Record,
-    Sequential,
-    SequentialScene,
-    accuracy_text,
-    blocks_to_run,
-    join_ensemble,
-    judge_look,
-    look_ensemble,
-    look_study,
-    looks_dataset,
-    scene_function,
-    sequential_indices,
-    sequential_scene,
-)
-from .shard_partials import partial_indices, shard_partials
-from .shard_partials import reduces as partials_reduce
-from .sobol import indices_dataset, kept_blocks, sobol_indices, sobol_variables
-from .spec import Study, default_study, parameter_box, resolve_config
-from .validity import validity_problems
+import importlib
 
 __all__ = [
     "DEFAULTS",
@@ -101,6 +49,7 @@ __all__ = [
     "default_study",
     "evaluate",
     "expected_switches",
+    "figure_names",
     "gather",
     "gathered_attrs",
     "indices_dataset",
@@ -147,3 +96,104 @@ __all__ = [
     "validity_problems",
     "verdict",
 ]
+
+# Each public name's module (and its name there, where it differs), imported on first use: the
+# workflow's parse reads the config and the memory model without the datasets' and kernels'
+# libraries (xarray, numba), which the rules' scripts import when they call them.
+_HOME = {
+    "DEFAULTS": ("config",),
+    "DISTRIBUTIONS": ("distributions",),
+    "Distribution": ("records",),
+    "DUMMY": ("attrs",),
+    "ESTIMATOR": ("attrs",),
+    "FIDELITY_CODES": ("attrs",),
+    "FULL_REASONS": ("attrs",),
+    "OPTIONS": ("config",),
+    "Output": ("outputs",),
+    "PARAMETER_ORDER": ("records",),
+    "SAMPLER": ("attrs",),
+    "STUDY_FIDELITIES": ("config",),
+    "Record": ("sequential",),
+    "Sequential": ("sequential",),
+    "SequentialScene": ("sequential",),
+    "Target": ("records",),
+    "Study": ("spec",),
+    "StudyScene": ("records",),
+    "ConfigError": ("errors",),
+    "accuracy_text": ("sequential",),
+    "audit_escalates": ("evaluation",),
+    "blocks_to_run": ("sequential",),
+    "bed_lags": ("evaluation",),
+    "block_size": ("design",),
+    "bootstrap_seed": ("estimators",),
+    "check_memory": ("design",),
+    "job_memory": ("design",),
+    "claim_holds": ("separation_check",),
+    "default_study": ("spec",),
+    "evaluate": ("evaluation",),
+    "expected_switches": ("evaluation",),
+    "figure_names": ("outputs",),
+    "gather": ("evaluation",),
+    "gathered_attrs": ("evaluation",),
+    "indices_dataset": ("sobol",),
+    "join_ensemble": ("sequential",),
+    "judge_look": ("sequential",),
+    "kept_blocks": ("sobol",),
+    "look_ensemble": ("sequential",),
+    "look_study": ("sequential",),
+    "looks_dataset": ("sequential",),
+    "make_scene": ("config",),
+    "memory_estimate": ("design",),
+    "model_parameters": ("design",),
+    "partial_indices": ("shard_partials",),
+    "partials_reduce": ("design",),
+    "parameter_box": ("spec",),
+    "problem": ("design",),
+    "provenance": ("attrs",),
+    "replicate_indices": ("estimators",),
+    "replicate_seeds": ("design",),
+    "replicates": ("design",),
+    "resolve_config": ("spec",),
+    "salib_indices": ("estimators",),
+    "sample": ("design",),
+    "scene_function": ("sequential",),
+    "scene_outputs": ("outputs",),
+    "scene_variables": ("outputs",),
+    "scene_wave_speeds": ("outputs",),
+    "separation": ("separation_check",),
+    "separation_from_partials": ("separation_check",),
+    "separation_variables": ("separation_check",),
+    "sequential_indices": ("sequential",),
+    "sequential_scene": ("sequential",),
+    "shard_blocks": ("design",),
+    "shard_partials": ("shard_partials",),
+    "shard_separation": ("separation_partials",),
+    "shard_slice": ("design",),
+    "audit_sample": ("design",),
+    "check_cover": ("evaluation",),
+    "sobol_indices": ("sobol",),
+    "sobol_variables": ("sobol",),
+    "transform": ("distributions",),
+    "unit_design": ("design",),
+    "unnamed_study_name": ("config",),
+    "validity_problems": ("validity",),
+    "verdict": ("separation_check",),
+}
+
+
+def __getattr__(name):
+    if name in _HOME:
+        module, *attr = _HOME[name]
+        value = getattr(importlib.import_module(f".{module}", __name__), attr[0] if attr else name)
+        globals()[name] = value
+        return value
+    try:  # a submodule: granular.study.design
+        return importlib.import_module(f".{name}", __name__)
+    except ModuleNotFoundError as err:
+        if err.name != f"{__name__}.{name}":
+            raise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted({*globals(), *__all__})

@@ -13,9 +13,9 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from .. import cf
 from ..parameters import Parameters
@@ -23,6 +23,9 @@ from .attrs import DUMMY, SAMPLER, VARIABLES, input_attrs
 from .blocks import rows_per_block
 from .errors import ConfigError
 from .spec import Study
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 
 @dataclass(frozen=True)
@@ -305,6 +308,8 @@ def _inputs(study: Study, scene_name: str | None, names, columns, rows: np.ndarr
     """The design's inputs on dim ``sample`` (the row numbers ``rows``), mapped from unit columns (an
     iterable, one column at a time) to their distributions: the parameters in their scales, the angles
     in degrees, the dummy as it is."""
+    import xarray as xr  # here, not at the top: the workflow's parse reads the memory model without datasets
+
     ds = xr.Dataset(coords={"sample": cf.var("sample", "sample", rows, VARIABLES)})
     for name, u in zip(names, columns, strict=True):
         if name == DUMMY:

@@ -11,13 +11,13 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import xarray as xr
-
 from ..scenes import Scene
 from .attrs import effect_order
 from .errors import ConfigError
 
 if TYPE_CHECKING:
+    import xarray as xr
+
     from .spec import Study
 
 
@@ -167,6 +167,23 @@ def target_outputs(study: Study, scene: Scene, names: tuple[str, ...] | None = N
     return [o for o in scene_outputs(scene, *args, names) if o in analysed]
 
 
+#: The figures the workflow draws of a scene, in drawing order; ``second_order`` only in studies with second-order indices.
+FIGURES = (
+    "indices",
+    "convergence",
+    "second_order",
+    "ratio_distribution",
+    "worst_ratio",
+    "ratio_angle",
+    "failure_region",
+)
+
+
+def figure_names(study: Study) -> list[str]:
+    """The figures the workflow draws for each scene of ``study``."""
+    return [f for f in FIGURES if f != "second_order" or study.second_order]
+
+
 def scene_variables(scene: Scene, fidelity: str) -> list[str]:
     """The ensemble variables a scene can have at a study fidelity; no other variable is written.
 
@@ -221,6 +238,8 @@ def join_wave_speeds(
     :func:`per_wave_speed` joins them."""
     if speeds is None:
         return parts[0]
+    import xarray as xr  # here, not at the top: the workflow's parse reads this module without datasets
+
     ds = xr.concat(parts, dim="wave_speed", data_vars="all", coords="minimal", compat="override", join="override")
     ds = ds.assign_coords(wave_speed=speeds)
     ds.attrs = dict(parts[0].attrs)

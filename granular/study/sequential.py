@@ -37,14 +37,7 @@ from .outputs import scene_outputs, target_outputs
 from .records import Target
 from .sobol import indices_dataset, sobol_indices, sobol_variables
 from .spec import Study
-from .targets import check_target
-
-#: Why a sequential run stopped (the ``stop_reason`` attribute of sobol.nc).
-STOP_REASONS = {
-    "target": "every judged index has a half-width at or below the target",
-    "N_max": "budget: the next doubling would exceed sobol.target.N_max",
-    "wall": "budget: the next doubling would end after sobol.target.wall_seconds",
-}
+from .targets import STOP_REASONS, check_target
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ import numpy as np
 import xarray as xr
 
 from .. import cf
-from ..model import STATUS
+from ..flag_codes import STATUS
 from . import partials as pt
 from .attrs import PARTIAL_VARIABLES, effect_order, transformed
 from .design import partials_reduce, shard_blocks

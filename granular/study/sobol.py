@@ -15,7 +15,7 @@ import numpy as np
 import xarray as xr
 
 from .. import cf
-from ..model import STATUS
+from ..flag_codes import STATUS
 from .attrs import DROPPED_BIAS_THRESHOLD, DUMMY, ESTIMATOR, SOBOL_VARIABLES, design_attrs, transformed
 from .blocks import rows_per_block
 from .estimators import ROUNDOFF_RTOL, replicate_indices, salib_indices

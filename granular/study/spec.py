@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
-from ..io import plain_data
+from ..plain_data import plain_data
 from .attrs import DUMMY
 from .blocks import rows_per_block
 from .config import SECTIONS, default_study_text, merge_onto, study_fields

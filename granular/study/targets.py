@@ -12,6 +12,13 @@ from .options import Option
 from .outputs import OUTPUT_CHOICES
 from .records import Target
 
+#: Why a sequential run stopped (the ``stop_reason`` attribute of sobol.nc).
+STOP_REASONS = {
+    "target": "every judged index has a half-width at or below the target",
+    "N_max": "budget: the next doubling would exceed sobol.target.N_max",
+    "wall": "budget: the next doubling would end after sobol.target.wall_seconds",
+}
+
 #: The index kinds ``sobol.target.indices`` may judge.
 TARGET_INDICES = ("S1", "ST", "S2")
 

@@ -67,7 +67,7 @@ def test_the_warm_up_sits_above_the_kernels():
     package = Path(kernels.__file__).parent
     assert all(not name.startswith((".", "granular")) for name, _ in _imports(package / "kernels.py"))
     warm_up = list(_imports(package / "precompile.py"))
-    assert {".", ".model", ".simulate"} <= {name for name, _ in warm_up} and not any(local for _, local in warm_up)
+    assert {".", ".model", ".trajectory"} <= {name for name, _ in warm_up} and not any(local for _, local in warm_up)
     for path in package.rglob("*.py"):
         if path.name != "precompile.py":
             assert "precompile" not in {name.rsplit(".", 1)[-1] for name, _ in _imports(path)}, path

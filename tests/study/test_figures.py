@@ -370,14 +370,15 @@ def _footer(fig):
 def test_the_footer_of_a_run_to_a_target_says_the_target_and_how_it_ended(chain, tmp_path, monkeypatch):
     """Every figure of the scene, as steps._figures draws them from the files (issue 27: the footers said
     only "N = 4096")."""
-    from granular.pipeline import run, steps
+    from granular.pipeline import steps
+    from granular.study.outputs import FIGURES
 
     samples, sobol, sep = chain
     for name, ds in (("samples", samples), ("sobol", _target_run(sobol, "N_max")), ("separation", sep)):
         io.write_netcdf(ds, tmp_path / f"{name}.nc")
     figs = {}
     monkeypatch.setattr(io, "write_figure", lambda fig, path: figs.setdefault(path, fig))
-    names = list(run.FIGURES)
+    names = list(FIGURES)
     files = steps.SceneFiles(*(str(tmp_path / f"{n}.nc") for n in ("samples", "ensemble", "sobol", "separation")),
                              figures={n: n for n in names})  # fmt: skip
     steps._figures(files, lambda line: None)

@@ -7,12 +7,10 @@ import sys
 from snakemake.logging import logger
 from snakemake.utils import validate
 
-from granular.pipeline import sequential_steps
-from granular.precompile import build_missing as build_kernels
-from granular.pipeline.run import figure_names
 from granular.study import (
     ConfigError,
     check_memory,
+    figure_names,
     job_memory,
     partials_reduce,
     resolve_config,
@@ -86,7 +84,7 @@ def study_targets():
     return files + [f"{RESULTS}/verdict.txt"]
 
 
-# figure -> report category; which figures a scene gets (second_order only with S2): granular.pipeline.run.figure_names
+# figure -> report category; which figures a scene gets (second_order only with S2): granular.study.figure_names
 _FIGURE_CATEGORY = {
     "indices": "Sobol' indices",
     "convergence": "Sobol' indices",
@@ -120,6 +118,8 @@ def previous_look(name):
 
 def last_look(w):
     """The last look's files: each look_judge checkpoint's record says whether another look follows."""
+    from granular.pipeline import sequential_steps  # at DAG time, not at every parse
+
     k = 0
     while not sequential_steps.stopped(checkpoints.look_judge.get(scene=w.scene, look=k).output.record):
         k += 1
