@@ -30,6 +30,14 @@ from . import steps
 
 #: The netCDF files of a scene, as the workflow names them.
 SCENE_FILES = ("samples", "ensemble", "sobol", "separation")
+#: What ``keep: partials`` removes once analysed (or, where the partial results reduce, never writes).
+NOT_KEPT = ("samples", "ensemble")
+
+
+def kept_files(study: Study) -> tuple[str, ...]:
+    """The netCDF files (of :data:`SCENE_FILES`) a scene of ``study`` leaves behind: all, or under
+    ``keep: partials`` its results alone."""
+    return tuple(f for f in SCENE_FILES if study.keep != "partials" or f not in NOT_KEPT)
 
 
 def load_study(source: str | os.PathLike | Mapping | Study | None = None) -> Study:
@@ -66,10 +74,11 @@ def load_study(source: str | os.PathLike | Mapping | Study | None = None) -> Stu
 
 @dataclass(frozen=True)
 class SceneResult:
-    """One scene's datasets, as the workflow writes them, and its figures (name -> path) when drawn."""
+    """One scene's datasets, as the workflow writes them, and its figures (name -> path) when drawn;
+    samples and ensemble are None under ``keep: partials``, which keeps neither file."""
 
-    samples: xr.Dataset
-    ensemble: xr.Dataset
+    samples: xr.Dataset | None
+    ensemble: xr.Dataset | None
     sobol: xr.Dataset
     separation: xr.Dataset
     figures: Mapping[str, Path] = field(default_factory=dict)
@@ -82,10 +91,8 @@ class SceneResult:
         n_out, n_par = self.sobol.sizes.get("output", 0), self.sobol.sizes.get("parameter", 0)
         verdict = "claim HOLDS" if st.claim_holds(self.separation) else "claim FAILS"
         drawn = f", {len(self.figures)} figures" if self.figures else ""
-        return (
-            f"{self.samples.sizes.get('sample', 0)} samples, Sobol' indices of {n_out} outputs x {n_par} inputs,"
-            f" {verdict}{drawn}"
-        )
+        samples = "samples not kept" if self.samples is None else f"{self.samples.sizes.get('sample', 0)} samples"
+        return f"{samples}, Sobol' indices of {n_out} outputs x {n_par} inputs, {verdict}{drawn}"
 
 
 class UnknownScene(KeyError):
@@ -220,7 +227,7 @@ def _relative_to(directory: str, log: Callable[[str], None]) -> Callable[[str], 
 
 
 def _targets(study: Study, directory: Path) -> list[Path]:
-    names = [f"{f}.nc" for f in SCENE_FILES]
+    names = [f"{f}.nc" for f in kept_files(study)]
     return [directory / s / n for s in study.scenes for n in names] + [directory / "verdict.txt"]
 
 
@@ -232,7 +239,7 @@ def _run(study: Study, directory: Path, figures: bool, log, keep: bool) -> Study
         drawn = {f: str(where / "figures" / f"{f}.{fmt}") for f in figure_names(study)} if figures else {}
         files = steps.SceneFiles(*(str(where / f"{f}.nc") for f in SCENE_FILES), figures=drawn)
         run_scene(study, name, files, where, log)
-        datasets = [io.read_netcdf(getattr(files, f)) for f in SCENE_FILES]
+        datasets = [io.read_netcdf(getattr(files, f)) if f in kept_files(study) else None for f in SCENE_FILES]
         scenes[name] = SceneResult(*datasets, figures={f: Path(p) for f, p in drawn.items()})
     verdict_path = directory / "verdict.txt"
     holds = steps.verdict([str(directory / s / "separation.nc") for s in study.scenes], str(verdict_path), False, log)
@@ -246,7 +253,9 @@ def run_scene(
     """One scene as the rules run it: one ``scene`` job, or every ``evaluate_shard`` (its rows of the
     design into ``where/design/``, the model's into ``where/shards/``) and ``summarise_shard`` (their
     partial results into ``where/partials/`` and ``where/separation_partials/``), ``gather`` and ``analyse``.
-    Returns the shard files written, design then model (none for one shard)."""
+    Under ``keep: partials``, as in the workflow, no gather where the partial results reduce, and the
+    design's and model's files removed once analysed. Returns the shard files left, design then model
+    then partial results (none for one shard)."""
     if study.shards == 1:
         steps.scene(study, name, files, log=log)
         return []
@@ -257,6 +266,12 @@ def run_scene(
     for i, (design, shard) in enumerate(zip(designs, shards, strict=True)):
         steps.evaluate_shard(study, name, i, design, shard, log=log)
         steps.summarise_shard(study, name, i, design, shard, partials[i], summaries[i], log=log)
-    steps.gather(study, name, designs, shards, files.samples, files.ensemble, log=log)
+    lean = study.keep == "partials"
+    if not (lean and st.partials_reduce(study)):
+        steps.gather(study, name, designs, shards, files.samples, files.ensemble, log=log)
     steps.analyse(study, name, dataclasses.replace(files, partials=partials, separation_partials=summaries), log=log)
+    if lean:
+        for path in (*designs, *shards, files.samples, files.ensemble):
+            Path(path).unlink(missing_ok=True)
+        return [Path(p) for p in (*partials, *summaries)]
     return [Path(p) for p in (*designs, *shards, *partials, *summaries)]

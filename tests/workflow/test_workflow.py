@@ -244,7 +244,8 @@ def test_keep_partials_keeps_the_results_and_the_partial_sums(tiny, tmp_path, sa
     samples.nc, ensemble.nc and the shards' rows and runs once analyse has read them; its results are
     those of the tiny run, which keeps everything (one of its scenes, ease, where the claim fails: a
     scene's numbers do not depend on the others)."""
-    run(tmp_path, {**TINY, "scenes": {"erosion": None, "deposition": None, "steepen": None}, "keep": "partials"}, "-c2")
+    lean_study = {**TINY, "scenes": {"erosion": None, "deposition": None, "steepen": None}, "keep": "partials"}
+    run(tmp_path, lean_study, "-c2")
     lean, full = tmp_path / "results/tiny", tiny[0] / "results/tiny"
     *lines, summary = (lean / "verdict.txt").read_text().splitlines()
     assert len(lines) == 1 and set(lines) <= set((full / "verdict.txt").read_text().splitlines()), lines
@@ -259,6 +260,18 @@ def test_keep_partials_keeps_the_results_and_the_partial_sums(tiny, tmp_path, sa
         assert (here / "figures/worst_ratio.png").stat().st_size > 10_000
         for name in ("sobol.nc", "separation.nc"):
             same_variables(here / name, there / name)
+    # granular.run_study keeps what the workflow keeps, and the same numbers
+    import granular
+
+    result = granular.run_study(lean_study, tmp_path / "python", log=lambda line: None)
+    assert result["ease"].samples is None and result["ease"].ensemble is None
+    assert "samples not kept" in repr(result)
+    python = tmp_path / "python"
+    assert sorted(p.relative_to(python) for p in python.glob("**/*.nc")) == sorted(
+        p.relative_to(lean) for p in lean.glob("**/*.nc")
+    )
+    for name in ("sobol.nc", "separation.nc"):
+        same_variables(python / "ease" / name, lean / "ease" / name)
 
 
 def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_variables):
