@@ -64,3 +64,16 @@ def test_the_models_relations_and_scenes_import_without_xarray_or_numba():
 def test_what_a_script_imports(code, loaded):
     """A rule's script reading and writing files loads xarray but not numba; the model loads both."""
     assert loaded_after(code) == loaded
+
+
+@pytest.mark.parametrize("package", ["granular", "granular.study"])
+def test_no_public_name_is_also_a_submodule(package):
+    """A name imported on first use must not share its name with a submodule: once something imports the
+    submodule, Python sets the package's attribute to it, and the name would then be the module
+    (``granular.closures``, the module itself, excepted)."""
+    import importlib
+    import pkgutil
+
+    module = importlib.import_module(package)
+    submodules = {m.name for m in pkgutil.iter_modules(module.__path__)}
+    assert set(module.__all__) & submodules <= {"closures"}

@@ -188,7 +188,7 @@ SOBOL_VARIABLES = {
     ),
 }
 
-#: The variables of a shard's partial results (partials/NNN.nc, :mod:`granular.study.shard_partials`):
+#: The variables of a shard's partial results (partials/NNN.nc, :mod:`granular.study.sobol_partials`):
 #: per output, replicate and quarter of it, the sums :mod:`granular.study.partials` combines.
 _CELL = "the shard's kept blocks in the replicate's quarter"
 PARTIAL_VARIABLES = {

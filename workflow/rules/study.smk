@@ -144,7 +144,7 @@ else:
         script:
             "../scripts/evaluate.py"
 
-    # the shard's partial results (granular.study.shard_partials, separation_partials), which analyse
+    # the shard's partial results (granular.study.sobol_partials, separation_partials), which analyse
     # combines: a job of its own, so a new sobol: or separation: block reruns it and not the model
     rule summarise_shard:
         input:
