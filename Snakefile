@@ -39,10 +39,14 @@ rule all:
 
 
 onstart:
-    # compile the model kernels once, before the jobs, instead of in every parallel job (no-op when cached)
-    from granular.precompile import build_missing
+    # compile the model kernels once, before the jobs, instead of in every parallel job; the model's
+    # import (precompile's) only when a cache is missing
+    from granular import kernels
 
-    build_missing(log=print)
+    if kernels.missing():
+        from granular.precompile import build_missing
+
+        build_missing(log=print)
 
 
 onsuccess:

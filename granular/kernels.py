@@ -52,6 +52,11 @@ def is_cached(family: str) -> bool:
     return True
 
 
+def missing() -> list[str]:
+    """The families (of :data:`FAMILIES`) without an up-to-date on-disk cache, as cheaply as :func:`is_cached`."""
+    return [family for family in FAMILIES if not is_cached(family)]
+
+
 def announce(family: str) -> None:
     """Say, once per process and in one line on stderr, that a call is about to compile ``family``."""
     if family in _announced:

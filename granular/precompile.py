@@ -35,7 +35,7 @@ def build(family: str) -> None:
 
 def build_missing(log=print) -> list[str]:
     """Build every family whose cache is missing, each in its own process (they compile in parallel)."""
-    missing = [f for f in kernels.FAMILIES if not kernels.is_cached(f)]
+    missing = kernels.missing()
     if not missing:
         return []
     log(

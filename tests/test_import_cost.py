@@ -34,7 +34,8 @@ def loaded_after(code: str) -> set[str]:
 
 
 def test_the_workflows_parse_imports_no_dataset_or_kernel_library():
-    """common.smk's imports, and what its rules call at parse time on the default study."""
+    """common.smk's imports, what its rules call at parse time on the default study, and the onstart
+    hook's question whether a kernel cache is missing."""
     imports = common_smk_imports()
     assert any("resolve_config" in line for line in imports), imports
     code = "\n".join(
@@ -44,6 +45,8 @@ def test_the_workflows_parse_imports_no_dataset_or_kernel_library():
             "s = st.default_study()",
             "[st.job_memory(s, scene, job) for scene in s.scenes for job in ('scene', 'shard', 'analyse')]",
             "check_memory(s, 10**12); figure_names(s); partials_reduce(s); shard_slice(s, 0, 'erosion')",
+            "from granular import kernels",
+            "kernels.missing()",  # the Snakefile's onstart, before it imports precompile
         ]
     )
     assert loaded_after(code) == set()
