@@ -15,7 +15,7 @@ __all__ = ["EFFECTS", "STATUS", "Parameters", "Scene", "closures", "run_study", 
 # xarray with the datasets).
 _HOME = {
     "EFFECTS": ".scenes",
-    "STATUS": ".model",
+    "STATUS": ".flag_codes",
     "Parameters": ".parameters",
     "Scene": ".scenes",
     "closures": ".closures",

@@ -26,8 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-from . import _jitable  # noqa: F401  (closures' relations known to numba before the kernels)
-from . import closures as cl
+from ._jitable import closures as cl  # the relations, registered with numba before the kernels
 from .flag_codes import Status
 
 MODE_D, MODE_S, MODE_E = -1, 0, 1

@@ -18,8 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from . import _jitable  # noqa: F401  (closures' relations known to numba before the kernels)
-from . import closures as cl
+from ._jitable import closures as cl  # the relations, registered with numba before the kernels
 
 EULER = math.e
 NEWTON_MAXITER = 200

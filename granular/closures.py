@@ -3,7 +3,8 @@
 Every function here is a plain expression of its arguments: it works on floats and on numpy
 arrays (broadcasting), and the same source is compiled into the integrators (``granular._reduced``,
 ``granular._full``): each is marked :func:`relation`, and ``granular._jitable`` registers them with
-numba's ``register_jitable`` before the integrators compile (so this module imports without numba).
+numba's ``register_jitable`` before the integrators compile (so this module imports without numba;
+numba code of your own can call them once the model is loaded, e.g. after ``granular.timescales``).
 One formula, one place. Keep them branch-free and free of keyword-only arguments for that reason.
 
 Units (the paper's): lengths in grain diameters d, velocities in (g d)^1/2, times in (d/g)^1/2,

@@ -12,7 +12,7 @@ MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 100
 # The known offenders, each with its size when the limits were set as its ceiling: it may shrink (then
 # take it off the list), not grow. Nothing else may pass the limits.
-MODULE_EXCEPTIONS = {"granular/_full.py": 625}
+MODULE_EXCEPTIONS = {"granular/_full.py": 624}
 FUNCTION_EXCEPTIONS: dict[str, int] = {}
 
 

@@ -136,7 +136,7 @@ class StudyResult(Mapping):
         n = len(self)
         head = (
             f"StudyResult of study {self.study.name!r} (N = {self.study.N}, {kept}): {n} scene{'s' * (n != 1)},"
-            f" each a SceneResult of {', '.join(SCENE_FILES)}"
+            f" each a SceneResult of {', '.join(kept_files(self.study))}"
         )
         rows = [f"  {name!r}: {_scene_label(self.study, name)}, {sc.summary()}" for name, sc in self.scenes.items()]
         return "\n".join([head, *rows, *self.verdict[-1:]])

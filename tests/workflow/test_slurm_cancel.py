@@ -3,6 +3,7 @@ run's name (``GRANULAR_RUN``, set by the Snakefile), and cancel.py, which the wo
 runs, scancels the listed jobs SLURM still holds. No cluster needed: sbatch, squeue and scancel are
 stand-ins on PATH (tests/workflow/test_slurm.py sends the Ctrl-C on a real cluster)."""
 
+import getpass
 import json
 import os
 import stat
@@ -68,7 +69,7 @@ def test_the_listed_jobs_slurm_still_holds_are_cancelled(tmp_path):
     proc = run(tmp_path, "cancel.py", str(path))
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "scancel.args").read_text() == "--quiet 12 13\n"
-    assert (tmp_path / "squeue.args").read_text() == "--me -h -o %i\n"
+    assert (tmp_path / "squeue.args").read_text() == f"-h -o %i -u {getpass.getuser()}\n"
     assert "cancelled the run's SLURM jobs still queued or running: 12 13" in proc.stdout
     assert not path.exists()
 
@@ -87,9 +88,25 @@ def test_a_failed_cancel_says_so_and_keeps_the_listing(tmp_path):
     path = listing(tmp_path, ["12"])
     fake(tmp_path / "bin", "squeue", "echo 'squeue: error: Unable to contact slurm controller' >&2; exit 1")
     proc = run(tmp_path, "cancel.py", str(path))
-    assert proc.returncode != 0 and "squeue failed (1): squeue: error: Unable to contact" in proc.stderr
+    assert proc.returncode != 0 and "failed (1): squeue: error: Unable to contact" in proc.stderr
     fake(tmp_path / "bin", "squeue", "echo 12")
     fake(tmp_path / "bin", "scancel", "echo 'scancel: error: Kill job error' >&2; exit 1")
     proc = run(tmp_path, "cancel.py", str(path))
     assert proc.returncode != 0 and "scancel --quiet 12 failed (1): scancel: error: Kill job error" in proc.stderr
+    assert path.exists()
+
+
+def test_a_missing_squeue_is_one_line_not_a_traceback(tmp_path):
+    path = listing(tmp_path, ["12"])
+    env_path = f"{tmp_path / 'bin'}"  # no squeue anywhere on PATH
+    (tmp_path / "bin").mkdir()
+    proc = subprocess.run(
+        [sys.executable, str(PROFILE / "cancel.py"), str(path)],
+        capture_output=True, text=True, env={**os.environ, "PATH": env_path}, cwd=tmp_path, timeout=60,
+    )  # fmt: skip
+    assert (
+        proc.returncode != 0
+        and proc.stderr.startswith("cancel.py: squeue -h -o %i -u ")
+        and "Traceback" not in proc.stderr
+    )
     assert path.exists()
