@@ -15,7 +15,7 @@ through :mod:`granular.io`; the workflow's thin scripts glue the two). The data 
 beside ``outputs.py`` (what a scene produces) and ``attrs.py`` (names, codes and shared attributes).
 """
 
-import importlib
+from ..lazy_names import attach as _attach
 
 __all__ = [
     "DEFAULTS",
@@ -180,20 +180,4 @@ _HOME = {
     "verdict": ("separation_check",),
 }
 
-
-def __getattr__(name):
-    if name in _HOME:
-        module, *attr = _HOME[name]
-        value = getattr(importlib.import_module(f".{module}", __name__), attr[0] if attr else name)
-        globals()[name] = value
-        return value
-    try:  # a submodule: granular.study.design
-        return importlib.import_module(f".{name}", __name__)
-    except ModuleNotFoundError as err:
-        if err.name != f"{__name__}.{name}":
-            raise
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = _attach(globals(), _HOME)
