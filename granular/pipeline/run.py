@@ -232,14 +232,14 @@ def _targets(study: Study, directory: Path) -> list[Path]:
 
 
 def _run(study: Study, directory: Path, figures: bool, log, keep: bool) -> StudyResult:
-    fmt = study.figures.format
+    fmt, kept = study.figures.format, kept_files(study)
     scenes = {}
     for name in study.scenes:
         where = directory / name
         drawn = {f: str(where / "figures" / f"{f}.{fmt}") for f in figure_names(study)} if figures else {}
         files = steps.SceneFiles(*(str(where / f"{f}.nc") for f in SCENE_FILES), figures=drawn)
         run_scene(study, name, files, where, log)
-        datasets = [io.read_netcdf(getattr(files, f)) if f in kept_files(study) else None for f in SCENE_FILES]
+        datasets = [io.read_netcdf(getattr(files, f)) if f in kept else None for f in SCENE_FILES]
         scenes[name] = SceneResult(*datasets, figures={f: Path(p) for f, p in drawn.items()})
     verdict_path = directory / "verdict.txt"
     holds = steps.verdict([str(directory / s / "separation.nc") for s in study.scenes], str(verdict_path), False, log)
@@ -266,11 +266,10 @@ def run_scene(
     for i, (design, shard) in enumerate(zip(designs, shards, strict=True)):
         steps.evaluate_shard(study, name, i, design, shard, log=log)
         steps.summarise_shard(study, name, i, design, shard, partials[i], summaries[i], log=log)
-    lean = study.keep == "partials"
-    if not (lean and st.partials_reduce(study)):
+    if "gather" in st.design.scene_jobs(study):
         steps.gather(study, name, designs, shards, files.samples, files.ensemble, log=log)
     steps.analyse(study, name, dataclasses.replace(files, partials=partials, separation_partials=summaries), log=log)
-    if lean:
+    if study.keep == "partials":
         for path in (*designs, *shards, files.samples, files.ensemble):
             Path(path).unlink(missing_ok=True)
         return [Path(p) for p in (*partials, *summaries)]
