@@ -17,12 +17,14 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.fixture(scope="module")
 def main_install(tmp_path_factory) -> Path:
     venv = tmp_path_factory.mktemp("main-install") / "venv"
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=300)
     python = venv / "bin" / "python"
-    # the README's first command, minus the run; pip's cache makes a repeat cheap, and --no-compile
-    # leaves the bytecode to the first import (half of the install's time; the same packages)
+    # the README's first command, minus the run, by this environment's pip into the new one (pip
+    # --python): the venv's own bundled pip is older and takes twice as long for the same packages;
+    # pip's cache makes a repeat cheap, and --no-compile leaves the bytecode to the first import
     proc = subprocess.run(
-        [str(python), "-m", "pip", "install", "--quiet", "--no-compile", "-e", f"{ROOT}[workflow]"],
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-compile"]
+        + ["-e", f"{ROOT}[workflow]"],
         capture_output=True,
         text=True,
         timeout=1200,
