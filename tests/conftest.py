@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.json"
 DEFAULT_CONFIG = ROOT / "config" / "config.yaml"
 
 
@@ -78,17 +78,9 @@ def root() -> Path:
 
 
 @pytest.fixture(scope="session")
-def config_schema(tmp_path_factory) -> str:
-    """The study config's schema as a JSON file, for ``snakemake.utils.validate``: the dict Snakemake's
-    own loader reads from the YAML file, written once, so that each validation reads it with the json
-    module instead of parsing the YAML again (0.1 s a call, in tests that validate a hundred configs)."""
-    import json
-
-    from snakemake.common.configfile import load_configfile
-
-    path = tmp_path_factory.mktemp("schema") / "config.schema.json"
-    path.write_text(json.dumps(load_configfile(str(SCHEMA))))
-    return str(path)
+def config_schema() -> str:
+    """The study config's JSON schema, the file the workflow validates against (``snakemake.utils.validate``)."""
+    return str(SCHEMA)
 
 
 def run_scene_steps(cfg: dict, scene: str, out: Path, figures: dict | None = None) -> list[Path]:

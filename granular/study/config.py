@@ -4,7 +4,7 @@
 (an error names the key, the value and the allowed range) and builds the records of a
 :class:`~granular.study.Study` (:func:`granular.study.resolve_config` makes the Study of them);
 :func:`json_schema` writes the same rules
-as the JSON schema that Snakemake validates against (``workflow/schemas/config.schema.yaml``) and
+as the JSON schema that Snakemake validates against (``workflow/schemas/config.schema.json``) and
 :func:`reference_markdown` as ``config/README.md``. Both files are generated
 (``python -m granular.study.schema``, :mod:`granular.study.schema`) and a test fails when either differs from this table.
 """

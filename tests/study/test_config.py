@@ -177,7 +177,7 @@ def test_user_scene_kinds(default):
 
 
 def test_generated_schema_and_reference_are_committed_as_generated():
-    """workflow/schemas/config.schema.yaml and config/README.md are what OPTIONS writes (regenerate with
+    """workflow/schemas/config.schema.json and config/README.md are what OPTIONS writes (regenerate with
     `python -m granular.study.schema`)."""
     from granular.study import schema
 

@@ -190,7 +190,7 @@ def test_the_example_study_file_is_accepted():
     from snakemake.utils import validate
 
     merged = snakemake_merged(default_config(), _example_study_file())
-    validate(copy.deepcopy(merged), str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    validate(copy.deepcopy(merged), str(ROOT / "workflow" / "schemas" / "config.schema.json"))
     cfg = study.resolve_config(merged)
     assert cfg.name == "steep"
     assert set(cfg.scenes) == {"deposition", "steepen", "steep", "start"}

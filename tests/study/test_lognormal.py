@@ -14,7 +14,7 @@ from granular import study
 from granular.study import design
 
 ROOT = Path(__file__).resolve().parents[2]
-SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
+SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.json")
 S_LOGNORMAL = {"distribution": "lognormal", "median": 1.0e9, "sigma": 1.2, "lower": 1.0e7, "upper": 1.0e11}
 
 

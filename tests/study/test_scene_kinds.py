@@ -14,7 +14,7 @@ from granular import io, study
 from granular.pipeline import steps
 
 ROOT = Path(__file__).resolve().parents[2]
-SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
+SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.json")
 SCENES = {
     "steepen": {"kind": "step", "phi0": 28.0, "phi1": 29.0},
     "start": {"kind": "from_rest", "phi1": 28.85},

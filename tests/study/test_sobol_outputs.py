@@ -12,7 +12,7 @@ from snakemake.utils import validate
 
 from granular import study
 
-SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
+SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.json")
 
 
 def _cfg(**sobol):

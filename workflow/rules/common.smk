@@ -33,7 +33,7 @@ except ConfigError as err:
     # the refusal's sentence alone: an exception raised here would come after Snakemake's
     # "WorkflowError in file .../common.smk, line N:" and a Python frame
     sys.exit(f"config: {err}")
-validate(config, "../schemas/config.schema.yaml", set_default=False)
+validate(config, "../schemas/config.schema.json", set_default=False)
 config.clear()
 config.update(STUDY.config())
 
