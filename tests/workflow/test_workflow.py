@@ -19,6 +19,11 @@ ROOT = Path(__file__).resolve().parents[2]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())  # the tiny study of the catalog
 TINY_SCENES = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["scenes"]
+#: The tiny study's erosion and ease, the run most tests here share: a step that erodes and an uncertain
+#: slope that deposits (the wave_speed and the slope an input). The two other default scenes run the same
+#: rules, and a scene's numbers do not depend on the others (each scene is tested in tests/study).
+STUDY = {**TINY, "scenes": {"deposition": None, "steepen": None}}
+SCENES = ("ease", "erosion")
 
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")]
 
@@ -42,14 +47,14 @@ def rule_counts(proc) -> dict[str, str]:
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     workdir = tmp_path_factory.mktemp("tiny")
-    proc = run(workdir, TINY, "-c2")
+    proc = run(workdir, STUDY, "-c2")
     return workdir, proc
 
 
 def test_tiny_study_writes_every_result(tiny):
     workdir, proc = tiny
     res = workdir / "results" / "tiny"
-    for scene in ("erosion", "deposition", "ease", "steepen"):
+    for scene in SCENES:
         for name in ("samples.nc", "ensemble.nc", "sobol.nc", "separation.nc"):
             path = res / scene / name
             with xr.open_dataset(path) as ds:
@@ -62,10 +67,9 @@ def test_tiny_study_writes_every_result(tiny):
             assert (res / scene / "figures" / f"{fig}.png").stat().st_size > 10_000
         assert not list((res / scene).glob("**/*.tmp"))
     verdict = (res / "verdict.txt").read_text()
-    assert "claim HOLDS" in verdict and "erosion" in verdict and "deposition" in verdict
     # the slopes the default study spans: the claim fails towards a thin deposit (separation.fail is false)
-    lines = dict(zip(("deposition", "ease", "erosion", "steepen"), verdict.splitlines(), strict=False))  # by name
-    assert "claim FAILS: fails where phi1 < 23." in lines["ease"] and "claim HOLDS" in lines["steepen"]
+    lines = dict(zip(SCENES, verdict.splitlines(), strict=False))  # by name
+    assert "claim FAILS: fails where phi1 < 23." in lines["ease"] and "claim HOLDS" in lines["erosion"]
     assert "failure decided by phi1 (ST " in lines["ease"]
     assert "separation claim FAILS in some scene" in proc.stdout + proc.stderr
 
@@ -80,11 +84,11 @@ REPORT_IMAGE = re.compile(
 def test_report_embeds_every_figure(tiny):
     """The self-contained report holds each figure of each scene once, as the very bytes of the file written."""
     workdir, _ = tiny
-    run(workdir, TINY, "--report", str(workdir / "report.html"))  # no --cores: every rule's threads are fixed
+    run(workdir, STUDY, "--report", str(workdir / "report.html"))  # no --cores: every rule's threads are fixed
     html = (workdir / "report.html").read_text(errors="ignore")
     images = REPORT_IMAGE.findall(html)
     expected = {
-        f"results/tiny/{s}/figures/{f}.png" for s in ("erosion", "deposition", "ease", "steepen") for f in TINY_FIGURES
+        f"results/tiny/{s}/figures/{f}.png" for s in SCENES for f in TINY_FIGURES
     }
     assert sorted(path for path, _ in images) == sorted(expected)  # each once, no other
     assert html.count("data:image/png;") == len(expected)
@@ -165,12 +169,11 @@ def test_a_study_file_without_a_name_writes_to_its_own_directory(tmp_path):
 def test_changing_the_wave_speed_reruns_only_the_deposition_scenes(tiny):
     """Issue 16, item 6: an erosion scene does not depend on wave_speed (Study.effective)."""
     workdir, _ = tiny
-    proc = run(workdir, {**TINY, "wave_speed": "isentropic"}, "-n", "--quiet", "rules")
+    proc = run(workdir, {**STUDY, "wave_speed": "isentropic"}, "-n", "--quiet", "rules")
     counts = rule_counts(proc)
-    deposition = [n for n, sc in TINY_SCENES.items() if n in ("deposition", "ease")]
-    assert counts.get("evaluate_shard") == str(TINY["shards"] * len(deposition)), proc.stdout + proc.stderr
-    assert counts.get("analyse") == str(len(deposition)) and "sample" not in counts
-    run(workdir, TINY, "-n")  # leave the study file as the other tests of the module expect it
+    assert counts.get("evaluate_shard") == str(TINY["shards"]), proc.stdout + proc.stderr  # ease's, not erosion's
+    assert counts.get("analyse") == "1" and "sample" not in counts
+    run(workdir, STUDY, "-n")  # leave the study file as the other tests of the module expect it
 
 
 def test_a_study_file_drops_merged_keys_with_null(tmp_path):
@@ -221,11 +224,9 @@ def test_slurm_profile_sets_resources_of_rules_that_exist(tmp_path):
 
 def test_one_shard_runs_each_scene_as_one_job_with_the_same_numbers(tiny, tmp_path, same_variables, close_variables):
     """The default shape (shards: 1, rule scene) through Snakemake: every file, no shards, and the
-    same variables as the sharded run of the same study (the tiny run; two of the scenes, to keep it
-    short: a scene's numbers do not depend on the others); sobol.nc and the failure indicator's indices
+    same variables as the sharded run of the same study (the tiny run); sobol.nc and the failure indicator's indices
     to round-off, sharded coming from the shards' partial sums (granular.study.partials)."""
-    two_scenes = {**TINY, "scenes": {"deposition": None, "steepen": None}}
-    run(tmp_path, {**two_scenes, "shards": 1}, "-c2")
+    run(tmp_path, {**STUDY, "shards": 1}, "-c2")
     assert TINY["shards"] == 2
     for scene in ("erosion", "ease"):
         one, two = tmp_path / "results/tiny" / scene, tiny[0] / "results/tiny" / scene
@@ -282,9 +283,9 @@ def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_va
     from granular import io
 
     study_file = tmp_path / "study.yaml"
-    study_file.write_text(yaml.safe_dump(TINY))
+    study_file.write_text(yaml.safe_dump(STUDY))
     result = granular.run_study(study_file, tmp_path / "tiny", log=lambda line: None)
-    assert result.study.name == "tiny" and set(result.scenes) == set(TINY_SCENES)
+    assert result.study.name == "tiny" and set(result.scenes) == set(SCENES)
     snakemake_run = tiny[0] / "results" / "tiny"
     compared = 0
     for scene in result.scenes:
@@ -298,7 +299,7 @@ def test_a_study_run_from_python_equals_the_workflow_run(tiny, tmp_path, same_va
                 }, (scene, name)
             disk = io.read_netcdf(theirs)
             xr.testing.assert_identical(getattr(result[scene], name).drop_attrs(), disk.drop_attrs())
-    assert compared > 100
+    assert compared > 50
     assert "\n".join(result.verdict) + "\n" == (snakemake_run / "verdict.txt").read_text()
     with pytest.raises(FileExistsError, match="overwrite=True"):
         granular.run_study(study_file, tmp_path / "tiny", log=lambda line: None)
