@@ -87,9 +87,7 @@ def test_report_embeds_every_figure(tiny):
     run(workdir, STUDY, "--report", str(workdir / "report.html"))  # no --cores: every rule's threads are fixed
     html = (workdir / "report.html").read_text(errors="ignore")
     images = REPORT_IMAGE.findall(html)
-    expected = {
-        f"results/tiny/{s}/figures/{f}.png" for s in SCENES for f in TINY_FIGURES
-    }
+    expected = {f"results/tiny/{s}/figures/{f}.png" for s in SCENES for f in TINY_FIGURES}
     assert sorted(path for path, _ in images) == sorted(expected)  # each once, no other
     assert html.count("data:image/png;") == len(expected)
     for path, data in images:
