@@ -5,7 +5,7 @@ from benchmarks import partials
 
 
 def test_every_stage_is_measured_and_the_paths_agree(tmp_path):
-    results = partials.run([6], scene="deposition", shards=3, keep=tmp_path)
+    results = partials.run([6], scene="deposition", shards=2, keep=tmp_path)
     r = results[64]
     for stage in partials.STAGES:
         assert r[stage]["cpu"] >= 0 and r[stage]["maxrss_MB"] > 0

@@ -1,9 +1,9 @@
 """The workflow on a real SLURM cluster: the documented command (docs/howto/slurm.md) through the shipped
 profile workflow/profiles/slurm (Snakemake's cluster-generic executor with the profile's sbatch submit and
 sacct status scripts), on small studies: the results equal a local run's; a job that fails on the cluster
-fails the run, names the job and keeps the other jobs' outputs; a job cancelled with scancel while it runs
-is retried and writes the shards a local run writes; a run told to stop (SIGINT, SIGTERM) stops. Skipped
-where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
+fails the run, names the job and keeps the other jobs' outputs; a job cancelled with scancel while it
+runs, and one preempted, are retried and write the shards a local run writes; a run told to stop (SIGINT,
+SIGTERM) stops. Skipped where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
 
 The account and partition come from GRANULAR_SLURM_ACCOUNT (default ``ci``, the account .ci/slurm-up
 creates) and GRANULAR_SLURM_PARTITION (default: the cluster's default partition)."""
@@ -158,14 +158,14 @@ def accounted_states(job_ids) -> dict[str, str]:
     return dict(line.split("|", 1) for line in out.splitlines() if "|" in line)
 
 
-def wait_for_a_running_shard(workdir: Path, proc: subprocess.Popen, timeout: float = 180.0) -> str:
+def wait_for_a_running_shard(workdir: Path, proc: subprocess.Popen, timeout: float = 180.0, not_named: str = "") -> str:
     """The SLURM job id of an evaluate_shard job of ``workdir`` once it is computing (its rule log has
-    progress in it), not merely starting."""
+    progress in it), not merely starting; with ``not_named`` (a job name), a job of another shard."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         assert proc.poll() is None, f"snakemake ended ({proc.returncode}) before a shard ran"
         for job, (name, state) in jobs_of(workdir).items():
-            if name.startswith("evaluate_shard.") and state == "RUNNING":
+            if name.startswith("evaluate_shard.") and state == "RUNNING" and name != not_named:
                 shard = name.rsplit(".", 1)[1]
                 log = workdir / f"results/{SHARDED['study']}/erosion/logs/shard-{shard}.log"
                 if log.exists() and log.stat().st_size > 0:
@@ -208,22 +208,23 @@ def sharded_local_run(tmp_path_factory) -> Path:
 
 
 def test_a_study_on_slurm_equals_the_local_run(tmp_path, same_variables):
-    """Each scene one SLURM job (shards: 1), then the verdict job: every variable of every file as run locally."""
+    """Each scene one SLURM job (shards: 1), then the verdict job: every variable of every file as run
+    here by granular.run_study (whose files are the local workflow's: tests/workflow/test_workflow.py)."""
+    import granular
+
     config = {**STUDY, "shards": 1}
-    cluster, local = tmp_path / "slurm", tmp_path / "local"
+    cluster = tmp_path / "slurm"
     cluster.mkdir()
-    local.mkdir()
     proc = on_slurm(cluster, config=config)
     assert len(slurm_job_ids(proc)) == 3, proc.stderr[-3000:]  # two scenes and the verdict, nothing run locally
-    snakemake(local, "-c2", config=config)
+    local = granular.run_study(config, tmp_path / "local", log=lambda line: None)
     compared = 0
     for scene in ("erosion", "ease"):
         for name in NC_FILES:
-            compared += same_variables(cluster / "results/tiny" / scene / name, local / "results/tiny" / scene / name)
+            compared += same_variables(cluster / "results/tiny" / scene / name, tmp_path / "local" / scene / name)
         assert (cluster / "results/tiny" / scene / "figures/indices.png").stat().st_size > 10_000
     assert compared > 40
-    verdict = (cluster / "results/tiny/verdict.txt").read_text()
-    assert verdict == (local / "results/tiny/verdict.txt").read_text()
+    assert (cluster / "results/tiny/verdict.txt").read_text() == "\n".join(local.verdict) + "\n"
 
 
 def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, same_variables):
@@ -279,24 +280,27 @@ def preempt(account: str) -> None:
     subprocess.run(["sbatch", *where, *job], check=True, capture_output=True, timeout=60)
 
 
-@pytest.mark.parametrize("fault", ["scancel", "preemption"])
-def test_a_cancelled_or_preempted_job_is_retried_and_writes_what_a_local_run_writes(
-    tmp_path, fault, sharded_local_run, same_variables
+def test_a_cancelled_and_a_preempted_job_are_retried_and_write_what_a_local_run_writes(
+    tmp_path, sharded_local_run, same_variables
 ):
-    """A shard job cancelled with scancel while it computes ("CANCELLED by 0" in sacct), or preempted by a
-    job of a higher-priority partition ("PREEMPTED"), fails; the profile's retries: 1 submits it again,
-    and the shards' files (design rows and model runs) are those of a local run. The rest of the study
-    follows from them (test_a_study_on_slurm_equals_the_local_run runs every rule on the cluster)."""
-    if fault == "preemption" and not _sinfo("-p", URGENT, "-o", "%P").stdout.strip():
-        pytest.skip(f"no partition {URGENT} to preempt from (.ci/slurm-up makes one)")
+    """One shard job cancelled with scancel while it computes ("CANCELLED by 0" in sacct), then the other
+    preempted by a job of a higher-priority partition ("PREEMPTED"), in one run: each fails; the
+    profile's retries: 1 submits each again, and the shards' files (design rows and model runs) are those
+    of a local run. The rest of the study follows from them (test_a_study_on_slurm_equals_the_local_run
+    runs every rule on the cluster). Without the partition .ci/slurm-up makes to preempt from, only the
+    scancel half runs."""
+    urgent = bool(_sinfo("-p", URGENT, "-o", "%P").stdout.strip())
     cluster = tmp_path / "slurm"
     cluster.mkdir()
     proc, log = start_on_slurm(cluster, SHARDED, *SHARDS)
     try:
-        hit = wait_for_a_running_shard(cluster, proc)
-        if fault == "scancel":
-            subprocess.run(["scancel", hit], check=True, timeout=60)
-        else:
+        cancelled = wait_for_a_running_shard(cluster, proc)
+        name = jobs_of(cluster)[cancelled][0]
+        subprocess.run(["scancel", cancelled], check=True, timeout=60)
+        faults = {cancelled: "CANCELLED by "}
+        if urgent:
+            # the other shard, still computing: the urgent job needs the whole node, so SLURM preempts it
+            faults[wait_for_a_running_shard(cluster, proc, not_named=name)] = "PREEMPTED"
             preempt(os.environ.get("GRANULAR_SLURM_ACCOUNT", "ci"))
         proc.wait(timeout=300)
     finally:
@@ -306,11 +310,10 @@ def test_a_cancelled_or_preempted_job_is_retried_and_writes_what_a_local_run_wri
     out = log.read_text()
     assert proc.returncode == 0, out[-5000:]
     states = accounted_states(slurm_job_ids(subprocess.CompletedProcess([], 0, out, "")))
-    state = "CANCELLED by " if fault == "scancel" else "PREEMPTED"
-    faulted = {job for job, s in states.items() if s.startswith(state)}
-    assert hit in faulted and set(states.values()) - {states[job] for job in faulted} == {"COMPLETED"}, states
-    assert len(states) - len(faulted) == 2, states  # the 2 shards
-    for job in faulted:
+    assert all(states[job].startswith(state) for job, state in faults.items()), (faults, states)
+    others = [state for job, state in states.items() if job not in faults]
+    assert others == ["COMPLETED"] * len(SHARDS), states  # each shard's last try
+    for job, state in faults.items():
         assert re.search(rf"status\.py: SLURM job {job} ended {state}", out), out[-5000:]
         # the error block names the SLURM job; Snakemake's retry may come after other jobs' lines
         block = re.search(
@@ -355,7 +358,8 @@ def test_a_run_told_to_stop_stops(tmp_path, sig):
     assert not (tmp_path / "results/cancel/erosion/samples.nc").exists()  # gather never ran
     if sig == signal.SIGINT:
         assert "Terminating processes on user request" in out, out[-3000:]
-        assert seconds < 60 and states[running].startswith("CANCELLED"), (seconds, states)  # a poll, under load
+        # within a poll, under load
+        assert seconds < 60 and states[running].startswith("CANCELLED"), (seconds, states, out[-3000:])
     else:
         assert "Will exit after finishing currently running jobs" in out, out[-3000:]
         assert states[running] == "COMPLETED" and len(submitted) == 2, states  # the shards ran to the end
