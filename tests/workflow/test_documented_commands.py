@@ -8,10 +8,11 @@ import re
 import shlex
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from tests import snakemake_cli
 
 pytestmark = pytest.mark.slow
 
@@ -71,9 +72,7 @@ def workdir(tmp_path_factory):
 
 
 def snakemake(workdir: Path, args: list[str]) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONWARNINGS": ""}
-    cmd = [sys.executable, "-m", "snakemake", *args]
-    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, env=env, timeout=300)
+    return snakemake_cli.run(args, cwd=workdir, env={**os.environ, "PYTHONWARNINGS": ""}, timeout=300)
 
 
 def test_the_docs_show_the_commands_this_test_runs():

@@ -5,13 +5,12 @@ import math
 import os
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from granular import study
+from tests import snakemake_cli
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -22,9 +21,8 @@ def dry_run_mem_mb(tmp_path: Path, config: list[str]) -> dict[tuple[str, str], i
     for name in ("workflow", "config", "profiles"):
         if (ROOT / name).exists():
             shutil.copytree(ROOT / name, tmp_path / name)
-    cmd = [sys.executable, "-m", "snakemake", "-n", "--config", *config]
     env = {**os.environ, "PYTHONWARNINGS": ""}
-    proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=300)
+    proc = snakemake_cli.run(["-n", "--config", *config], cwd=tmp_path, env=env, timeout=300)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     out = {}
     for job in re.split(r"\n(?=(?:local)?rule )", proc.stdout):

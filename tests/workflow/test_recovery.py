@@ -13,6 +13,8 @@ import pytest
 import xarray as xr
 import yaml
 
+from tests import snakemake_cli
+
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -38,7 +40,7 @@ def command(workdir: Path, *args) -> list[str]:
 
 def run(workdir: Path, *args, check=True):
     env = {**os.environ, "PYTHONWARNINGS": ""}
-    proc = subprocess.run(command(workdir, *args), capture_output=True, text=True, env=env, timeout=600)
+    proc = snakemake_cli.run(command(workdir, *args)[3:], env=env, timeout=600)  # [3:]: no python -m snakemake
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc

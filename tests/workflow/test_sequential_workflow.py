@@ -3,7 +3,6 @@ look a new set of shards, and ends with the numbers of the one-job run (granular
 
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +12,7 @@ import yaml
 
 import granular
 from granular.pipeline import sequential_steps
+from tests import snakemake_cli
 
 pytestmark = pytest.mark.slow
 
@@ -29,10 +29,10 @@ STUDY = {
 
 def snakemake(workdir: Path, *args) -> subprocess.CompletedProcess:
     (workdir / "study.yaml").write_text(yaml.safe_dump(STUDY))
-    cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(workdir), "-c2", *args]
+    cmd = ["-s", str(ROOT / "Snakefile"), "-d", str(workdir), "-c2", *args]
     cmd += ["--configfile", str(workdir / "study.yaml")]
     env = {**os.environ, "PYTHONWARNINGS": ""}
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900)
+    proc = snakemake_cli.run(cmd, env=env, timeout=900)
     assert proc.returncode == 0, f"snakemake failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}"
     return proc
 

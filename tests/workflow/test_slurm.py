@@ -20,6 +20,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from tests import snakemake_cli
+
 ROOT = Path(__file__).resolve().parents[2]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
@@ -83,7 +85,7 @@ def command(workdir: Path, *args, config=STUDY) -> tuple[list[str], dict]:
 
 def snakemake(workdir: Path, *args, config=STUDY, check=True) -> subprocess.CompletedProcess:
     cmd, env = command(workdir, *args, config=config)
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=1200)
+    proc = snakemake_cli.run(cmd[3:], env=env, timeout=1200)  # [3:]: no python -m snakemake
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc

@@ -5,8 +5,6 @@ import base64
 import os
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import netCDF4
@@ -15,8 +13,10 @@ import pytest
 import xarray as xr
 import yaml
 
+from tests import snakemake_cli
+
 ROOT = Path(__file__).resolve().parents[2]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+SNAKEFILE = ["-s", str(ROOT / "Snakefile")]
 TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())  # the tiny study of the catalog
 TINY_SCENES = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["scenes"]
 #: The tiny study's erosion and ease, the run most tests here share: a step that erodes and an uncertain
@@ -30,9 +30,8 @@ pytestmark = [pytest.mark.slow, pytest.mark.skipif(shutil.which("bash") is None,
 
 def run(workdir: Path, config: dict, *args, check=True):
     (workdir / "study.yaml").write_text(yaml.safe_dump(config))
-    cmd = [*SNAKEMAKE, "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")]  # nargs="+": last
-    env = {**os.environ, "PYTHONWARNINGS": ""}
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    cmd = [*SNAKEFILE, "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")]  # nargs="+": last
+    proc = snakemake_cli.run(cmd, env={**os.environ, "PYTHONWARNINGS": ""}, timeout=300)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc
