@@ -64,6 +64,24 @@ LONGEST_FIRST = (
 def pytest_configure(config):
     if hasattr(config.option, "loadscopereorder"):  # pytest-xdist: keep our order, not files by test count
         config.option.loadscopereorder = False
+    if not hasattr(config, "workerinput") and not config.option.collectonly:
+        # the kernels built once, before pytest-xdist starts its workers: on a fresh checkout each
+        # worker, and each Snakemake run's onstart hook, would otherwise compile the same kernels
+        import time
+
+        from granular import precompile
+
+        t0 = time.perf_counter()
+        if precompile.build_missing(log=KERNEL_LINES.append):
+            KERNEL_LINES.append(f"granular: kernels built in {time.perf_counter() - t0:.0f} s, before pytest's clock")
+
+
+#: What pytest_configure said of the kernels, for the header of the run (its output is captured).
+KERNEL_LINES: list[str] = []
+
+
+def pytest_report_header(config):
+    return KERNEL_LINES
 
 
 def pytest_collection_modifyitems(config, items):
