@@ -2,9 +2,9 @@
 calls, run in a fresh fork of a process that has imported Snakemake once (multiprocessing's forkserver).
 
 Each command starts from the same just-imported state, so nothing passes from one command to the next,
-but it does not pay Snakemake's import and plugin discovery again (about 1.1 s of CPU a command: a dry
-run of the tiny study takes 0.65 s so, 1.8 s as a new process). The end-to-end tests run about
-seventy commands. Tests of the start itself (the main-job install, a signal, a kill) run a real process.
+but it does not pay Snakemake's import and plugin discovery again, most of a dry run's CPU
+(docs/performance.md, "The whole suite"). Tests of the start itself (the main-job install, a signal, a
+kill) run a real process.
 """
 
 from __future__ import annotations

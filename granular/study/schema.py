@@ -240,8 +240,8 @@ def generated_files(root: str | Path = ".") -> dict[Path, str]:
     config/README.md from :data:`OPTIONS`, and the package's copy of config/config.yaml."""
     import json
 
-    # JSON, not YAML: Snakemake parses the schema at every start (each job on a cluster too), and its YAML
-    # parser is pure Python (a quarter of a second for this file; the json module takes milliseconds)
+    # JSON, not YAML: Snakemake parses the schema at every start (each job on a cluster too), and its
+    # YAML parser is pure Python (docs/performance.md)
     schema = json.dumps(json_schema(), indent=2, ensure_ascii=False) + "\n"
     packaged = (Path(root) / DEFAULT_STUDY_PATH).read_text()
     return {SCHEMA_PATH: schema, REFERENCE_PATH: reference_markdown(), PACKAGED_STUDY_PATH: packaged}

@@ -20,7 +20,7 @@ def main_install(tmp_path_factory) -> Path:
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=300)
     python = venv / "bin" / "python"
     # the README's first command, minus the run, by this environment's pip into the new one (pip
-    # --python): the venv's own bundled pip is older and takes twice as long for the same packages;
+    # --python): the venv's bundled pip is older and slower for the same packages (docs/performance.md);
     # pip's cache makes a repeat cheap, and --no-compile leaves the bytecode to the first import
     proc = subprocess.run(
         [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-compile"]
