@@ -64,11 +64,15 @@ LONGEST_FIRST = (
 def pytest_configure(config):
     if hasattr(config.option, "loadscopereorder"):  # pytest-xdist: keep our order, not files by test count
         config.option.loadscopereorder = False
-    if not hasattr(config, "workerinput") and not config.option.collectonly:
+    if not hasattr(config, "workerinput") and not (config.option.collectonly or config.option.help):
         # the kernels built once, before pytest-xdist starts its workers: on a fresh checkout each
         # worker, and each Snakemake run's onstart hook, would otherwise compile the same kernels
         import time
 
+        from granular import kernels
+
+        if not kernels.missing():  # file times only, as the Snakefile's onstart asks
+            return
         from granular import precompile
 
         t0 = time.perf_counter()

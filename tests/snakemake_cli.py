@@ -4,7 +4,9 @@ calls, run in a fresh fork of a process that has imported Snakemake once (multip
 Each command starts from the same just-imported state, so nothing passes from one command to the next,
 but it does not pay Snakemake's import and plugin discovery again, most of a dry run's CPU
 (docs/performance.md, "The whole suite"). Tests of the start itself (the main-job install, a signal, a
-kill) run a real process.
+kill) run a real process. What differs from a new process: the fork has the pytest worker's
+``sys.path`` (the repository's root among it) and the warning options it started with; ``env`` reaches
+``os.environ`` and so the jobs Snakemake starts.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import traceback
 from pathlib import Path
 
 _context = None
@@ -46,6 +49,8 @@ def _main(args: list[str], cwd: str, env: dict, out: str, err: str) -> None:
         code = 0 if end.code is None else end.code if isinstance(end.code, int) else 1
         if not isinstance(end.code, int | None):
             print(end.code, file=sys.stderr)
+    except BaseException:  # noqa: BLE001 - as the interpreter reports it, then exit 1
+        traceback.print_exc()
     finally:
         logging.shutdown()  # what a process's exit does: the log handlers write what they hold
         sys.stdout.flush()
@@ -61,10 +66,14 @@ def run(args: list[str], *, cwd=None, env: dict | None = None, timeout: float = 
         where = str(cwd or os.getcwd())
         proc = _forkserver().Process(target=_main, args=(list(args), where, dict(env or os.environ), out, err))
         proc.start()
-        proc.join(timeout)
-        if proc.is_alive():
-            proc.kill()
-            proc.join()
-            raise subprocess.TimeoutExpired(["snakemake", *args], timeout)
+        try:
+            proc.join(timeout)
+            timed_out = proc.is_alive()
+        finally:  # a timeout, or the test interrupted: the command does not run on (as subprocess.run)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
         read = [Path(p).read_text(errors="replace") if Path(p).exists() else "" for p in (out, err)]
+    if timed_out:
+        raise subprocess.TimeoutExpired(["snakemake", *args], timeout, output=read[0], stderr=read[1])
     return subprocess.CompletedProcess(["snakemake", *args], proc.exitcode, *read)

@@ -1,5 +1,7 @@
 """The README's main-job command from its install alone (`pip install -e ".[workflow]"` in a fresh virtual
-environment, no test extras): `python -m granular.precompile`, the workflow, and `snakemake --report`."""
+environment, no test extras): `python -m granular.precompile`, the workflow, and `snakemake --report`.
+The install is made by this environment's pip (`pip --python`, pip >= 22.3), not by the new venv's
+bundled one."""
 
 import os
 import subprocess

@@ -40,7 +40,9 @@ def command(workdir: Path, *args) -> list[str]:
 
 def run(workdir: Path, *args, check=True):
     env = {**os.environ, "PYTHONWARNINGS": ""}
-    proc = snakemake_cli.run(command(workdir, *args)[3:], env=env, timeout=600)  # [3:]: no python -m snakemake
+    cmd = command(workdir, *args)
+    assert cmd[:3] == [sys.executable, "-m", "snakemake"]
+    proc = snakemake_cli.run(cmd[3:], env=env, timeout=600)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc

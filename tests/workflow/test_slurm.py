@@ -85,7 +85,8 @@ def command(workdir: Path, *args, config=STUDY) -> tuple[list[str], dict]:
 
 def snakemake(workdir: Path, *args, config=STUDY, check=True) -> subprocess.CompletedProcess:
     cmd, env = command(workdir, *args, config=config)
-    proc = snakemake_cli.run(cmd[3:], env=env, timeout=1200)  # [3:]: no python -m snakemake
+    assert cmd[:3] == [sys.executable, "-m", "snakemake"]
+    proc = snakemake_cli.run(cmd[3:], env=env, timeout=1200)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc
@@ -160,9 +161,11 @@ def accounted_states(job_ids) -> dict[str, str]:
     return dict(line.split("|", 1) for line in out.splitlines() if "|" in line)
 
 
-def wait_for_a_running_shard(workdir: Path, proc: subprocess.Popen, timeout: float = 180.0, not_named: str = "") -> str:
-    """The SLURM job id of an evaluate_shard job of ``workdir`` once it is computing (its rule log has
-    progress in it), not merely starting; with ``not_named`` (a job name), a job of another shard."""
+def wait_for_a_running_shard(
+    workdir: Path, proc: subprocess.Popen, timeout: float = 180.0, not_named: str = ""
+) -> tuple[str, str]:
+    """The SLURM job id and name of an evaluate_shard job of ``workdir`` once it is computing (its rule
+    log has progress in it), not merely starting; with ``not_named`` (a job name), a job of another shard."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         assert proc.poll() is None, f"snakemake ended ({proc.returncode}) before a shard ran"
@@ -171,7 +174,7 @@ def wait_for_a_running_shard(workdir: Path, proc: subprocess.Popen, timeout: flo
                 shard = name.rsplit(".", 1)[1]
                 log = workdir / f"results/{SHARDED['study']}/erosion/logs/shard-{shard}.log"
                 if log.exists() and log.stat().st_size > 0:
-                    return job
+                    return job, name
         time.sleep(0.5)
     raise AssertionError(f"no evaluate_shard job ran within {timeout} s: {jobs_of(workdir)}")
 
@@ -296,13 +299,13 @@ def test_a_cancelled_and_a_preempted_job_are_retried_and_write_what_a_local_run_
     cluster.mkdir()
     proc, log = start_on_slurm(cluster, SHARDED, *SHARDS)
     try:
-        cancelled = wait_for_a_running_shard(cluster, proc)
-        name = jobs_of(cluster)[cancelled][0]
-        subprocess.run(["scancel", cancelled], check=True, timeout=60)
+        cancelled, name = wait_for_a_running_shard(cluster, proc)
         faults = {cancelled: "CANCELLED by "}
-        if urgent:
-            # the other shard, still computing: the urgent job needs the whole node, so SLURM preempts it
-            faults[wait_for_a_running_shard(cluster, proc, not_named=name)] = "PREEMPTED"
+        if urgent:  # both shards computing, then both faults at once: no retry can start in between
+            preempted, _ = wait_for_a_running_shard(cluster, proc, not_named=name)
+            faults[preempted] = "PREEMPTED"
+        subprocess.run(["scancel", cancelled], check=True, timeout=60)
+        if urgent:  # the urgent job needs the whole node: SLURM preempts the shard still running
             preempt(os.environ.get("GRANULAR_SLURM_ACCOUNT", "ci"))
         proc.wait(timeout=300)
     finally:
@@ -328,6 +331,8 @@ def test_a_cancelled_and_a_preempted_job_are_retried_and_write_what_a_local_run_
         here, there = cluster / "results/cancel/erosion" / name, sharded_local_run / "results/cancel/erosion" / name
         compared += same_variables(here, there)
     assert compared > 20
+    if not urgent:
+        pytest.skip(f"the scancel half passed; no partition {URGENT} to preempt from (.ci/slurm-up makes one)")
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -338,7 +343,7 @@ def test_a_run_told_to_stop_stops(tmp_path, sig):
     # SIGINT must find the shard still computing when Snakemake cancels it: shards 4x as long
     proc, log = start_on_slurm(tmp_path, {**SHARDED, "N": 4 * SHARDED["N"]} if sig == signal.SIGINT else SHARDED)
     try:
-        running = wait_for_a_running_shard(tmp_path, proc)
+        running, _ = wait_for_a_running_shard(tmp_path, proc)
         during_a_status_poll(proc)
         proc.send_signal(sig)
         t0 = time.monotonic()

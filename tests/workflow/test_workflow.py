@@ -68,6 +68,7 @@ def test_tiny_study_writes_every_result(tiny):
     verdict = (res / "verdict.txt").read_text()
     # the slopes the default study spans: the claim fails towards a thin deposit (separation.fail is false)
     lines = dict(zip(SCENES, verdict.splitlines(), strict=False))  # by name
+    assert "(deposition)" in lines["ease"] and "(erosion)" in lines["erosion"], verdict  # each its scene's
     assert "claim FAILS: fails where phi1 < 23." in lines["ease"] and "claim HOLDS" in lines["erosion"]
     assert "failure decided by phi1 (ST " in lines["ease"]
     assert "separation claim FAILS in some scene" in proc.stdout + proc.stderr
@@ -195,7 +196,7 @@ def test_failing_claim_fails_the_run_but_keeps_the_evidence(tiny, tmp_path):
     shard = workdir / "results/tiny/erosion/shards/000.nc"
     summary = workdir / "results/tiny/erosion/separation_partials/000.nc"
     before, summarised = shard.stat().st_mtime_ns, summary.stat().st_mtime_ns
-    # erosion alone: one analyse job reruns, not four (a scene's jobs do not depend on the others)
+    # erosion alone: one analyse job reruns, not two (a scene's jobs do not depend on the others)
     one_scene = {**TINY, "scenes": {"deposition": None, "ease": None, "steepen": None}}
     cfg = {**one_scene, "separation": {"threshold": 1e-7, "fail": True}}
     proc = run(workdir, cfg, "-c2", check=False)
