@@ -18,7 +18,7 @@ from tests import snakemake_cli
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[2]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+PYTHON_M_SNAKEMAKE = [sys.executable, "-m", "snakemake"]  # a real process, for the run the test kills
 # one scene whose shards run for seconds: full fidelity at a tight tolerance
 STUDY = {
     "study": "crash",
@@ -35,14 +35,12 @@ TARGET = "results/crash/erosion/ensemble.nc"
 
 def command(workdir: Path, *args) -> list[str]:
     (workdir / "study.yaml").write_text(yaml.safe_dump(STUDY))
-    return [*SNAKEMAKE, "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")]
+    return ["-s", str(ROOT / "Snakefile"), "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")]
 
 
 def run(workdir: Path, *args, check=True):
     env = {**os.environ, "PYTHONWARNINGS": ""}
-    cmd = command(workdir, *args)
-    assert cmd[:3] == [sys.executable, "-m", "snakemake"]
-    proc = snakemake_cli.run(cmd[3:], env=env, timeout=600)
+    proc = snakemake_cli.run(command(workdir, *args), env=env, timeout=600)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc
@@ -52,7 +50,7 @@ def kill_during_a_shard(workdir: Path, timeout: float = 300.0) -> None:
     """Start the run and SIGKILL its whole process group once a shard is running and not yet written."""
     env = {**os.environ, "PYTHONWARNINGS": ""}
     proc = subprocess.Popen(
-        command(workdir, "-c2", TARGET),
+        [*PYTHON_M_SNAKEMAKE, *command(workdir, "-c2", TARGET)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         env=env,

@@ -23,7 +23,7 @@ import yaml
 from tests import snakemake_cli
 
 ROOT = Path(__file__).resolve().parents[2]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+PYTHON_M_SNAKEMAKE = [sys.executable, "-m", "snakemake"]  # a real process, for the runs a test signals
 TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
 # two of the default scenes (null drops the others): erosion and ease, a step and an uncertain slope
 STUDY = {**TINY, "scenes": {"deposition": None, "steepen": None}}
@@ -76,17 +76,17 @@ def partition() -> str:
 
 
 def command(workdir: Path, *args, config=STUDY) -> tuple[list[str], dict]:
-    """Snakemake on ``workdir`` with this checkout's code in every job (sbatch exports the environment)."""
+    """Snakemake's arguments on ``workdir``, and an environment with this checkout's code in every job
+    (sbatch exports the environment)."""
     (workdir / "study.yaml").write_text(yaml.safe_dump(config))
     pythonpath = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
     env = {**os.environ, "PYTHONWARNINGS": "", "PYTHONPATH": pythonpath}
-    return [*SNAKEMAKE, "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")], env
+    return ["-s", str(ROOT / "Snakefile"), "-d", str(workdir), *args, "--configfile", str(workdir / "study.yaml")], env
 
 
 def snakemake(workdir: Path, *args, config=STUDY, check=True) -> subprocess.CompletedProcess:
     cmd, env = command(workdir, *args, config=config)
-    assert cmd[:3] == [sys.executable, "-m", "snakemake"]
-    proc = snakemake_cli.run(cmd[3:], env=env, timeout=1200)
+    proc = snakemake_cli.run(cmd, env=env, timeout=1200)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc
@@ -123,8 +123,8 @@ def start_on_slurm(workdir: Path, config, *targets) -> tuple[subprocess.Popen, P
     """The documented command in the background, its output in a file, with SIGINT at its default as
     in a terminal: a test run started in the background (``cmd &``) ignores SIGINT, every child
     inherits that, and Python then keeps ignoring it (the SIGINT case would test nothing)."""
-    cmd, env = command(workdir, *slurm_args(*targets), config=config)
-    log = workdir / "snakemake.out"
+    args, env = command(workdir, *slurm_args(*targets), config=config)
+    cmd, log = [*PYTHON_M_SNAKEMAKE, *args], workdir / "snakemake.out"
     with log.open("w") as out:
         return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=_sigint_default), log
 
