@@ -1,48 +1,17 @@
 """Accuracy on demand (``sobol.target``): the doubling reuses every model run, stops where it says, and
-its final intervals cover the truth as often as they claim, with and without the correction for
-optional stopping (Ishigami, Sobol' G and the default box against references computed here)."""
+its final intervals cover the truth as often as they claim, with the correction for optional stopping
+(Ishigami, Sobol' G and the default box against references computed here: benchmarks/coverage.py)."""
 
 import numpy as np
 import pytest
 
 import granular
+from benchmarks import coverage
+from benchmarks.coverage import ishigami, names_of
 from granular import io
 from granular import study as st
 from granular.study.sequential import block_rows, judged_halfwidths, new_blocks, old_blocks
 from granular.study.targets import check_target
-
-ISHIGAMI_A, ISHIGAMI_B = 7.0, 0.1
-
-
-def ishigami(U):
-    x = -np.pi + 2 * np.pi * U[:, :3]
-    return {"y": np.sin(x[:, 0]) + ISHIGAMI_A * np.sin(x[:, 1]) ** 2 + ISHIGAMI_B * x[:, 2] ** 4 * np.sin(x[:, 0])}
-
-
-def ishigami_truth():
-    """Analytic S1 and ST of Ishigami (Saltelli et al. 2008, the Primer), the dummy's 0 last."""
-    a, b = ISHIGAMI_A, ISHIGAMI_B
-    V1, V2, V13 = 0.5 * (1 + b * np.pi**4 / 5) ** 2, a**2 / 8, 8 * b**2 * np.pi**8 / 225
-    V = V1 + V2 + V13
-    return {"S1": np.array([V1, V2, 0, 0]) / V, "ST": np.array([V1 + V13, V2, V13, 0]) / V}
-
-
-G_A = np.array([0.0, 1.0, 4.5, 9.0, 99.0, 99.0])
-
-
-def sobol_g(U):
-    return {"y": np.prod((np.abs(4 * U[:, :6] - 2) + G_A) / (1 + G_A), axis=1)}
-
-
-def sobol_g_truth():
-    """Analytic S1 and ST of Sobol' G: V_i = 1 / (3 (1 + a_i)^2), V = prod(1 + V_i) - 1."""
-    Vi = 1 / (3 * (1 + G_A) ** 2)
-    V = np.prod(1 + Vi) - 1
-    return {"S1": np.r_[Vi / V, 0], "ST": np.r_[Vi * np.prod(1 + Vi) / (1 + Vi) / V, 0]}
-
-
-def names_of(D):
-    return [f"x{i}" for i in range(D)] + ["dummy"]
 
 
 def test_the_smaller_design_is_part_of_the_larger():
@@ -156,71 +125,20 @@ def test_the_files_record_the_looks_and_the_verdict_the_accuracy(tmp_path):
 
 # ---- coverage: do the final intervals cover the truth as often as they say? ----
 
-SEEDS = range(1, 41)
-
-
-def box_reference():
-    """The default box's erosion scene (closed form): indices of an independent design at N = 2^17 (seeds
-    not used below, R = 1) and, from a second one, the reference's own error."""
-    study = st.default_study().replace(fidelity="closed_form")
-    names, f = st.scene_function(study, "erosion")
-    refs = []
-    for seed in (9001, 9002):
-        U = st.unit_design(names, 2**17, seed=seed)
-        y = f(U)
-        refs.append(
-            {k: np.array([st.replicate_indices(y[o], len(names), False, 1, 0.95)[k] for o in y]) for k in ("S1", "ST")}
-        )
-    return names, f, refs
-
-
-def coverage(f, names, truth, target, N0):
-    """Over SEEDS, at the stopping look: the fraction of judged S1 and ST intervals (real parameters)
-    holding the truth; the median over indices of mean half-width / (1.96 RMS error);
-    the mean N reached."""
-    hits, widths, errors, Ns = [], [], [], []
-    for seed in SEEDS:
-        run = st.sequential_indices(f, names, N0, target, seed=seed)
-        hw, judged = judged_halfwidths(run.indices, ("S1", "ST"), list(run.indices["output"].values))
-        est = np.concatenate([run.indices[k].values.ravel() for k in ("S1", "ST")])
-        err = est - np.concatenate([truth[k].ravel() for k in ("S1", "ST")])
-        hits.append(np.abs(err[judged]) <= hw[judged])
-        widths.append(np.where(judged, hw, np.nan))
-        errors.append(np.where(judged, err, np.nan))
-        Ns.append(run.N)
-    widths, errors = np.array(widths), np.array(errors)
-    ever = np.isfinite(widths).any(axis=0)  # indices judged in some seed (never the dummy's)
-    widths, errors = widths[:, ever], errors[:, ever]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.nanmean(widths, axis=0) / (1.96 * np.sqrt(np.nanmean(errors**2, axis=0)))
-    return np.concatenate(hits).mean(), np.nanmedian(ratio), np.mean(Ns)
-
 
 @pytest.mark.statistical
-@pytest.mark.parametrize("problem", ["ishigami", "sobol_g", "default_box"])
-def test_the_final_intervals_cover_the_truth(problem, capsys):
-    if problem == "ishigami":
-        names, f, truth = names_of(3), ishigami, ishigami_truth()
-    elif problem == "sobol_g":
-        names, f, truth = names_of(6), sobol_g, sobol_g_truth()
-    else:
-        names, f, refs = box_reference()
-        truth = refs[0]  # (output, parameter)
-        # the reference's own error is far below the intervals being tested
+@pytest.mark.parametrize("name", ["ishigami", "sobol_g", "default_box"])
+def test_the_final_intervals_cover_the_truth(name, capsys):
+    """With the correction (the default), over benchmarks.coverage's 40 seeds. ``python -m
+    benchmarks.coverage`` prints these beside the uncorrected runs (docs/howto/accuracy_on_demand.md)."""
+    names, f, truth, refs = coverage.problem(name)
+    if refs is not None:  # the reference's own error is far below the intervals being tested
         assert max(np.abs(refs[0][k] - refs[1][k]).max() for k in ("S1", "ST")) < 0.002
-    truth = {k: np.atleast_2d(v) for k, v in truth.items()}  # (output, parameter), the dummy included
-    results = {}
-    for correction in (False, True):
-        target = st.Target(halfwidth=0.02, N_max=2**15, correction=correction)
-        results[correction] = coverage(f, names, truth, target, 64)
+    cov, ratio, N = coverage.coverage(f, names, truth, coverage.target(correction=True))
     with capsys.disabled():
-        for correction, (cov, ratio, N) in results.items():
-            print(
-                f"\n{problem}: target 0.02, {len(SEEDS)} seeds, correction {correction}: coverage {cov:.3f},"
-                f" median half-width / (1.96 RMS error) {ratio:.2f},"
-                f" mean N reached {N:.0f}"
-            )
-    cov, ratio, _ = results[True]
+        print(
+            f"\n{name}: target 0.02, correction True: coverage {cov:.3f}, median half-width / (1.96 RMS error) {ratio:.2f}, mean N reached {N:.0f}"
+        )
     assert 0.90 <= cov <= 0.99
     assert 0.5 <= ratio <= 2.5  # an interval is a claim: not several times wider than the error it bounds
 
