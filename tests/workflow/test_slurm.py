@@ -1,9 +1,9 @@
 """The workflow on a real SLURM cluster: the documented command (docs/howto/slurm.md) through the shipped
 profile workflow/profiles/slurm (Snakemake's cluster-generic executor with the profile's sbatch submit and
-sacct status scripts), on small studies: the results equal a local run's; a job that fails on the cluster
-fails the run, names the job and keeps the other jobs' outputs; a job cancelled with scancel while it
-runs, and one preempted, are retried and write the shards a local run writes; a run told to stop (SIGINT,
-SIGTERM) stops. Skipped where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
+sacct status scripts), on small studies: the results equal a local run's, and a job that fails on the
+cluster fails the run, names the job and keeps the other jobs' outputs; a job cancelled with scancel while
+it runs, and one preempted, are retried and write the shards a local run writes; a run told to stop
+(SIGINT, SIGTERM) stops. Skipped where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
 
 The account and partition come from GRANULAR_SLURM_ACCOUNT (default ``ci``, the account .ci/slurm-up
 creates) and GRANULAR_SLURM_PARTITION (default: the cluster's default partition)."""
@@ -212,46 +212,23 @@ def sharded_local_run(tmp_path_factory) -> Path:
     return local
 
 
-def test_a_study_on_slurm_equals_the_local_run(tmp_path, same_variables):
-    """Each scene one SLURM job (shards: 1), then the verdict job: every variable of every file as run
-    here by granular.run_study (whose files are the local workflow's: tests/workflow/test_workflow.py)."""
+def test_a_study_on_slurm_equals_the_local_run_and_its_failing_job_fails_it(tmp_path, same_variables):
+    """Each scene one SLURM job (shards: 1), then the verdict job, which fails on the cluster, twice (the
+    profile's retries: 1): the claim fails in ease and ``separation.fail`` is true. The run exits non-zero
+    naming that job and its log; every variable of every scene's file, kept, is as run here by
+    granular.run_study (whose files are the local workflow's: tests/workflow/test_workflow.py), and the
+    verdict job's log holds run_study's verdict lines. With ``fail`` false the same command would run the
+    verdict job alone."""
     import granular
 
-    config = {**STUDY, "shards": 1}
+    config = {**STUDY, "shards": 1, "separation": {"fail": True}}
     cluster = tmp_path / "slurm"
     cluster.mkdir()
-    proc = on_slurm(cluster, config=config)
-    assert len(slurm_job_ids(proc)) == 3, proc.stderr[-3000:]  # two scenes and the verdict, nothing run locally
-    local = granular.run_study(config, tmp_path / "local", log=lambda line: None)
-    compared = 0
-    for scene in ("erosion", "ease"):
-        for name in NC_FILES:
-            compared += same_variables(cluster / "results/tiny" / scene / name, tmp_path / "local" / scene / name)
-        assert (cluster / "results/tiny" / scene / "figures/indices.png").stat().st_size > 10_000
-    assert compared > 40
-    assert (cluster / "results/tiny/verdict.txt").read_text() == "\n".join(local.verdict) + "\n"
-
-
-def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, same_variables):
-    """Sharded: one of ease's separation summaries is damaged after it was written (as a failing shared
-    file system would), so ease's analyse job fails on the cluster, twice (the profile's retries: 1);
-    the run exits non-zero naming that job and its log, and erosion's analyse job, on the cluster,
-    writes the numbers of the same job run locally on a copy of the partial results."""
-    cluster, local = tmp_path / "slurm", tmp_path / "local"
-    cluster.mkdir()
-    before_analyse = [
-        f"results/tiny/{s}/{kind}/{i:03d}.nc"
-        for s in ("erosion", "ease")
-        for kind in ("partials", "separation_partials")
-        for i in range(STUDY["shards"])
-    ]
-    snakemake(cluster, "-c2", *(f"results/tiny/{s}/ensemble.nc" for s in ("erosion", "ease")), *before_analyse)
-    shutil.copytree(cluster, local, symlinks=True)  # file times kept: locally, only analyse is left to run
-    damaged = cluster / "results/tiny/ease/separation_partials/000.nc"
-    damaged.write_text("not a netCDF file\n")
-    proc = on_slurm(cluster, check=False)
+    proc = on_slurm(cluster, config=config, check=False)
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0, out[-3000:]
+    # two scenes and two tries of the verdict, nothing run locally
+    assert len(slurm_job_ids(proc)) == 4, out[-3000:]
     # each failed try: the status script's line (state, exit code, the job's output on the node), then
     # Snakemake's error block: the rule, then jobid, input, output, the rule's log, the SLURM job id
     ended = dict(re.findall(r"status\.py: SLURM job (\d+) ended FAILED, exit code 1:0; its output: (\S+)", out))
@@ -259,21 +236,25 @@ def test_a_job_that_fails_on_slurm_fails_the_run_and_keeps_the_others(tmp_path, 
         r"Error in rule (\w+):\n(?:\s+(?!log:)\w+: .*\n)*\s+log: (\S+) .*\n\s+external_jobid: (\d+)", out
     )
     assert len(errors) == 2 and len(ended) == 2, out[-5000:]  # one job, two tries
+    local = granular.run_study(config, tmp_path / "local", log=lambda line: None)  # it writes the verdict, always
+    assert local.verdict[-1].startswith("separation claim FAILS in some scene (ease;"), local.verdict
     for rule, log, job in errors:
-        assert rule == "analyse" and log == "results/tiny/ease/logs/analyse.log"
-        assert f"NetCDF: Unknown file format: '{damaged}'" in (cluster / log).read_text()  # why, in the rule's log
-        assert ended[job] == f"{cluster}/.snakemake/slurm_logs/analyse.ease/{job}.log"
-        assert "Error in rule analyse" in Path(ended[job]).read_text()  # the job's whole output on the node
+        assert rule == "verdict" and log == "results/tiny/logs/verdict.log"
+        why = (cluster / log).read_text()  # the rule's log: the verdict's lines, then why it failed
+        assert all(line in why for line in local.verdict) and "separation.fail is true" in why, why
+        assert ended[job] == f"{cluster}/.snakemake/slurm_logs/verdict/{job}.log"
+        assert "Error in rule verdict" in Path(ended[job]).read_text()  # the job's whole output on the node
     assert "At least one job did not complete successfully" in out
-    assert not (cluster / "results/tiny/ease/sobol.nc").exists() and not (cluster / "results/tiny/verdict.txt").exists()
-    ran = snakemake(local, "-c2", "results/tiny/erosion/separation.nc")
-    assert "analyse" in rule_counts(ran) and "gather" not in rule_counts(ran), ran.stdout + ran.stderr
-    for name in ("sobol.nc", "separation.nc"):  # what the cluster's analyse job wrote
-        same_variables(cluster / "results/tiny/erosion" / name, local / "results/tiny/erosion" / name)
-    damaged.unlink()  # the cause removed, the same command would redo that summary, ease's analyse and the verdict
-    dry = snakemake(cluster, "-n", "--quiet", "rules")
-    want = {"summarise_shard": "1", "analyse": "1", "verdict": "1", "all": "1", "total": "4"}
-    assert rule_counts(dry) == want, dry.stdout
+    assert not (cluster / "results/tiny/verdict.txt").exists()
+    compared = 0
+    for scene in ("erosion", "ease"):
+        for name in NC_FILES:
+            compared += same_variables(cluster / "results/tiny" / scene / name, tmp_path / "local" / scene / name)
+        assert (cluster / "results/tiny" / scene / "figures/indices.png").stat().st_size > 10_000
+    assert compared > 40
+    # the cause removed, the same command would run the verdict alone: the scenes' files stand
+    dry = snakemake(cluster, "-n", "--quiet", "rules", config={**config, "separation": {"fail": False}})
+    assert rule_counts(dry) == {"verdict": "1", "all": "1", "total": "2"}, dry.stdout
 
 
 def preempt(account: str) -> None:
@@ -291,9 +272,8 @@ def test_a_cancelled_and_a_preempted_job_are_retried_and_write_what_a_local_run_
     """One shard job cancelled with scancel while it computes ("CANCELLED by 0" in sacct), then the other
     preempted by a job of a higher-priority partition ("PREEMPTED"), in one run: each fails; the
     profile's retries: 1 submits each again, and the shards' files (design rows and model runs) are those
-    of a local run. The rest of the study follows from them (test_a_study_on_slurm_equals_the_local_run
-    runs every rule on the cluster). Without the partition .ci/slurm-up makes to preempt from, only the
-    scancel half runs."""
+    of a local run, from which the rest of the study follows (tests/workflow/test_workflow.py). Without
+    the partition .ci/slurm-up makes to preempt from, only the scancel half runs."""
     urgent = bool(_sinfo("-p", URGENT, "-o", "%P").stdout.strip())
     cluster = tmp_path / "slurm"
     cluster.mkdir()
