@@ -192,10 +192,13 @@ def assert_drawn_png(path, size: tuple[int, int] | None = None) -> None:
     assert img.ndim == 3 and img.shape[2] in (3, 4), f"{path}: not an RGB(A) image, shape {img.shape}"
     if size is not None:
         assert (img.shape[1], img.shape[0]) == tuple(size), f"{path}: {img.shape[1]} x {img.shape[0]} px, not {size}"
-    pixels = np.round(img.reshape(-1, img.shape[2]) * 255).astype(np.uint8)
-    colours, counts = np.unique(pixels, axis=0, return_counts=True)
+    pixels = np.round(img.reshape(-1, img.shape[2]) * 255).astype(np.uint32)
+    packed = np.zeros(len(pixels), dtype=np.uint32)  # a colour as one integer: np.unique on rows sorts far slower
+    for channel in pixels.T:
+        packed = (packed << 8) | channel
+    _, counts = np.unique(packed, return_counts=True)
     drawn = 1.0 - counts.max() / counts.sum()
-    assert drawn > 0.01 and len(colours) > 10, f"{path}: blank ({drawn:.2%} drawn, {len(colours)} colours)"
+    assert drawn > 0.01 and len(counts) > 10, f"{path}: blank ({drawn:.2%} drawn, {len(counts)} colours)"
 
 
 @pytest.fixture(scope="session")

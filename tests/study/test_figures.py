@@ -395,3 +395,22 @@ def test_the_footer_of_a_run_to_a_target_says_the_target_and_how_it_ended(chain,
     met = _footer(plotting.sobol_indices(_target_run(sobol, "target")))
     assert met.endswith("target half-width 0.01 met (N = 8 doubled to 32, largest judged 0.05)")
     assert "\n" not in _footer(plotting.sobol_indices(sobol))  # a fixed N: the design only
+
+
+def test_the_drawn_check_refuses_a_blank_png_and_one_of_few_colours(tmp_path, drawn_png):
+    import matplotlib.image
+
+    rng = np.random.default_rng(1)
+    cases = {
+        "blank": np.ones((40, 60, 3)),
+        "two_colours": np.repeat([[[1.0, 1.0, 1.0]], [[0.0, 0.0, 0.0]]], 20, axis=0).repeat(60, axis=1),
+        "drawn": rng.random((40, 60, 3)),
+    }
+    for name, pixels in cases.items():
+        matplotlib.image.imsave(tmp_path / f"{name}.png", pixels)
+    drawn_png(tmp_path / "drawn.png", size=(60, 40))
+    for name in ("blank", "two_colours"):
+        with pytest.raises(AssertionError, match="blank"):
+            drawn_png(tmp_path / f"{name}.png")
+    with pytest.raises(AssertionError, match="60 x 40 px, not"):
+        drawn_png(tmp_path / "drawn.png", size=(40, 60))
