@@ -77,18 +77,34 @@ def kill_during_a_shard(workdir: Path, timeout: float = 300.0) -> None:
     assert not shard.exists(), "the shard finished before the kill: the test did not interrupt it"
 
 
+def uninterrupted(workdir: Path) -> Path:
+    """The target as an uninterrupted run writes it: the rules' steps in this process, each shard and then
+    the gather (granular.pipeline.steps; tests/workflow/test_workflow.py shows that they write what the
+    workflow's jobs write)."""
+    from granular.pipeline import steps
+    from granular.pipeline.run import load_study
+
+    study, quiet = load_study(STUDY), lambda line: None
+    where = workdir / "results/crash/erosion"
+    design, shards = ([str(where / kind / f"{i:03d}.nc") for i in range(study.shards)] for kind in ("design", "shards"))
+    for kind in ("design", "shards"):
+        (where / kind).mkdir(parents=True)
+    for i in range(study.shards):
+        steps.evaluate_shard(study, "erosion", i, design[i], shards[i], log=quiet)
+    steps.gather(study, "erosion", design, shards, str(where / "samples.nc"), str(workdir / TARGET), log=quiet)
+    return workdir / TARGET
+
+
 def test_killed_run_resumes_to_the_same_numbers(tmp_path):
-    killed, clean = tmp_path / "killed", tmp_path / "clean"
+    killed = tmp_path / "killed"
     killed.mkdir()
-    clean.mkdir()
     kill_during_a_shard(killed)
     # what a killed run leaves: a lock, and no output that looks finished
     stopped = run(killed, "-c2", TARGET, check=False)
     assert stopped.returncode != 0 and "unlock" in (stopped.stdout + stopped.stderr).lower()
     run(killed, "--unlock")
     run(killed, "-c2", TARGET)
-    run(clean, "-c2", TARGET)
-    with xr.open_dataset(killed / TARGET) as a, xr.open_dataset(clean / TARGET) as b:
+    with xr.open_dataset(killed / TARGET) as a, xr.open_dataset(uninterrupted(tmp_path / "clean")) as b:
         assert set(a.data_vars) == set(b.data_vars)
         for name in a.data_vars:
             np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)

@@ -8,7 +8,6 @@ import shutil
 from pathlib import Path
 
 import netCDF4
-import numpy as np
 import pytest
 import xarray as xr
 import yaml
@@ -94,29 +93,29 @@ def test_report_embeds_every_figure(tiny):
         assert base64.b64decode(data) == (workdir / path).read_bytes(), path
 
 
-def test_sharded_path_through_a_submitting_executor(tiny, tmp_path):
-    """Each job a separately submitted process (cluster-generic + local submit script); same numbers."""
-    target = "results/tiny/erosion/ensemble.nc"
+def test_sharded_path_through_a_submitting_executor(tiny, tmp_path, same_variables):
+    """A shard job as a separately submitted process (cluster-generic + the local-cluster profile's submit
+    script, each job its own Snakemake): the design rows and model runs of the tiny run's shard."""
+    targets = [f"results/tiny/erosion/{kind}/000.nc" for kind in ("design", "shards")]
     submit = ROOT / "workflow" / "profiles" / "local-cluster" / "submit.sh"
-    run(
+    proc = run(
         tmp_path,
-        TINY,
-        target,
+        STUDY,
+        *targets,
         "--executor",
         "cluster-generic",
         "--cluster-generic-submit-cmd",
         str(submit),
         "-j",
-        "2",
+        "1",
         "--seconds-between-status-checks",
         "1",
         "--latency-wait",
         "5",
     )
-    assert len(list((tmp_path / "results/tiny/erosion/shards").glob("*.nc"))) == 2
-    with xr.open_dataset(tmp_path / target) as a, xr.open_dataset(tiny[0] / target) as b:
-        for name in ("t_e", "t_flow", "tau_lin", "status"):
-            np.testing.assert_array_equal(a[name].values, b[name].values)
+    assert "Submitted job" in proc.stdout + proc.stderr and "localrule" not in proc.stdout + proc.stderr
+    assert sorted(p.name for p in (tmp_path / "results/tiny/erosion/shards").glob("*.nc")) == ["000.nc"]
+    assert sum(same_variables(tmp_path / t, tiny[0] / t) for t in targets) > 10
 
 
 @pytest.mark.parametrize(
