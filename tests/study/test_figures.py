@@ -397,20 +397,27 @@ def test_the_footer_of_a_run_to_a_target_says_the_target_and_how_it_ended(chain,
     assert "\n" not in _footer(plotting.sobol_indices(sobol))  # a fixed N: the design only
 
 
-def test_the_drawn_check_refuses_a_blank_png_and_one_of_few_colours(tmp_path, drawn_png):
+def test_the_drawn_check_refuses_a_blank_png_one_of_few_colours_and_one_barely_drawn(tmp_path, drawn_png):
     import matplotlib.image
 
     rng = np.random.default_rng(1)
+    barely = np.ones((100, 100, 3))
+    barely[0, :20] = rng.random((20, 3))  # 20 colours on 0.2 % of the pixels
     cases = {
-        "blank": np.ones((40, 60, 3)),
+        "white": np.ones((40, 60, 3)),
         "two_colours": np.repeat([[[1.0, 1.0, 1.0]], [[0.0, 0.0, 0.0]]], 20, axis=0).repeat(60, axis=1),
-        "drawn": rng.random((40, 60, 3)),
+        "barely": barely,
+        "noise": rng.random((40, 60, 3)),
     }
     for name, pixels in cases.items():
         matplotlib.image.imsave(tmp_path / f"{name}.png", pixels)
-    drawn_png(tmp_path / "drawn.png", size=(60, 40))
-    for name in ("blank", "two_colours"):
-        with pytest.raises(AssertionError, match="blank"):
+    drawn_png(tmp_path / "noise.png", size=(60, 40))
+    for name, why in [
+        ("white", "0.00% drawn, 1 colours"),
+        ("two_colours", "50.00% drawn, 2 colours"),
+        ("barely", "0.20% drawn"),
+    ]:
+        with pytest.raises(AssertionError, match=rf": blank \({why}"):
             drawn_png(tmp_path / f"{name}.png")
     with pytest.raises(AssertionError, match="60 x 40 px, not"):
-        drawn_png(tmp_path / "drawn.png", size=(40, 60))
+        drawn_png(tmp_path / "noise.png", size=(40, 60))

@@ -1,9 +1,9 @@
 """The workflow on a real SLURM cluster: the documented command (docs/howto/slurm.md) through the shipped
 profile workflow/profiles/slurm (Snakemake's cluster-generic executor with the profile's sbatch submit and
 sacct status scripts), on small studies: the results equal a local run's, and a job that fails on the
-cluster fails the run, names the job and keeps the other jobs' outputs; a job cancelled with scancel while
-it runs, and one preempted, are retried and write the shards a local run writes; a run told to stop
-(SIGINT, SIGTERM) stops. Skipped where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
+cluster fails the run, names the job and keeps the outputs of the jobs before it; a job cancelled with
+scancel while it runs, and one preempted, are retried and write the shards a local run writes; a run told
+to stop (SIGINT, SIGTERM) stops. Skipped where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
 
 The account and partition come from GRANULAR_SLURM_ACCOUNT (default ``ci``, the account .ci/slurm-up
 creates) and GRANULAR_SLURM_PARTITION (default: the cluster's default partition)."""
@@ -240,10 +240,10 @@ def test_a_study_on_slurm_equals_the_local_run_and_its_failing_job_fails_it(tmp_
     assert local.verdict[-1].startswith("separation claim FAILS in some scene (ease;"), local.verdict
     for rule, log, job in errors:
         assert rule == "verdict" and log == "results/tiny/logs/verdict.log"
-        why = (cluster / log).read_text()  # the rule's log: the verdict's lines, then why it failed
-        assert all(line in why for line in local.verdict) and "separation.fail is true" in why, why
         assert ended[job] == f"{cluster}/.snakemake/slurm_logs/verdict/{job}.log"
         assert "Error in rule verdict" in Path(ended[job]).read_text()  # the job's whole output on the node
+    why = (cluster / "results/tiny/logs/verdict.log").read_text()  # the rule's log (of the last try)
+    assert all(line in why for line in local.verdict) and "separation.fail is true" in why, why
     assert "At least one job did not complete successfully" in out
     assert not (cluster / "results/tiny/verdict.txt").exists()
     compared = 0
