@@ -20,6 +20,10 @@ import tempfile
 import traceback
 from pathlib import Path
 
+#: The same command line as a process of its own: for the runs a test signals or kills, whose start and
+#: end are what it tests.
+PROCESS = [sys.executable, "-m", "snakemake"]
+
 _context = None
 
 

@@ -4,7 +4,6 @@ command, and gives the same numbers as an uninterrupted run (the default profile
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -18,7 +17,6 @@ from tests import snakemake_cli
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[2]
-PYTHON_M_SNAKEMAKE = [sys.executable, "-m", "snakemake"]  # a real process, for the run the test kills
 # one scene whose shards run for seconds: full fidelity at a tight tolerance
 STUDY = {
     "study": "crash",
@@ -50,7 +48,7 @@ def kill_during_a_shard(workdir: Path, timeout: float = 300.0) -> None:
     """Start the run and SIGKILL its whole process group once a shard is running and not yet written."""
     env = {**os.environ, "PYTHONWARNINGS": ""}
     proc = subprocess.Popen(
-        [*PYTHON_M_SNAKEMAKE, *command(workdir, "-c2", TARGET)],
+        [*snakemake_cli.PROCESS, *command(workdir, "-c2", TARGET)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         env=env,
@@ -87,8 +85,6 @@ def uninterrupted(workdir: Path) -> Path:
     study, quiet = load_study(STUDY), lambda line: None
     where = workdir / "results/crash/erosion"
     design, shards = ([str(where / kind / f"{i:03d}.nc") for i in range(study.shards)] for kind in ("design", "shards"))
-    for kind in ("design", "shards"):
-        (where / kind).mkdir(parents=True)
     for i in range(study.shards):
         steps.evaluate_shard(study, "erosion", i, design[i], shards[i], log=quiet)
     steps.gather(study, "erosion", design, shards, str(where / "samples.nc"), str(workdir / TARGET), log=quiet)

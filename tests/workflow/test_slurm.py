@@ -3,7 +3,8 @@ profile workflow/profiles/slurm (Snakemake's cluster-generic executor with the p
 sacct status scripts), on small studies: the results equal a local run's, and a job that fails on the
 cluster fails the run, names the job and keeps the outputs of the jobs before it; a job cancelled with
 scancel while it runs, and one preempted, are retried and write the shards a local run writes; a run told
-to stop (SIGINT, SIGTERM) stops. Skipped where no SLURM is reachable; .ci/slurm-up starts a one-node cluster with accounting.
+to stop (SIGINT, SIGTERM) stops. Skipped where no SLURM is reachable; .ci/slurm-up starts a one-node
+cluster with accounting.
 
 The account and partition come from GRANULAR_SLURM_ACCOUNT (default ``ci``, the account .ci/slurm-up
 creates) and GRANULAR_SLURM_PARTITION (default: the cluster's default partition)."""
@@ -13,7 +14,6 @@ import re
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -23,7 +23,6 @@ import yaml
 from tests import snakemake_cli
 
 ROOT = Path(__file__).resolve().parents[2]
-PYTHON_M_SNAKEMAKE = [sys.executable, "-m", "snakemake"]  # a real process, for the runs a test signals
 TINY = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
 # two of the default scenes (null drops the others): erosion and ease, a step and an uncertain slope
 STUDY = {**TINY, "scenes": {"deposition": None, "steepen": None}}
@@ -124,7 +123,7 @@ def start_on_slurm(workdir: Path, config, *targets) -> tuple[subprocess.Popen, P
     in a terminal: a test run started in the background (``cmd &``) ignores SIGINT, every child
     inherits that, and Python then keeps ignoring it (the SIGINT case would test nothing)."""
     args, env = command(workdir, *slurm_args(*targets), config=config)
-    cmd, log = [*PYTHON_M_SNAKEMAKE, *args], workdir / "snakemake.out"
+    cmd, log = [*snakemake_cli.PROCESS, *args], workdir / "snakemake.out"
     with log.open("w") as out:
         return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=_sigint_default), log
 
