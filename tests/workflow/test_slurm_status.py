@@ -96,6 +96,21 @@ def test_the_script_prints_failed_for_a_cancelled_job_and_names_its_log(tmp_path
     assert "/work/study/.snakemake/slurm_logs/evaluate_shard.erosion.001/42.log" in proc.stderr
 
 
+def test_the_log_of_a_job_accounting_holds_only_its_end_is_asked_for_again(tmp_path):
+    """A job that ends within seconds can be in slurmdbd before its start: sacct lists it as "allocation"
+    with no work dir, then with both; if it never does, no path is made up."""
+    first, asked = tmp_path / "first", tmp_path / "asked"
+    never = tmp_path / "never"
+    first.mkdir()
+    never.mkdir()
+    later = f"[ -e {asked} ] && echo 'FAILED|1:0|verdict|/w' || {{ touch {asked}; echo 'FAILED|1:0|allocation|'; }}"
+    proc = run_status(first, later, "exit 9")
+    assert proc.stdout == "failed\n", proc.stderr
+    assert "ended FAILED, exit code 1:0; its output: /w/.snakemake/slurm_logs/verdict/42.log" in proc.stderr
+    proc = run_status(never, "echo 'FAILED|1:0|allocation|'", "exit 9")
+    assert proc.stdout == "failed\n" and "its output: not yet in accounting" in proc.stderr, proc.stderr
+
+
 def test_a_requeued_job_counts_by_its_latest_run(tmp_path):
     proc = run_status(tmp_path, "printf 'PREEMPTED|0:0|a|/w\\nRUNNING|0:0|a|/w\\n'", "exit 9")
     assert proc.stdout == "running\n"

@@ -83,6 +83,18 @@ def sacct_row(jobid: str) -> list[str] | None:
     return rows[-1] if rows else []
 
 
+def recorded(jobid: str, row: list[str]) -> list[str]:
+    """``row`` once accounting holds the job's submission, asked again a second apart: a job that ends
+    within seconds can reach slurmdbd before its start record does, and sacct then lists it as
+    ``allocation`` with no work dir (its output's path is not known yet)."""
+    for _ in range(ATTEMPTS - 1):
+        if row[3]:
+            break
+        time.sleep(1)
+        row = sacct_row(jobid) or row
+    return row
+
+
 def squeue_state(jobid: str) -> str | None:
     """The job's state as the controller knows it, "" when it does not know the job, None when it does not answer."""
     result = _run(["squeue", "-h", "-j", jobid, "-o", "%T"])
@@ -124,7 +136,9 @@ def status(jobid: str) -> str:
     if answer == FAILED:
         detail = ""
         if row and len(row) >= 4:
-            detail = f", exit code {row[1]}; its output: {row[3]}/.snakemake/slurm_logs/{row[2]}/{jobid}.log"
+            row = recorded(jobid, row)
+            where = f"{row[3]}/.snakemake/slurm_logs/{row[2]}/{jobid}.log" if row[3] else "not yet in accounting"
+            detail = f", exit code {row[1]}; its output: {where}"
         print(f"status.py: SLURM job {jobid} ended {state}{detail}", file=sys.stderr)
     return answer
 
